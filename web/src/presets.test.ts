@@ -1,0 +1,60 @@
+import { existsSync } from 'node:fs';
+import { fileURLToPath } from 'node:url';
+import { describe, expect, it } from 'vitest';
+import { DEFAULT_PRESET_ID, PRESETS, presetById, resolveUri, textureChoice } from './presets';
+
+const publicDir = fileURLToPath(new URL('../../public/', import.meta.url));
+
+describe('presets', () => {
+  it('name files that public/ holds, by relative URI', () => {
+    const refs = PRESETS.flatMap((preset) => [preset.source.body, ...preset.source.garments, preset.target.body]);
+    for (const ref of refs) {
+      expect(ref.uri).not.toMatch(/^\//); // relative: the build is served from any path
+      expect(existsSync(publicDir + ref.uri), ref.uri).toBe(true);
+      if (ref.texture && ref.texture !== 'checker') expect(existsSync(publicDir + ref.texture), ref.texture).toBe(true);
+    }
+  });
+
+  it('default to the human with the shirt, and the cow with its texture', () => {
+    const preset = presetById(undefined);
+    expect(preset.id).toBe(DEFAULT_PRESET_ID);
+    expect(preset.source.body.uri).toBe('assets/human/makehuman_base.obj');
+    expect(preset.source.garments.map((ref) => ref.texture)).toEqual(['checker']);
+    expect(preset.target.body).toEqual({
+      uri: 'assets/quadrupeds/spot/spot.obj',
+      texture: 'assets/quadrupeds/spot/spot.png',
+    });
+    expect(presetById('no-such-preset').id).toBe(DEFAULT_PRESET_ID);
+    expect(presetById('fox').target.body.uri).toMatch(/Fox\.glb$/);
+  });
+
+  it('resolve against the page, wherever the build is served', () => {
+    expect(resolveUri('assets/a.obj', 'https://example.org/project/app/index.html')).toBe(
+      'https://example.org/project/app/assets/a.obj',
+    );
+    expect(resolveUri('assets/a.obj', 'http://localhost:5173/')).toBe('http://localhost:5173/assets/a.obj');
+    expect(resolveUri('https://cdn.example.org/b.glb', 'http://localhost/')).toBe('https://cdn.example.org/b.glb');
+  });
+});
+
+describe('textureChoice', () => {
+  const withUvs = { hasEmbeddedTexture: false, hasUvs: true };
+
+  it("prefers the file's own texture", () => {
+    expect(textureChoice({ uri: 'a.glb', texture: 'b.png' }, { hasEmbeddedTexture: true, hasUvs: true })).toEqual({
+      kind: 'embedded',
+    });
+  });
+
+  it("falls back to the preset's file or built-in texture", () => {
+    expect(textureChoice({ uri: 'spot.obj', texture: 'spot.png' }, withUvs)).toEqual({ kind: 'file', uri: 'spot.png' });
+    expect(textureChoice({ uri: 'shirt.obj', texture: 'checker' }, withUvs)).toEqual({ kind: 'builtin', name: 'checker' });
+    expect(textureChoice({ uri: 'body.obj' }, withUvs)).toEqual({ kind: 'none' });
+  });
+
+  it('shows no texture on a mesh without UVs', () => {
+    expect(textureChoice({ uri: 'shirt.obj', texture: 'checker' }, { hasEmbeddedTexture: false, hasUvs: false })).toEqual({
+      kind: 'none',
+    });
+  });
+});

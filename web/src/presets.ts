@@ -1,0 +1,81 @@
+// The demo scenes: which files go on which side. URIs are relative to the app's own URL (the build is
+// served from any path), like the job file's `uri`s (SPEC section 2).
+
+/** A mesh file, and the texture to show when the file brings none. */
+export interface AssetRef {
+  uri: string;
+  /** A texture file's URI, or the name of a built-in procedural texture ("checker"). */
+  texture?: string;
+}
+
+/** A side's first view: the direction from the model's centre towards the camera (Y up). */
+export type ViewDirection = readonly [number, number, number];
+
+export interface Preset {
+  id: string;
+  label: string;
+  source: { body: AssetRef; garments: AssetRef[]; view?: ViewDirection };
+  target: { body: AssetRef; view?: ViewDirection };
+}
+
+export const BUILTIN_TEXTURES = ['checker'] as const;
+export type BuiltinTexture = (typeof BUILTIN_TEXTURES)[number];
+
+const VIEW_DIRECTION: ViewDirection = [-0.55, 0.3, -1];
+
+const HUMAN_WITH_SHIRT: Preset['source'] = {
+  body: { uri: 'assets/human/makehuman_base.obj' },
+  garments: [{ uri: 'assets/garments/shirt.obj', texture: 'checker' }],
+};
+
+export const PRESETS: readonly Preset[] = [
+  {
+    id: 'cow',
+    label: 'Shirt: human to cow',
+    source: HUMAN_WITH_SHIRT,
+    // spot.obj names no material library: its texture comes from the preset.
+    target: {
+      body: { uri: 'assets/quadrupeds/spot/spot.obj', texture: 'assets/quadrupeds/spot/spot.png' },
+      view: VIEW_DIRECTION,
+    },
+  },
+  {
+    id: 'fox',
+    label: 'Shirt: human to fox',
+    source: HUMAN_WITH_SHIRT,
+    target: { body: { uri: 'assets/quadrupeds/fox/Fox.glb' } },
+  },
+];
+
+export const DEFAULT_PRESET_ID = 'cow';
+
+/** The preset named `id`, or the default one when there is none by that name. */
+export function presetById(id: string | null | undefined): Preset {
+  const found = PRESETS.find((preset) => preset.id === id);
+  return found ?? (PRESETS.find((preset) => preset.id === DEFAULT_PRESET_ID) as Preset);
+}
+
+/** A preset URI made absolute against the page (`document.baseURI`); https URLs stay as they are. */
+export function resolveUri(uri: string, baseUri: string): string {
+  return new URL(uri, baseUri).href;
+}
+
+export type TextureChoice =
+  | { kind: 'embedded' }
+  | { kind: 'file'; uri: string }
+  | { kind: 'builtin'; name: BuiltinTexture }
+  | { kind: 'none' };
+
+/**
+ * Which texture a mesh is shown with: the file's own when it has one, else the preset's (only where
+ * the mesh has UVs to put it on), else none.
+ */
+export function textureChoice(ref: AssetRef, mesh: { hasEmbeddedTexture: boolean; hasUvs: boolean }): TextureChoice {
+  if (!mesh.hasUvs) return { kind: 'none' };
+  if (mesh.hasEmbeddedTexture) return { kind: 'embedded' };
+  if (ref.texture === undefined || ref.texture === '') return { kind: 'none' };
+  if ((BUILTIN_TEXTURES as readonly string[]).includes(ref.texture)) {
+    return { kind: 'builtin', name: ref.texture as BuiltinTexture };
+  }
+  return { kind: 'file', uri: ref.texture };
+}

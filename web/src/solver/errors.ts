@@ -1,0 +1,73 @@
+// Typed errors of the solver client. The worker sends `WireError`s; `fromWire` makes them instances the
+// UI can tell apart (`instanceof`), so bad input reads as the user's to fix and a crash as ours.
+import type { ErrorKind, WireError } from './protocol';
+
+export class SolverError extends Error {
+  readonly kind: ErrorKind;
+  readonly file: string | undefined;
+
+  constructor(kind: ErrorKind, message: string, file?: string) {
+    super(message);
+    this.name = new.target.name;
+    this.kind = kind;
+    this.file = file;
+  }
+}
+
+/** The core refused a file or a request (bad input: the message names the values at fault). */
+export class MeshInputError extends SolverError {
+  constructor(message: string, file?: string) {
+    super('input', message, file);
+  }
+}
+
+/** A file could not be fetched. */
+export class FetchError extends SolverError {
+  constructor(message: string, file?: string) {
+    super('fetch', message, file);
+  }
+}
+
+/** The wasm module could not be loaded or instantiated. */
+export class SolverInitError extends SolverError {
+  constructor(message: string) {
+    super('init', message);
+  }
+}
+
+/** A bug: the worker crashed, the core panicked, or a reply broke the protocol. */
+export class SolverInternalError extends SolverError {
+  constructor(message: string, file?: string) {
+    super('internal', message, file);
+  }
+}
+
+export function fromWire(error: WireError): SolverError {
+  switch (error.kind) {
+    case 'input':
+      return new MeshInputError(error.message, error.file);
+    case 'fetch':
+      return new FetchError(error.message, error.file);
+    case 'init':
+      return new SolverInitError(error.message);
+    case 'internal':
+      return new SolverInternalError(error.message, error.file);
+  }
+}
+
+/** One line for the page: what failed, and in which file. */
+export function describeError(error: unknown): string {
+  if (error instanceof SolverError) {
+    const where = error.file ? `${error.file}: ` : '';
+    const prefix =
+      error.kind === 'input'
+        ? 'Cannot load'
+        : error.kind === 'fetch'
+          ? 'Cannot fetch'
+          : error.kind === 'init'
+            ? 'The solver did not start'
+            : 'Internal error (please report)';
+    return `${prefix}: ${where}${error.message}`;
+  }
+  return error instanceof Error ? error.message : String(error);
+}

@@ -1,0 +1,90 @@
+// Messages between the solver client (main thread) and the solver worker. Plain data only: typed arrays
+// travel as transferables, errors as `WireError` (the client turns them back into typed errors).
+
+/** A mesh's figures, as the core's `inspect` reports them. */
+export interface MeshInfo {
+  name: string;
+  vertices: number;
+  triangles: number;
+  components: number;
+  boundary_loops: number;
+  non_manifold_edges: number;
+  closed: boolean;
+  has_uvs: boolean;
+  uv_wedges: number;
+  bbox_min: [number, number, number];
+  bbox_max: [number, number, number];
+  diagonal: number;
+}
+
+/** What the viewer draws: one render vertex per (solver vertex, UV wedge). */
+export interface RenderBuffers {
+  /** #R x 3 positions. */
+  positions: Float32Array;
+  /** #R x 3 area-weighted vertex normals. */
+  normals: Float32Array;
+  /** #R x 2 texture coordinates, or empty when the mesh has no UVs. */
+  uvs: Float32Array;
+  /** #F x 3 render-vertex indices; render triangle k is solver triangle k. */
+  indices: Uint32Array;
+  /** #R render vertex -> solver vertex. */
+  renderToVertex: Uint32Array;
+}
+
+/** An encoded base-colour image, as the file brought it. */
+export interface EncodedImage {
+  bytes: Uint8Array;
+  mime: string;
+}
+
+/** A point on a mesh surface: a face and barycentric coordinates (plus what follows from them). */
+export interface SurfacePoint {
+  face: number;
+  barycentric: [number, number, number];
+  position: [number, number, number];
+  /** The solver vertex nearest to the point. */
+  vertex: number;
+  distance: number;
+}
+
+/** Where a file's bytes come from: fetched by the worker, or handed over (drag and drop). */
+export type FileSource = { kind: 'url'; url: string } | { kind: 'bytes'; bytes: Uint8Array };
+
+export interface NamedFile {
+  name: string;
+  source: FileSource;
+}
+
+export interface LoadedMesh {
+  id: number;
+  info: MeshInfo;
+  buffers: RenderBuffers;
+  /** The texture the file itself carries, or null. */
+  texture: EncodedImage | null;
+}
+
+export type Request =
+  | { op: 'load'; file: NamedFile; sideFiles: NamedFile[] }
+  | { op: 'free'; id: number }
+  | { op: 'closestPoint'; id: number; point: [number, number, number] };
+
+export type ResultOf<R extends Request> = R['op'] extends 'load'
+  ? LoadedMesh
+  : R['op'] extends 'closestPoint'
+    ? SurfacePoint
+    : null;
+
+export type ErrorKind = 'input' | 'fetch' | 'init' | 'internal';
+
+export interface WireError {
+  kind: ErrorKind;
+  message: string;
+  /** The file at fault, where there is one. */
+  file?: string;
+  /** The worker cannot go on (the wasm instance trapped): the client replaces it. */
+  fatal?: boolean;
+}
+
+export type Envelope = { seq: number } & Request;
+
+export type Reply = { seq: number; ok: true; result: unknown } | { seq: number; ok: false; error: WireError };

@@ -1,0 +1,25 @@
+// Vite config for the browser app. Root is web/, the demo assets come from ../public, and the solver's
+// wasm package (built by `node scripts/setup.mjs --web`) is imported from ../solver-wasm/pkg.
+// `base: './'` makes every URL in the build relative, so the static site works from any path.
+import { fileURLToPath } from 'node:url';
+import { defineConfig } from 'vite';
+
+const webDir = fileURLToPath(new URL('.', import.meta.url));
+const repoDir = fileURLToPath(new URL('..', import.meta.url));
+
+export default defineConfig({
+  root: webDir,
+  base: './',
+  publicDir: `${repoDir}public`,
+  build: {
+    outDir: `${webDir}dist`,
+    emptyOutDir: true,
+    // public/ already has an assets/ folder (the demo meshes): keep the bundle's files apart from it.
+    assetsDir: 'static',
+    target: 'es2022',
+  },
+  worker: { format: 'es' },
+  server: {
+    fs: { allow: [webDir, `${repoDir}solver-wasm/pkg`, `${repoDir}node_modules`, `${repoDir}public`] },
+  },
+});
