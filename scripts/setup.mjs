@@ -1,0 +1,261 @@
+#!/usr/bin/env node
+// scripts/setup.mjs: one idempotent set-up step, run before `npm start`, `npm run build`,
+// `npm test` and `npm run bench`. It runs before the npm packages exist, so it uses only
+// Node built-ins. Each step checks first and skips what is already done (one line either way).
+//
+//   node scripts/setup.mjs [--web]   npm packages, Rust wasm target, wasm-bindgen-cli, wasm-pack,
+//                                    then the wasm package for the browser (solver-wasm/pkg)
+//   node scripts/setup.mjs --all     all of --web, plus Chromium + chromedriver + lavapipe (apt,
+//                                    when root) and the Node build of the wasm (solver-wasm/pkg-node)
+//   --verbose                        show the full output of cargo / wasm-pack / apt
+//
+// Exits non-zero with one line "setup: FAILED at <step>: ..." when a step fails.
+
+import { spawnSync } from 'node:child_process';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+
+const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..');
+process.chdir(ROOT);
+
+// ---- versions and names (keep in step with solver-wasm/Cargo.toml) -------------------------
+// The wasm-bindgen CLI must equal the wasm-bindgen crate version in solver-wasm/Cargo.lock;
+// when that file exists its version wins over this default.
+const DEFAULT_WASM_BINDGEN_VERSION = '0.2.130';
+const WASM_PACK_VERSION = '0.15.1';
+const WASM_TARGET = 'wasm32-unknown-unknown';
+const CRATE_DIR = 'solver-wasm';
+const BROWSER_APT_PACKAGES = ['chromium', 'chromium-driver', 'mesa-vulkan-drivers'];
+const WASM_BUILDS = {
+  web: { target: 'web', outDir: 'pkg' },
+  node: { target: 'nodejs', outDir: 'pkg-node' },
+};
+const STAMP_NAME = '.setup-stamp';
+
+// ---- arguments ------------------------------------------------------------------------------
+const USAGE = 'usage: node scripts/setup.mjs [--web | --all] [--verbose]';
+const args = process.argv.slice(2);
+let mode = 'web';
+let verbose = process.env.SETUP_VERBOSE === '1';
+for (const a of args) {
+  if (a === '--web') mode = mode === 'all' ? 'all' : 'web';
+  else if (a === '--all') mode = 'all';
+  else if (a === '--verbose' || a === '-v') verbose = true;
+  else if (a === '--help' || a === '-h') { console.log(USAGE); process.exit(0); }
+  else { console.error(`setup: unknown argument ${a}\n${USAGE}`); process.exit(2); }
+}
+
+// ---- environment: cargo-installed tools must be found by every child process -----------------
+const CARGO_HOME = process.env.CARGO_HOME || path.join(os.homedir(), '.cargo');
+const CARGO_BIN = path.join(CARGO_HOME, 'bin');
+process.env.PATH = [CARGO_BIN, ...(process.env.PATH || '').split(path.delimiter)
+  .filter((p) => p && path.resolve(p) !== path.resolve(CARGO_BIN))].join(path.delimiter);
+process.env.DEBIAN_FRONTEND = 'noninteractive';
+const IS_ROOT = typeof process.getuid === 'function' && process.getuid() === 0;
+
+// ---- helpers --------------------------------------------------------------------------------
+const t0 = Date.now();
+const secs = (since) => `${((Date.now() - since) / 1000).toFixed(1)}s`;
+const say = (msg) => console.log(`setup: ${msg}`);
+
+function fail(step, msg) {
+  console.error(`setup: FAILED at ${step}: ${msg}`);
+  process.exit(1);
+}
+
+/** Run a command and return its stdout, or null if it is missing or exits non-zero. */
+function probe(cmd, cmdArgs, opts = {}) {
+  const r = spawnSync(cmd, cmdArgs, { encoding: 'utf8', stdio: ['ignore', 'pipe', 'pipe'], ...opts });
+  return r.error || r.status !== 0 ? null : r.stdout;
+}
+/** Whether a command runs and exits 0. */
+const works = (cmd, cmdArgs, opts) => probe(cmd, cmdArgs, opts) !== null;
+
+/**
+ * Run a command for a step. quiet: capture the output and show its tail only on failure
+ * (unless --verbose); otherwise stream it. Fails the step on a non-zero exit.
+ */
+function run(step, cmd, cmdArgs, { quiet = false, cwd = ROOT } = {}) {
+  const capture = quiet && !verbose;
+  const r = spawnSync(cmd, cmdArgs, {
+    cwd,
+    encoding: 'utf8',
+    stdio: capture ? ['ignore', 'pipe', 'pipe'] : 'inherit',
+    maxBuffer: 256 * 1024 * 1024,
+  });
+  const line = `${cmd} ${cmdArgs.join(' ')}`;
+  if (r.error) fail(step, `could not run \`${line}\` (${r.error.code === 'ENOENT' ? `${cmd} not found` : r.error.message})`);
+  if (r.status !== 0) {
+    if (capture) {
+      const tail = `${r.stdout || ''}${r.stderr || ''}`.trimEnd().split('\n').slice(-40).join('\n');
+      if (tail) console.error(tail);
+    }
+    fail(step, `\`${line}\` exited with ${r.status ?? r.signal}`);
+  }
+}
+
+const exists = (p) => fs.existsSync(p);
+const mtime = (p) => { try { return fs.statSync(p).mtimeMs; } catch { return 0; } };
+const versionOf = (out) => (out && /(\d+\.\d+\.\d+\S*)/.exec(out)?.[1]) || null;
+
+/** Newest modification time among files under a directory (recursive). */
+function newestUnder(dir) {
+  let newest = 0;
+  let entries;
+  try { entries = fs.readdirSync(dir, { withFileTypes: true }); } catch { return 0; }
+  for (const e of entries) {
+    const p = path.join(dir, e.name);
+    newest = Math.max(newest, e.isDirectory() ? newestUnder(p) : mtime(p));
+  }
+  return newest;
+}
+
+// ---- steps ----------------------------------------------------------------------------------
+
+function stepNpm() {
+  const step = 'npm packages';
+  const lock = 'package-lock.json';
+  const hidden = path.join('node_modules', '.package-lock.json');
+  const hasLock = exists(lock);
+  const reason = !exists('node_modules') ? 'node_modules missing'
+    : !exists(hidden) ? 'node_modules/.package-lock.json missing'
+    : mtime(hasLock ? lock : 'package.json') > mtime(hidden) ? `${hasLock ? lock : 'package.json'} changed`
+    : null;
+  if (!reason) return say('npm packages up to date, skipped');
+  const sub = hasLock ? 'ci' : 'install';
+  say(`npm ${sub} (${reason})`);
+  run(step, 'npm', [sub, '--no-audit', '--no-fund', '--loglevel=error']);
+  // npm may rewrite package-lock.json after node_modules/.package-lock.json; make the
+  // hidden lock the newer one so the next run skips.
+  if (exists(hidden)) { const now = new Date(); fs.utimesSync(hidden, now, now); }
+}
+
+/** dpkg status of Debian packages: returns the list of those not installed, or null without dpkg. */
+function missingDebs(pkgs) {
+  if (!works('dpkg-query', ['--version'])) return null;
+  return pkgs.filter((p) => !(probe('dpkg-query', ['-W', '-f=${db:Status-Abbrev}', p]) || '').startsWith('ii'));
+}
+
+let aptUpdated = false;
+/** Install Debian packages when root with apt; returns false (after one line of advice) otherwise. */
+function aptInstall(step, pkgs, why) {
+  if (!IS_ROOT || !works('apt-get', ['--version'])) {
+    say(`missing for ${why}: ${pkgs.join(' ')}; install with \`sudo apt-get install -y ${pkgs.join(' ')}\`, skipped`);
+    return false;
+  }
+  const since = Date.now();
+  say(`apt-get install ${pkgs.join(' ')} (${why})`);
+  if (!aptUpdated) { run(step, 'apt-get', ['update', '-q'], { quiet: true }); aptUpdated = true; }
+  run(step, 'apt-get', ['install', '-y', '-q', ...pkgs], { quiet: true });
+  say(`installed ${pkgs.join(' ')} (${secs(since)})`);
+  return true;
+}
+
+function stepSystemPackages() {
+  // A C linker is needed to build host code (build scripts, proc macros, cargo install).
+  const wantCc = !works('cc', ['--version']);
+  if (mode !== 'all') {
+    if (wantCc && !aptInstall('C toolchain', ['build-essential'], 'the Rust build (no `cc` found)')) {
+      fail('C toolchain', 'no C compiler/linker `cc` found; install build-essential (Debian) or gcc');
+    }
+    return;
+  }
+  const step = 'browser packages (apt)';
+  let missing = missingDebs(BROWSER_APT_PACKAGES);
+  if (missing === null) {
+    // Not a Debian system: look for the binaries the browser tests use.
+    const have = ['chromium', 'chromedriver'].every((b) => works(b, ['--version']));
+    missing = have ? [] : BROWSER_APT_PACKAGES;
+  }
+  if (!missing.length && !wantCc) {
+    return say(`${BROWSER_APT_PACKAGES.join(', ')} present, skipped`);
+  }
+  const pkgs = [...(wantCc ? ['build-essential'] : []), ...missing];
+  if (!aptInstall(step, pkgs, wantCc ? 'the Rust build and browser tests' : 'browser tests') && wantCc) {
+    fail('C toolchain', 'no C compiler/linker `cc` found; install build-essential (Debian) or gcc');
+  }
+}
+
+function stepRustTarget() {
+  const step = 'Rust wasm target';
+  const cwd = path.join(ROOT, CRATE_DIR); // honour a rust-toolchain file in the crate, if any
+  if (!works('cargo', ['--version'], { cwd })) fail('Rust', 'cargo not found; install Rust with rustup (https://rustup.rs)');
+  const sysroot = (probe('rustc', ['--print', 'sysroot'], { cwd }) || '').trim();
+  if (sysroot && exists(path.join(sysroot, 'lib', 'rustlib', WASM_TARGET))) {
+    return say(`${WASM_TARGET} target present, skipped`);
+  }
+  if (!works('rustup', ['--version'], { cwd })) {
+    fail(step, `the ${WASM_TARGET} target is missing and rustup was not found to add it`);
+  }
+  say(`rustup target add ${WASM_TARGET}`);
+  run(step, 'rustup', ['target', 'add', WASM_TARGET], { quiet: true, cwd });
+}
+
+function wasmBindgenVersion() {
+  // The CLI must match the crate's wasm-bindgen exactly; Cargo.lock is authoritative.
+  try {
+    const lock = fs.readFileSync(path.join(CRATE_DIR, 'Cargo.lock'), 'utf8');
+    const m = /\[\[package\]\]\s*name = "wasm-bindgen"\s*version = "([^"]+)"/.exec(lock);
+    if (m) return m[1];
+  } catch { /* no lock yet */ }
+  try {
+    const toml = fs.readFileSync(path.join(CRATE_DIR, 'Cargo.toml'), 'utf8');
+    const m = /^\s*wasm-bindgen\s*=\s*(?:\{[^}\n]*version\s*=\s*)?"=(\d+\.\d+\.\d+)"/m.exec(toml);
+    if (m) return m[1];
+  } catch { /* fall through */ }
+  return DEFAULT_WASM_BINDGEN_VERSION;
+}
+
+function stepCargoTool(crate, bin, version) {
+  const step = `${crate} ${version}`;
+  const have = versionOf(probe(bin, ['--version']));
+  if (have === version) return say(`${crate} ${version} present, skipped`);
+  const since = Date.now();
+  say(`cargo install ${crate} --version ${version}${have ? ` (found ${have})` : ''}; takes a few minutes`);
+  run(step, 'cargo', ['install', crate, '--version', version, '--root', CARGO_HOME, '--force',
+    ...(verbose ? [] : ['--quiet'])]);
+  const now = versionOf(probe(bin, ['--version']));
+  if (now !== version) fail(step, `after cargo install, \`${bin} --version\` reports ${now || 'nothing'}`);
+  say(`${crate} ${version} installed into ${CARGO_BIN} (${secs(since)})`);
+}
+
+function stepWasmBuild(kind) {
+  const { target, outDir } = WASM_BUILDS[kind];
+  const out = path.join(CRATE_DIR, outDir);
+  const step = `wasm build (${out}, --target ${target})`;
+  const stamp = path.join(out, STAMP_NAME);
+  const crate = (f) => path.join(CRATE_DIR, f);
+  const stampText = () => `wasm-pack ${WASM_PACK_VERSION} wasm-bindgen ${wasmBindgenVersion()} --release --target ${target}\n`;
+  const newestInput = () => Math.max(newestUnder(crate('src')), mtime(crate('Cargo.toml')),
+    mtime(crate('Cargo.lock')), mtime(crate('build.rs')));
+  let stampOk = false;
+  try { stampOk = fs.readFileSync(stamp, 'utf8') === stampText(); } catch { /* none */ }
+  if (stampOk && exists(path.join(out, 'package.json')) && mtime(stamp) >= newestInput()) {
+    return say(`${out} (${target}) up to date, skipped`);
+  }
+  if (!exists(crate('Cargo.toml'))) fail(step, `${crate('Cargo.toml')} not found`);
+  const since = Date.now();
+  const lockBefore = mtime(crate('Cargo.lock'));
+  say(`wasm-pack build ${CRATE_DIR} --release --target ${target} --out-dir ${outDir}`);
+  run(step, 'wasm-pack', [...(verbose ? [] : ['--quiet']), 'build', CRATE_DIR, '--release',
+    '--target', target, '--out-dir', outDir]);
+  // The stamp takes the build's start time, so a source edit made during the build triggers a
+  // rebuild next time; a Cargo.lock written by this build itself does not.
+  const lockAfter = mtime(crate('Cargo.lock'));
+  const stampTime = Math.max(since, lockAfter !== lockBefore ? lockAfter : 0) / 1000;
+  fs.writeFileSync(stamp, stampText());
+  fs.utimesSync(stamp, stampTime, stampTime);
+  say(`built ${out} (${secs(since)})`);
+}
+
+// ---- main -----------------------------------------------------------------------------------
+stepNpm();
+stepSystemPackages();
+stepRustTarget();
+stepCargoTool('wasm-bindgen-cli', 'wasm-bindgen', wasmBindgenVersion());
+stepCargoTool('wasm-pack', 'wasm-pack', WASM_PACK_VERSION);
+stepWasmBuild('web');
+if (mode === 'all') stepWasmBuild('node');
+say(`${mode === 'all' ? '--all' : '--web'} done in ${secs(t0)}`);

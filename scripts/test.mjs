@@ -1,0 +1,157 @@
+#!/usr/bin/env node
+// scripts/test.mjs: run every test suite in order, streaming its output; stop at the first
+// failing suite with a non-zero exit. The last line printed is always "N passed, N failed"
+// (suites counted). `npm test` runs `node scripts/setup.mjs --all` first.
+//
+//   node scripts/test.mjs                 all suites (what `npm test` and CI run)
+//   node scripts/test.mjs --only a,unit   a subset, by letter or name (while developing)
+//   node scripts/test.mjs --list          list the suites
+//
+// A suite whose directory or input is missing FAILS: a suite must never pass by running nothing.
+
+import { spawnSync } from 'node:child_process';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+
+const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..');
+process.chdir(ROOT);
+
+// cargo-installed tools (wasm-pack, wasm-bindgen-test-runner) must be on PATH for the suites.
+const CARGO_BIN = path.join(process.env.CARGO_HOME || path.join(os.homedir(), '.cargo'), 'bin');
+process.env.PATH = [CARGO_BIN, ...(process.env.PATH || '').split(path.delimiter)
+  .filter((p) => p && path.resolve(p) !== path.resolve(CARGO_BIN))].join(path.delimiter);
+
+const exists = (p) => fs.existsSync(path.join(ROOT, p));
+
+/** Test files under dir, by the naming rules of `node --test <dir>` (Node 20). */
+function nodeTestFiles(dir) {
+  const isTest = (rel) => {
+    const base = path.basename(rel);
+    if (!/\.(c|m)?js$/.test(base)) return false;
+    const stem = base.replace(/\.(c|m)?js$/, '');
+    return stem === 'test' || stem.startsWith('test-') || /[.\-_]test$/.test(stem)
+      || rel.split(path.sep).slice(0, -1).includes('test');
+  };
+  const out = [];
+  const walk = (rel) => {
+    for (const e of fs.readdirSync(path.join(ROOT, rel), { withFileTypes: true })) {
+      if (e.name === 'node_modules' || e.name.startsWith('.')) continue;
+      const r = path.join(rel, e.name);
+      if (e.isDirectory()) walk(r);
+      else if (isTest(path.relative(dir, r))) out.push(r);
+    }
+  };
+  walk(dir);
+  return out.sort();
+}
+
+/** `node --test` over a directory; files are listed explicitly so that an empty directory fails. */
+function nodeTestSuite(dir) {
+  return () => {
+    if (!exists(dir)) return { fail: `${dir}/ does not exist` };
+    const files = nodeTestFiles(dir);
+    if (!files.length) return { fail: `no test files (*.test.mjs, ...) under ${dir}/` };
+    return { cmd: process.execPath, args: ['--test', ...files], show: `node --test ${dir}/ (${files.length} files)` };
+  };
+}
+
+function needs(paths, cmd) {
+  return () => {
+    const missing = paths.filter((p) => !exists(p));
+    return missing.length ? { fail: `missing ${missing.join(', ')}` } : cmd;
+  };
+}
+
+// ==== THE TEST SUITES, run in this order ======================================================
+// To add a suite, add an entry: id (letter for --only), name (also accepted by --only), title,
+// and plan: a function returning { cmd, args, cwd? } to run, { fail: why } or { skip: why }.
+// Example for later: { id: 'a2', name: 'rust-gpu', title: 'native Rust tests with the GPU solver',
+//   plan: needs(['solver-wasm/Cargo.toml'], { cmd: 'cargo', args: ['test', '--release', '--features', 'gpu'], cwd: 'solver-wasm' }) },
+const SUITES = [
+  {
+    id: 'a', name: 'rust', title: 'native Rust tests',
+    plan: needs(['solver-wasm/Cargo.toml'], { cmd: 'cargo', args: ['test', '--release'], cwd: 'solver-wasm' }),
+  },
+  {
+    id: 'b', name: 'wasm', title: 'Rust tests under wasm (Node)',
+    plan: needs(['solver-wasm/Cargo.toml'], { cmd: 'wasm-pack', args: ['test', '--node', '--release', 'solver-wasm'] }),
+  },
+  {
+    id: 'c', name: 'unit', title: 'TypeScript unit tests (vitest)',
+    plan: () => {
+      const names = ['vitest.config.ts', 'vitest.config.mts', 'vitest.config.js', 'vitest.config.mjs'];
+      const config = ['web', '.'].flatMap((d) => names.map((n) => path.join(d, n))).find(exists);
+      if (!config) return { skip: 'no web/vitest.config.ts or vitest.config.ts yet' };
+      if (!exists('node_modules/vitest/vitest.mjs')) return { fail: 'node_modules/vitest missing (run node scripts/setup.mjs)' };
+      return { cmd: process.execPath, args: ['node_modules/vitest/vitest.mjs', 'run', '--config', config],
+        show: `node node_modules/vitest/vitest.mjs run --config ${config}` };
+    },
+  },
+  { id: 'd', name: 'node', title: 'Node tests of the wasm package and CLI', plan: nodeTestSuite('tests/node') },
+  { id: 'e', name: 'e2e', title: 'browser end-to-end tests', plan: nodeTestSuite('tests/e2e') },
+];
+// ==============================================================================================
+
+const USAGE = 'usage: node scripts/test.mjs [--only a,b,...] [--list]';
+const argv = process.argv.slice(2);
+let selected = SUITES;
+for (let i = 0; i < argv.length; i++) {
+  const a = argv[i];
+  if (a === '--list') {
+    for (const s of SUITES) console.log(`${s.id}  ${s.name.padEnd(8)} ${s.title}`);
+    process.exit(0);
+  } else if (a === '--only' || a.startsWith('--only=')) {
+    const list = a === '--only' ? argv[++i] : a.slice('--only='.length);
+    const wanted = (list || '').split(',').map((w) => w.trim()).filter(Boolean);
+    const unknown = wanted.filter((w) => !SUITES.some((s) => s.id === w || s.name === w));
+    if (!wanted.length || unknown.length) {
+      console.error(`test: unknown suite ${unknown.join(',') || '(none given)'}; choose from ${SUITES.map((s) => `${s.id}/${s.name}`).join(', ')}`);
+      process.exit(2);
+    }
+    selected = SUITES.filter((s) => wanted.includes(s.id) || wanted.includes(s.name));
+  } else if (a === '--help' || a === '-h') {
+    console.log(USAGE);
+    process.exit(0);
+  } else {
+    console.error(`test: unknown argument ${a}\n${USAGE}`);
+    process.exit(2);
+  }
+}
+
+let passed = 0;
+let failed = 0;
+const start = Date.now();
+const secs = (since) => `${((Date.now() - since) / 1000).toFixed(1)}s`;
+
+for (const [i, suite] of selected.entries()) {
+  const tag = `[${suite.id}] ${suite.title}`;
+  const p = suite.plan();
+  if (p.skip) {
+    console.log(`\n== ${tag}: SKIPPED (${p.skip})`);
+    continue;
+  }
+  if (p.fail) {
+    console.log(`\n== ${tag}: FAILED (${p.fail})`);
+    failed++;
+  } else {
+    console.log(`\n== ${tag}: ${p.show || `${p.cmd} ${p.args.join(' ')}`}${p.cwd ? `  (in ${p.cwd}/)` : ''}`);
+    const since = Date.now();
+    const r = spawnSync(p.cmd, p.args, { cwd: path.join(ROOT, p.cwd || '.'), stdio: 'inherit' });
+    const ok = !r.error && r.status === 0;
+    const why = r.error ? (r.error.code === 'ENOENT' ? `${p.cmd} not found; run node scripts/setup.mjs --all` : r.error.message)
+      : r.status !== 0 ? `exit ${r.status ?? r.signal}` : '';
+    console.log(`-- ${tag}: ${ok ? 'passed' : `FAILED (${why})`} in ${secs(since)}`);
+    if (ok) passed++; else failed++;
+  }
+  if (failed) {
+    const rest = selected.slice(i + 1).map((s) => s.id);
+    if (rest.length) console.log(`stopping at the first failure; not run: ${rest.join(', ')}`);
+    break;
+  }
+}
+
+console.log(`\ntests took ${secs(start)}`);
+console.log(`${passed} passed, ${failed} failed`);
+process.exit(failed ? 1 : 0);
