@@ -1,0 +1,64 @@
+//! The one error type of the solver core.
+//!
+//! User input at fault (a bad file, a bad job, a loop off its mesh) is kept apart from solver failures
+//! (no convergence, NaN) and from internal bugs, as lyon does: the app shows the first kind as "fix your
+//! input", the second as "try these settings", the third as "please report".
+
+use std::fmt;
+
+/// Every fallible function of the core returns `Result<T, Error>`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Error {
+    /// The input is wrong; the message names the file, element or value at fault.
+    Input(String),
+    /// An iterative solve stopped before reaching its tolerance.
+    NotConverged {
+        /// What was being solved ("scale field", "correspondence step 3").
+        system: String,
+        iterations: usize,
+        relative_residual: f64,
+        tolerance: f64,
+    },
+    /// A NaN or infinity appeared; `what` names the stage and the element.
+    NonFinite { what: String },
+    /// A broken invariant: a bug in the solver, not in the input.
+    Internal(String),
+}
+
+impl Error {
+    /// Shorthand for an input error.
+    pub fn input(message: impl Into<String>) -> Self {
+        Error::Input(message.into())
+    }
+
+    /// Shorthand for an internal error.
+    pub fn internal(message: impl Into<String>) -> Self {
+        Error::Internal(message.into())
+    }
+
+    /// True when the user's input is at fault.
+    pub fn is_input(&self) -> bool {
+        matches!(self, Error::Input(_))
+    }
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::Input(message) => write!(f, "{message}"),
+            Error::NotConverged { system, iterations, relative_residual, tolerance } => write!(
+                f,
+                "{system}: the solver did not converge: relative residual {relative_residual:.3e} after \
+                 {iterations} iterations (tolerance {tolerance:.1e}); try a stronger preconditioner or \
+                 check the input for degenerate triangles"
+            ),
+            Error::NonFinite { what } => write!(f, "non-finite value (NaN or infinity): {what}"),
+            Error::Internal(message) => write!(f, "internal error (please report): {message}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+/// The core's result type.
+pub type Result<T> = std::result::Result<T, Error>;
