@@ -180,7 +180,8 @@ function stepSystemPackages() {
 
 function stepRustTarget() {
   const step = 'Rust wasm target';
-  const cwd = path.join(ROOT, CRATE_DIR); // honour a rust-toolchain file in the crate, if any
+  // Run inside the crate (when there) so that a rust-toolchain file in it is honoured.
+  const cwd = exists(CRATE_DIR) ? path.join(ROOT, CRATE_DIR) : ROOT;
   if (!works('cargo', ['--version'], { cwd })) fail('Rust', 'cargo not found; install Rust with rustup (https://rustup.rs)');
   const sysroot = (probe('rustc', ['--print', 'sysroot'], { cwd }) || '').trim();
   if (sysroot && exists(path.join(sysroot, 'lib', 'rustlib', WASM_TARGET))) {
