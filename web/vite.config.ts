@@ -19,6 +19,8 @@ export default defineConfig({
     target: 'es2022',
   },
   worker: { format: 'es' },
+  // Pre-bundled up front, so the dev server never finds them mid-load and reloads the page.
+  optimizeDeps: { include: ['three', 'three/addons/controls/OrbitControls.js'] },
   server: {
     fs: { allow: [webDir, `${repoDir}solver-wasm/pkg`, `${repoDir}node_modules`, `${repoDir}public`] },
   },

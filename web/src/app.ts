@@ -10,7 +10,7 @@ import type { ErrorList } from './ui/errors';
 import { renderFigures } from './ui/figures';
 import { checkerTexture } from './viewport/checker';
 import { MeshView, type MeshRole } from './viewport/mesh-view';
-import { decodeTexture, uvOriginOf } from './viewport/texture';
+import { decodeTexture } from './viewport/texture';
 import { DEFAULT_VIEW_DIRECTION, type Viewport } from './viewport/viewport';
 
 export interface SideDom {
@@ -108,7 +108,7 @@ export class App {
     let texture: Texture | null = null;
     try {
       texture = await this.textureFor(asset.ref, loaded);
-      return { loaded, view: new MeshView(loaded, asset.role, texture) };
+      return { loaded, view: viewOf(loaded, asset, texture) };
     } catch (error) {
       texture?.dispose();
       void this.solver.freeMesh(loaded.id).catch(() => {});
@@ -118,7 +118,6 @@ export class App {
 
   private async textureFor(ref: AssetRef, loaded: LoadedMesh): Promise<Texture | null> {
     const choice = textureChoice(ref, { hasEmbeddedTexture: loaded.texture !== null, hasUvs: loaded.info.has_uvs });
-    const origin = uvOriginOf(ref.uri);
     switch (choice.kind) {
       case 'none':
         return null;
@@ -126,7 +125,7 @@ export class App {
         return checkerTexture();
       case 'embedded': {
         const image = loaded.texture as NonNullable<LoadedMesh['texture']>;
-        return decodeTexture(new Blob([image.bytes as BlobPart], { type: image.mime }), origin, loaded.info.name);
+        return decodeTexture(new Blob([image.bytes as BlobPart], { type: image.mime }), loaded.info.name);
       }
       case 'file': {
         const url = resolveUri(choice.uri, this.parts.baseUri);
@@ -134,7 +133,7 @@ export class App {
           throw new FetchError(`${url}: ${String(error)}`, choice.uri);
         });
         if (!response.ok) throw new FetchError(`${url}: HTTP ${response.status}`, choice.uri);
-        return decodeTexture(await response.blob(), origin, choice.uri);
+        return decodeTexture(await response.blob(), choice.uri);
       }
     }
   }
@@ -149,5 +148,17 @@ export class App {
         sideState.assets.map((asset) => ({ role: asset.role, info: asset.info })),
       );
     }
+  }
+}
+
+/** The view of a loaded mesh; buffers that disagree are the solver's bug, reported as such. */
+function viewOf(loaded: LoadedMesh, asset: SideAsset, texture: Texture | null): MeshView {
+  try {
+    return new MeshView(loaded, asset.role, texture);
+  } catch (error) {
+    if (error instanceof RangeError) {
+      throw new SolverInternalError(`the solver's render buffers disagree: ${error.message}`, asset.ref.uri);
+    }
+    throw error;
   }
 }

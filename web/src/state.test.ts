@@ -8,13 +8,17 @@ const info: MeshInfo = {
   triangles: 12,
   components: 1,
   boundary_loops: 0,
+  boundary_edges: 0,
   non_manifold_edges: 0,
   closed: true,
+  degenerate_triangles: 0,
   has_uvs: false,
   uv_wedges: 0,
+  has_texture: false,
   bbox_min: [0, 0, 0],
   bbox_max: [1, 1, 1],
   diagonal: Math.sqrt(3),
+  warnings: [],
 };
 
 describe('AppState', () => {

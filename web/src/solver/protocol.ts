@@ -4,17 +4,25 @@
 /** A mesh's figures, as the core's `inspect` reports them. */
 export interface MeshInfo {
   name: string;
+  /** Welded vertices. */
   vertices: number;
   triangles: number;
   components: number;
   boundary_loops: number;
+  boundary_edges: number;
   non_manifold_edges: number;
+  /** Every edge has exactly two faces. */
   closed: boolean;
+  degenerate_triangles: number;
   has_uvs: boolean;
+  /** UV wedges (render vertices); 0 without UVs. */
   uv_wedges: number;
+  has_texture: boolean;
   bbox_min: [number, number, number];
   bbox_max: [number, number, number];
   diagonal: number;
+  /** What the import let through but the user should know (e.g. faces without UVs). */
+  warnings: string[];
 }
 
 /** What the viewer draws: one render vertex per (solver vertex, UV wedge). */
@@ -23,7 +31,7 @@ export interface RenderBuffers {
   positions: Float32Array;
   /** #R x 3 area-weighted vertex normals. */
   normals: Float32Array;
-  /** #R x 2 texture coordinates, or empty when the mesh has no UVs. */
+  /** #R x 2 texture coordinates in glTF's convention (v = 0 at the image's top), or empty. */
   uvs: Float32Array;
   /** #F x 3 render-vertex indices; render triangle k is solver triangle k. */
   indices: Uint32Array;

@@ -69,10 +69,14 @@ async function load(file: NamedFile, sideFiles: NamedFile[], transfer: Transfera
   const s = await session();
   const bytes = await bytesOf(file);
   const sides = await collectSideFiles(file, bytes, sideFiles);
-  for (const side of sides) {
-    callCore(s, (core) => core.add_file(side.name, side.bytes), 'input', side.name);
+  let id: number;
+  try {
+    for (const side of sides) callCore(s, (core) => core.add_file(side.name, side.bytes), 'input', side.name);
+    id = callCore(s, (core) => core.load_mesh(file.name, bytes), 'input', file.name);
+  } finally {
+    // Side files are looked up by name: never let one mesh's files answer for the next one's.
+    s.clear_files();
   }
-  const id = callCore(s, (core) => core.load_mesh(file.name, bytes), 'input', file.name);
   try {
     const info = JSON.parse(callCore(s, (core) => core.inspect(id), 'internal', file.name)) as MeshInfo;
     const buffers = {

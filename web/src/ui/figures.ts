@@ -13,8 +13,10 @@ export function figureRows(info: MeshInfo): [label: string, value: string][] {
     ['components', integer.format(info.components)],
     ['boundary loops', integer.format(info.boundary_loops)],
     ['non-manifold edges', integer.format(info.non_manifold_edges)],
+    ['degenerate triangles', integer.format(info.degenerate_triangles)],
     ['closed', info.closed ? 'yes' : 'no'],
     ['UVs', info.has_uvs ? `${integer.format(info.uv_wedges)} wedges` : 'none'],
+    ['texture in file', info.has_texture ? 'yes' : 'no'],
     ['size (x × y × z)', size.map((extent) => decimal.format(extent)).join(' × ')],
     ['diagonal', decimal.format(info.diagonal)],
   ];
@@ -38,6 +40,12 @@ export function renderFigures(container: HTMLElement, meshes: { role: string; in
         list.append(term, detail);
       }
       block.append(title, list);
+      for (const warning of info.warnings) {
+        const note = document.createElement('p');
+        note.className = 'warning';
+        note.textContent = warning;
+        block.append(note);
+      }
       return block;
     }),
   );

@@ -24,18 +24,19 @@ describe('checkerPixels', () => {
     for (let k = 3; k < pixels.length; k += 4) expect(pixels[k]).toBe(255);
   });
 
-  it('marks the UV origin square at the bottom left of the image', () => {
-    // rows 6 and 7 (bottom), columns 0 and 1 are the first cell (v = 0, u = 0)
-    for (const [column, row] of [[0, 7], [1, 6], [1, 7], [0, 6]] as const) {
+  it('marks the UV origin square at the top left of the image (glTF UVs: v = 0 at the top)', () => {
+    // rows 0 and 1, columns 0 and 1 are the first cell (u = 0, v = 0)
+    for (const [column, row] of [[0, 0], [1, 0], [0, 1], [1, 1]] as const) {
       expect(pixel(pixels, 8, column, row)).toEqual([255, 0, 0, 255]);
     }
   });
 
   it('alternates the two colours between neighbouring squares', () => {
-    expect(pixel(pixels, 8, 2, 7)).toEqual([200, 210, 220, 255]); // u cell 1, v cell 0
-    expect(pixel(pixels, 8, 4, 7)).toEqual([10, 20, 30, 255]); // u cell 2, v cell 0
-    expect(pixel(pixels, 8, 0, 5)).toEqual([200, 210, 220, 255]); // u cell 0, v cell 1
-    expect(pixel(pixels, 8, 7, 0)).toEqual([10, 20, 30, 255]); // u cell 3, v cell 3: even
+    expect(pixel(pixels, 8, 2, 0)).toEqual([200, 210, 220, 255]); // u cell 1, v cell 0
+    expect(pixel(pixels, 8, 4, 1)).toEqual([10, 20, 30, 255]); // u cell 2, v cell 0
+    expect(pixel(pixels, 8, 0, 2)).toEqual([200, 210, 220, 255]); // u cell 0, v cell 1
+    expect(pixel(pixels, 8, 7, 7)).toEqual([10, 20, 30, 255]); // u cell 3, v cell 3: even
+    expect(pixel(pixels, 8, 0, 7)).toEqual([200, 210, 220, 255]); // u cell 0, v cell 3: odd
   });
 
   it('has exactly three colours', () => {

@@ -26,8 +26,8 @@ export const DEFAULT_CHECKER: CheckerOptions = {
 };
 
 /**
- * RGBA pixels of the checker, row 0 at the top of the image, as a canvas wants them. With three's
- * default `flipY` the top row lands at v = 1, so the square at the bottom left is the UV origin.
+ * RGBA pixels of the checker, row 0 at the top of the image, as a canvas wants them. The solver's UVs
+ * follow glTF (v = 0 at the image's top), so the square at the top left is the UV origin.
  */
 export function checkerPixels(options: CheckerOptions = DEFAULT_CHECKER): Uint8ClampedArray<ArrayBuffer> {
   const { size, cells, colors, originColor } = options;
@@ -37,7 +37,7 @@ export function checkerPixels(options: CheckerOptions = DEFAULT_CHECKER): Uint8C
   }
   const pixels = new Uint8ClampedArray(size * size * 4);
   for (let row = 0; row < size; row++) {
-    const cellV = Math.floor(((size - 1 - row) * cells) / size); // 0 at the bottom row
+    const cellV = Math.floor((row * cells) / size);
     for (let column = 0; column < size; column++) {
       const cellU = Math.floor((column * cells) / size);
       const color = cellU === 0 && cellV === 0 ? originColor : colors[(cellU + cellV) % 2] as Rgb;
@@ -60,6 +60,7 @@ export function checkerTexture(options: CheckerOptions = DEFAULT_CHECKER): Canva
   if (!context) throw new Error('no 2D canvas context for the checker texture');
   context.putImageData(new ImageData(checkerPixels(options), options.size, options.size), 0, 0);
   const texture = new CanvasTexture(canvas);
+  texture.flipY = false; // row 0 at v = 0, as the solver's UVs want it
   texture.colorSpace = SRGBColorSpace;
   texture.wrapS = RepeatWrapping;
   texture.wrapT = RepeatWrapping;

@@ -1,28 +1,15 @@
 // Base-colour textures from encoded bytes (a file's own image, or a preset's fallback image).
 // Decoded with createImageBitmap, off the main thread.
+//
+// UV convention: the core hands every mesh's UVs over in glTF's convention (v = 0 at the image's top;
+// it flips OBJ's v on import), so an image is uploaded as it is, first row at v = 0, whatever the
+// mesh's format.
 import { SRGBColorSpace, Texture } from 'three';
-import { extensionOf } from '../solver/dependencies';
 
-/** Where v = 0 lies in a format's UV convention: OBJ puts it at the image's bottom, glTF at its top. */
-export type UvOrigin = 'bottom' | 'top';
-
-export function uvOriginOf(meshFileName: string): UvOrigin {
-  const ext = extensionOf(meshFileName);
-  return ext === 'gltf' || ext === 'glb' ? 'top' : 'bottom';
-}
-
-/**
- * An ImageBitmap is uploaded as it is (three ignores `flipY` for bitmaps), its first row at v = 0;
- * so a bottom-origin (OBJ) mesh wants the bitmap flipped.
- */
-export function imageOrientationFor(origin: UvOrigin): ImageOrientation {
-  return origin === 'bottom' ? 'flipY' : 'from-image';
-}
-
-export async function decodeTexture(image: Blob, origin: UvOrigin, name = ''): Promise<Texture> {
-  const bitmap = await createImageBitmap(image, { imageOrientation: imageOrientationFor(origin) });
+export async function decodeTexture(image: Blob, name = ''): Promise<Texture> {
+  const bitmap = await createImageBitmap(image, { imageOrientation: 'from-image' });
   const texture = new Texture(bitmap);
-  texture.flipY = false;
+  texture.flipY = false; // three cannot flip a bitmap; none is needed in glTF's convention
   texture.colorSpace = SRGBColorSpace;
   texture.anisotropy = 8;
   texture.name = name;
