@@ -30,3 +30,4 @@ pub mod import;
 pub mod inspect;
 #[cfg(target_arch = "wasm32")]
 pub mod api;
+pub mod scale_field;
