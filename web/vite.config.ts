@@ -17,6 +17,8 @@ export default defineConfig({
     // public/ already has an assets/ folder (the demo meshes): keep the bundle's files apart from it.
     assetsDir: 'static',
     target: 'es2022',
+    // three.js alone is ~550 kB minified and the first view needs all of it: splitting would not help.
+    chunkSizeWarningLimit: 800,
   },
   worker: { format: 'es' },
   // Pre-bundled up front, so the dev server never finds them mid-load and reloads the page.

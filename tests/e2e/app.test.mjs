@@ -111,6 +111,21 @@ describe('the app on the dev server', { timeout: 300_000 }, () => {
     }
   });
 
+  test('switches to another preset in place, replacing the target and keeping the source', async () => {
+    const { page, ready } = await openApp(browser.context, vite.url);
+    assert.equal(ready, 'true');
+    await page.selectOption('#preset-select', 'fox');
+    // the change handler sets ready to "false" before it returns, so this waits for the new preset
+    await page.waitForFunction(() => document.body.dataset.ready !== 'false', null, { timeout: 120_000 });
+    assert.equal(await page.evaluate(() => document.body.dataset.ready), 'true');
+    assert.match(page.url(), /[?&]preset=fox/);
+    assert.equal(await page.locator('[data-testid="figures-target"] [data-mesh]').count(), 1);
+    assert.match(await figure(page, 'target', 'Fox', 'texture in file'), /yes/);
+    assert.equal(await figure(page, 'source', 'makehuman_base', 'vertices'), '13,380');
+    assert.equal(await page.locator('[data-testid="viewport-target"] canvas').count(), 1);
+    await page.close();
+  });
+
   test('loads the fox (glTF binary, its own texture) as the target', async () => {
     const { page, ready, errors } = await openApp(browser.context, `${vite.url}?preset=fox`);
     assert.equal(ready, 'true', `the fox did not load: ${errors}`);
@@ -135,6 +150,13 @@ describe('the production build', { timeout: 300_000 }, () => {
       assert.deepEqual(problems, []);
       await assertViewportsDrawn(page, await page.screenshot());
       assert.equal(await figure(page, 'source', 'makehuman_base', 'vertices'), '13,380');
+      // Relative links resolve under the sub-path too.
+      const credits = await page.evaluate(async () => {
+        const response = await fetch(document.querySelector('footer a').href);
+        return { status: response.status, text: await response.text() };
+      });
+      assert.equal(credits.status, 200);
+      assert.match(credits.text, /spot|Spot/);
     } finally {
       await browser?.close();
       await server?.stop();

@@ -15,15 +15,13 @@ function element<T extends HTMLElement>(selector: string): T {
 }
 
 const params = new URLSearchParams(location.search);
-// Tests read the canvases back; everyone else gets the faster default.
-const preserveDrawingBuffer = params.has('readback');
 
 const sides = {} as Record<SideId, SideDom>;
 const viewports = {} as Record<SideId, Viewport>;
 for (const side of SIDES) {
   const section = element<HTMLElement>(`#side-${side}`);
   sides[side] = { section, figures: element<HTMLElement>(`#side-${side} .figures`) };
-  viewports[side] = new Viewport(element<HTMLElement>(`#side-${side} .viewport`), { preserveDrawingBuffer });
+  viewports[side] = new Viewport(element<HTMLElement>(`#side-${side} .viewport`));
 }
 
 const state = new AppState();

@@ -15,8 +15,6 @@ import type { MeshView } from './mesh-view';
 
 export interface ViewportOptions {
   background?: number;
-  /** Keep the last frame readable (tests read pixels back); costs a little speed. */
-  preserveDrawingBuffer?: boolean;
 }
 
 /** Default look: from the front, a little to the right and above (models are Y up, facing +Z). */
@@ -39,7 +37,7 @@ export class Viewport {
     readonly container: HTMLElement,
     options: ViewportOptions = {},
   ) {
-    this.renderer = new WebGLRenderer({ antialias: true, preserveDrawingBuffer: options.preserveDrawingBuffer ?? false });
+    this.renderer = new WebGLRenderer({ antialias: true });
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
     container.append(this.renderer.domElement);
     this.scene.background = new Color(options.background ?? 0x262a31);
