@@ -102,7 +102,7 @@ describe('the app on the dev server', { timeout: 300_000 }, () => {
       await page.waitForFunction(() => document.body.dataset.ready !== 'false', null, { timeout: 120_000 });
       assert.equal(await page.evaluate(() => document.body.dataset.ready), 'error');
       const errors = await page.locator('#errors').innerText();
-      assert.match(errors, /Cannot load: spot\.obj: /);
+      assert.match(errors, /Cannot load: spot\.obj\b/);
       assert.equal(await page.locator('#side-target').getAttribute('data-state'), 'error');
       assert.equal(await page.locator('#side-source').getAttribute('data-state'), 'ready');
     } finally {
@@ -111,9 +111,16 @@ describe('the app on the dev server', { timeout: 300_000 }, () => {
     }
   });
 
-  test('switches to another preset in place, replacing the target and keeping the source', async () => {
+  test('switches to another preset in place, reloading the target and keeping the source as it was', async () => {
     const { page, ready } = await openApp(browser.context, vite.url);
     assert.equal(ready, 'true');
+    await page.evaluate(() => {
+      window.__sourceStates = [];
+      new MutationObserver(() => window.__sourceStates.push(document.querySelector('#side-source').dataset.state)).observe(
+        document.querySelector('#side-source'),
+        { attributes: true, attributeFilter: ['data-state'] },
+      );
+    });
     await page.selectOption('#preset-select', 'fox');
     // the change handler sets ready to "false" before it returns, so this waits for the new preset
     await page.waitForFunction(() => document.body.dataset.ready !== 'false', null, { timeout: 120_000 });
@@ -122,6 +129,8 @@ describe('the app on the dev server', { timeout: 300_000 }, () => {
     assert.equal(await page.locator('[data-testid="figures-target"] [data-mesh]').count(), 1);
     assert.match(await figure(page, 'target', 'Fox', 'texture in file'), /yes/);
     assert.equal(await figure(page, 'source', 'makehuman_base', 'vertices'), '13,380');
+    const sourceStates = await page.evaluate(() => window.__sourceStates);
+    assert.ok(!sourceStates.includes('loading'), `the unchanged source side was reloaded: ${sourceStates}`);
     assert.equal(await page.locator('[data-testid="viewport-target"] canvas').count(), 1);
     await page.close();
   });

@@ -1,7 +1,15 @@
 // The app: wires the state, the two viewports, the figures panels and the solver client. Loading a
 // side asks the solver worker for each mesh, builds its view, and frames the camera on the result.
 import { type Texture, Vector3 } from 'three';
-import { type AssetRef, type Preset, type ViewDirection, resolveUri, textureChoice } from './presets';
+import {
+  type AssetRef,
+  type Preset,
+  type SideContent,
+  resolveUri,
+  sameSideContent,
+  sideContent,
+  textureChoice,
+} from './presets';
 import { FetchError, SolverInternalError } from './solver/errors';
 import type { SolverClient } from './solver/client';
 import type { LoadedMesh } from './solver/protocol';
@@ -9,7 +17,7 @@ import { type AppState, SIDES, type SideId } from './state';
 import type { ErrorList } from './ui/errors';
 import { renderFigures } from './ui/figures';
 import { checkerTexture } from './viewport/checker';
-import { MeshView, type MeshRole } from './viewport/mesh-view';
+import { MeshView } from './viewport/mesh-view';
 import { decodeTexture } from './viewport/texture';
 import { DEFAULT_VIEW_DIRECTION, type Viewport } from './viewport/viewport';
 
@@ -28,10 +36,7 @@ export interface AppParts {
   baseUri: string;
 }
 
-interface SideAsset {
-  role: MeshRole;
-  ref: AssetRef;
-}
+type SideAsset = SideContent['assets'][number];
 
 export class App {
   private readonly state: AppState;
@@ -53,20 +58,23 @@ export class App {
     };
   }
 
-  /** Loads both sides of `preset`; resolves when both have finished (or failed). */
+  /**
+   * Loads both sides of `preset`; resolves when both have finished (or failed). A side that already
+   * shows what the preset asks for is kept as it is (camera included).
+   */
   async loadPreset(preset: Preset): Promise<void> {
+    const previous = this.state.preset;
     this.state.setPreset(preset);
-    await Promise.all([
-      this.loadSide(
-        'source',
-        [
-          { role: 'body', ref: preset.source.body },
-          ...preset.source.garments.map((ref): SideAsset => ({ role: 'garment', ref })),
-        ],
-        preset.source.view,
-      ),
-      this.loadSide('target', [{ role: 'body', ref: preset.target.body }], preset.target.view),
-    ]);
+    await Promise.all(
+      SIDES.map((side) => {
+        const content = sideContent(preset, side);
+        const unchanged =
+          previous !== null &&
+          this.state.sides[side].status === 'ready' &&
+          sameSideContent(sideContent(previous, side), content);
+        return unchanged ? Promise.resolve() : this.loadSide(side, content);
+      }),
+    );
   }
 
   clearSide(side: SideId): void {
@@ -75,7 +83,7 @@ export class App {
     this.state.clear(side);
   }
 
-  private async loadSide(side: SideId, assets: SideAsset[], view?: ViewDirection): Promise<void> {
+  private async loadSide(side: SideId, { assets, view }: SideContent): Promise<void> {
     this.clearSide(side);
     const generation = this.state.beginLoad(side);
     const viewport = this.parts.viewports[side];
@@ -142,7 +150,7 @@ export class App {
     for (const side of SIDES) {
       const sideState = this.state.sides[side];
       const dom = this.parts.sides[side];
-      dom.section.dataset.state = sideState.status;
+      if (dom.section.dataset.state !== sideState.status) dom.section.dataset.state = sideState.status;
       renderFigures(
         dom.figures,
         sideState.assets.map((asset) => ({ role: asset.role, info: asset.info })),

@@ -1,7 +1,15 @@
 import { existsSync } from 'node:fs';
 import { fileURLToPath } from 'node:url';
 import { describe, expect, it } from 'vitest';
-import { DEFAULT_PRESET_ID, PRESETS, presetById, resolveUri, textureChoice } from './presets';
+import {
+  DEFAULT_PRESET_ID,
+  PRESETS,
+  presetById,
+  resolveUri,
+  sameSideContent,
+  sideContent,
+  textureChoice,
+} from './presets';
 
 const publicDir = fileURLToPath(new URL('../../public/', import.meta.url));
 
@@ -56,5 +64,25 @@ describe('textureChoice', () => {
     expect(textureChoice({ uri: 'shirt.obj', texture: 'checker' }, { hasEmbeddedTexture: false, hasUvs: false })).toEqual({
       kind: 'none',
     });
+  });
+});
+
+describe('sideContent', () => {
+  it('lists the body first, then the garments in order', () => {
+    const source = sideContent(presetById('cow'), 'source');
+    expect(source.assets.map(({ role, ref }) => `${role} ${ref.uri}`)).toEqual([
+      'body assets/human/makehuman_base.obj',
+      'garment assets/garments/shirt.obj',
+    ]);
+    expect(sideContent(presetById('cow'), 'target').assets).toHaveLength(1);
+  });
+
+  it('tells a side that a preset switch can keep from one it must reload', () => {
+    const cow = presetById('cow');
+    const fox = presetById('fox');
+    expect(sameSideContent(sideContent(cow, 'source'), sideContent(fox, 'source'))).toBe(true);
+    expect(sameSideContent(sideContent(cow, 'target'), sideContent(fox, 'target'))).toBe(false);
+    const retextured = { ...cow, target: { ...cow.target, body: { ...cow.target.body, texture: 'other.png' } } };
+    expect(sameSideContent(sideContent(cow, 'target'), sideContent(retextured, 'target'))).toBe(false);
   });
 });

@@ -79,3 +79,27 @@ export function textureChoice(ref: AssetRef, mesh: { hasEmbeddedTexture: boolean
   }
   return { kind: 'file', uri: ref.texture };
 }
+
+/** What a side shows: its meshes in order (body first), and its first view. */
+export interface SideContent {
+  assets: { role: 'body' | 'garment'; ref: AssetRef }[];
+  view?: ViewDirection;
+}
+
+export function sideContent(preset: Preset, side: 'source' | 'target'): SideContent {
+  if (side === 'target') return { assets: [{ role: 'body', ref: preset.target.body }], view: preset.target.view };
+  return {
+    assets: [
+      { role: 'body', ref: preset.source.body },
+      ...preset.source.garments.map((ref) => ({ role: 'garment' as const, ref })),
+    ],
+    view: preset.source.view,
+  };
+}
+
+/** True when two side contents load the same files the same way (so a switch can keep the side). */
+export function sameSideContent(a: SideContent, b: SideContent): boolean {
+  const key = (content: SideContent) =>
+    JSON.stringify([content.assets.map(({ role, ref }) => [role, ref.uri, ref.texture ?? null]), content.view ?? null]);
+  return key(a) === key(b);
+}

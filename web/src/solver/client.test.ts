@@ -128,6 +128,9 @@ describe('describeError', () => {
       'Cannot load: cube.obj: face 3 names vertex 99 of 8',
     );
     expect(describeError(new FetchError('http://x/a.obj: HTTP 404'))).toBe('Cannot fetch: http://x/a.obj: HTTP 404');
+    expect(describeError(new MeshInputError("spot.obj, line 2: face corner '2' refers to vertex 2", 'spot.obj'))).toBe(
+      "Cannot load: spot.obj, line 2: face corner '2' refers to vertex 2",
+    );
     expect(describeError(new Error('plain'))).toBe('plain');
   });
 });

@@ -58,7 +58,8 @@ export function fromWire(error: WireError): SolverError {
 /** One line for the page: what failed, and in which file. */
 export function describeError(error: unknown): string {
   if (error instanceof SolverError) {
-    const where = error.file ? `${error.file}: ` : '';
+    // The core's messages usually name the file already; say it once.
+    const where = error.file && !error.message.startsWith(error.file) ? `${error.file}: ` : '';
     const prefix =
       error.kind === 'input'
         ? 'Cannot load'

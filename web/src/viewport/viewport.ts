@@ -39,6 +39,8 @@ export class Viewport {
   ) {
     this.renderer = new WebGLRenderer({ antialias: true });
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
+    this.renderer.domElement.setAttribute('role', 'img');
+    this.renderer.domElement.setAttribute('aria-label', container.dataset.label ?? '3D view');
     container.append(this.renderer.domElement);
     this.scene.background = new Color(options.background ?? 0x262a31);
 
