@@ -25,7 +25,7 @@ use crate::error::{Error, Result};
 use crate::laplacian::{cotangent_laplacian, graph_laplacian, umbrella_operator, unique_edges};
 use crate::mesh::Mesh;
 use crate::pcg::{PcgOptions, SpdSolver};
-use crate::preconditioner::{PreconditionerKind, SparseCholesky};
+use crate::preconditioner::{Preconditioner, PreconditionerKind, SparseCholesky};
 use crate::sparse::{add_diagonal, linear_combination, mul_vector, normal_matrix, normal_rhs, FixedSplit};
 
 /// One SPD system with its right-hand-side columns.
@@ -90,9 +90,8 @@ pub fn scale_field_system(mesh: &Mesh, harmonic: bool) -> Result<BenchSystem> {
         if by_distance.len() < LOOP_VERTICES {
             return Err(Error::input(format!("{}: {n} vertices are too few for three fixed loops", mesh.name)));
         }
-        by_distance.sort_by(|&a, &b| {
-            (mesh.positions[a].y - plane_y).abs().total_cmp(&(mesh.positions[b].y - plane_y).abs())
-        });
+        by_distance
+            .sort_by(|&a, &b| (mesh.positions[a].y - plane_y).abs().total_cmp(&(mesh.positions[b].y - plane_y).abs()));
         fixed.extend_from_slice(&by_distance[..LOOP_VERTICES]);
         values.extend(std::iter::repeat_n(scale, LOOP_VERTICES));
     }
@@ -117,7 +116,12 @@ pub fn correspondence_system(mesh: &Mesh, closest_point_weight: f64) -> Result<B
     let n = mesh.vertex_count();
     let g = deformation_gradient_operator(&mesh.positions, &mesh.triangles)?;
     let smooth = smoothness_operator(&g, &edge_adjacent_triangle_pairs(&mesh.triangles))?;
-    let mut q = linear_combination(smoothness_weight, &normal_matrix(&smooth, None)?, identity_weight, &normal_matrix(&g, None)?)?;
+    let mut q = linear_combination(
+        smoothness_weight,
+        &normal_matrix(&smooth, None)?,
+        identity_weight,
+        &normal_matrix(&g, None)?,
+    )?;
     let unknowns = g.ncols();
     if closest_point_weight > 0.0 {
         let mut weights = vec![0.0; unknowns];
@@ -139,11 +143,7 @@ pub fn correspondence_system(mesh: &Mesh, closest_point_weight: f64) -> Result<B
         let fixed_values: Vec<f64> = markers.iter().map(|&v| target_shape(mesh.positions[v])[r]).collect();
         rhs.push(split.reduced_rhs(&b, &fixed_values)?);
     }
-    Ok(BenchSystem {
-        name: format!("SP04 correspondence w_c={closest_point_weight}"),
-        matrix: split.free_matrix,
-        rhs,
-    })
+    Ok(BenchSystem { name: format!("SP04 correspondence w_c={closest_point_weight}"), matrix: split.free_matrix, rhs })
 }
 
 /// Eq. 2 on a garment: `sum_j ||T_j - S_j||^2` over `#V + #F` unknowns with targets `S_j` (a twist
@@ -240,6 +240,8 @@ pub struct PcgReport {
     /// Largest final relative residual over the columns.
     pub relative_residual: f64,
     pub runs: usize,
+    /// The diagonal shift alpha IC(0) needed to avoid breakdown (0: none); `None` for other kinds.
+    pub ic0_shift: Option<f64>,
     /// The error when a solve failed (then the times are those of the failing run).
     pub error: Option<String>,
 }
@@ -308,10 +310,9 @@ fn run_system(system: &BenchSystem, options: &BenchOptions, now_ms: &dyn Fn() ->
     let direct = run_direct(system, options, now_ms).ok();
     let best = pcg.iter().filter(|p| p.error.is_none()).min_by(|a, b| a.total_ms.total_cmp(&b.total_ms));
     let (best_over_direct, best_solve_over_direct_solve) = match (best, &direct) {
-        (Some(best), Some(direct)) => (
-            Some(best.total_ms / (direct.factor_ms + direct.solve_ms)),
-            Some(best.solve_ms / direct.solve_ms),
-        ),
+        (Some(best), Some(direct)) => {
+            (Some(best.total_ms / (direct.factor_ms + direct.solve_ms)), Some(best.solve_ms / direct.solve_ms))
+        }
         _ => (None, None),
     };
     SystemReport {
@@ -336,12 +337,16 @@ fn run_pcg(
 ) -> PcgReport {
     let (mut setups, mut solves) = (Vec::new(), Vec::new());
     let (mut iterations, mut relative_residual) = (0, 0.0);
+    let mut ic0_shift = None;
     let started = now_ms();
     while setups.len() < options.runs.max(1) && (setups.is_empty() || now_ms() - started < options.budget_ms) {
         let t0 = now_ms();
         let solver = SpdSolver::new(system.matrix.clone(), kind)
             .map(|s| s.with_options(pcg_options.clone()).named(system.name.clone()));
         let t1 = now_ms();
+        if let Ok(Preconditioner::IncompleteCholesky(ic)) = solver.as_ref().map(SpdSolver::preconditioner) {
+            ic0_shift = Some(ic.shift);
+        }
         let result = solver.and_then(|s| s.solve_many(&system.rhs, None));
         let t2 = now_ms();
         setups.push(t1 - t0);
@@ -355,11 +360,12 @@ fn run_pcg(
                 if let Error::NotConverged { iterations: i, relative_residual: r, .. } = &error {
                     (iterations, relative_residual) = (*i, *r);
                 }
-                return report(kind, &setups, &solves, iterations, relative_residual, Some(error.to_string()));
+                let error = Some(error.to_string());
+                return PcgReport { ic0_shift, ..report(kind, &setups, &solves, iterations, relative_residual, error) };
             }
         }
     }
-    report(kind, &setups, &solves, iterations, relative_residual, None)
+    PcgReport { ic0_shift, ..report(kind, &setups, &solves, iterations, relative_residual, None) }
 }
 
 fn report(
@@ -379,6 +385,7 @@ fn report(
         iterations,
         relative_residual,
         runs: setups.len(),
+        ic0_shift: None,
         error,
     }
 }
@@ -397,12 +404,8 @@ fn run_direct(system: &BenchSystem, options: &BenchOptions, now_ms: &dyn Fn() ->
         factors.push(t1 - t0);
         solves.push(t2 - t1);
     }
-    let relative_residual = system
-        .rhs
-        .iter()
-        .zip(&solution)
-        .map(|(b, x)| relative_residual(&system.matrix, b, x))
-        .fold(0.0, f64::max);
+    let relative_residual =
+        system.rhs.iter().zip(&solution).map(|(b, x)| relative_residual(&system.matrix, b, x)).fold(0.0, f64::max);
     Ok(DirectReport { factor_ms: median(&factors), solve_ms: median(&solves), relative_residual, runs: factors.len() })
 }
 
@@ -439,9 +442,13 @@ pub fn format_table(report: &BenchReport) -> String {
         let head = format!("{:<30} {:>8} {:>9} {:>3}", s.system, s.unknowns, s.nnz, s.columns);
         let blank = " ".repeat(head.len());
         for (k, p) in s.pcg.iter().enumerate() {
+            let shift = match p.ic0_shift {
+                Some(alpha) if alpha > 0.0 => format!(" (shift {alpha:.0e})"),
+                _ => String::new(),
+            };
             let status = if p.error.is_some() { " NOT CONVERGED" } else { "" };
             out += &format!(
-                "{} | {:<9} {:>10.2} {:>10.2} {:>10.2} {:>7} {:>9.2e}{status}\n",
+                "{} | {:<9} {:>10.2} {:>10.2} {:>10.2} {:>7} {:>9.2e}{shift}{status}\n",
                 if k == 0 { &head } else { &blank },
                 p.preconditioner.name(),
                 p.setup_ms,
@@ -505,7 +512,12 @@ mod tests {
             let solution = solver.solve(&system.rhs[0], None).unwrap();
             assert!(solution.relative_residual <= 1e-10);
             assert!(relative_residual(&system.matrix, &system.rhs[0], &solution.x) <= 1e-10);
-            println!("{:>9}: {} iterations, relative residual {:.2e}", kind.name(), solution.iterations, solution.relative_residual);
+            println!(
+                "{:>9}: {} iterations, relative residual {:.2e}",
+                kind.name(),
+                solution.iterations,
+                solution.relative_residual
+            );
             counts.push(solution.iterations);
         }
         assert!(counts[1] < counts[0] && counts[2] < counts[1], "jacobi, ic0, cholesky: {counts:?}");

@@ -106,7 +106,11 @@ pub fn deformation_gradients(operator: &CsrMatrix<f64>, x: &[DVec3]) -> Result<V
 /// The right-hand sides `[b_x, b_y, b_z]` (each `3 #F`) of `||G X - S||^2` for per-triangle targets
 /// `S_f`: `b_r[3 f + s] = S_f[r][s]`.
 pub fn gradient_targets(targets: &[DMat3]) -> [Vec<f64>; 3] {
-    let mut b = [Vec::with_capacity(3 * targets.len()), Vec::with_capacity(3 * targets.len()), Vec::with_capacity(3 * targets.len())];
+    let mut b = [
+        Vec::with_capacity(3 * targets.len()),
+        Vec::with_capacity(3 * targets.len()),
+        Vec::with_capacity(3 * targets.len()),
+    ];
     for target in targets {
         for s in 0..3 {
             let column = target.col(s);

@@ -103,7 +103,9 @@ pub fn cotangent_laplacian(positions: &[DVec3], triangles: &[[u32; 3]]) -> Resul
         let corners = triangle_corners(positions, tri, f)?;
         let double_area = (corners[1] - corners[0]).cross(corners[2] - corners[0]).length();
         if !(double_area > 0.0) {
-            return Err(Error::input(format!("triangle {f} {tri:?} has zero area; its cotangent weights are infinite")));
+            return Err(Error::input(format!(
+                "triangle {f} {tri:?} has zero area; its cotangent weights are infinite"
+            )));
         }
         for k in 0..3 {
             // angle at corner k, opposite the edge (k+1, k+2)

@@ -304,7 +304,11 @@ impl SpdSolver {
     pub fn new(matrix: CsrMatrix<f64>, kind: PreconditionerKind) -> Result<Self> {
         let name = "linear system".to_string();
         if matrix.nrows() != matrix.ncols() {
-            return Err(Error::input(format!("{name}: a {} x {} matrix is not square", matrix.nrows(), matrix.ncols())));
+            return Err(Error::input(format!(
+                "{name}: a {} x {} matrix is not square",
+                matrix.nrows(),
+                matrix.ncols()
+            )));
         }
         check_finite(&matrix, &name)?;
         let preconditioner = Preconditioner::new(&matrix, kind)?;
@@ -521,7 +525,10 @@ mod tests {
             let solver = SpdSolver::new(a.clone(), kind).unwrap().named("block");
             let together = solver.solve_many(&[b.clone(), vec![0.0; 50], c.clone()], None).unwrap();
             assert_eq!(together[1].iterations, 0);
-            for (single, joint) in [solver.solve(&b, None).unwrap(), solver.solve(&c, None).unwrap()].iter().zip([&together[0], &together[2]]) {
+            for (single, joint) in [solver.solve(&b, None).unwrap(), solver.solve(&c, None).unwrap()]
+                .iter()
+                .zip([&together[0], &together[2]])
+            {
                 assert_eq!(single.iterations, joint.iterations, "{kind:?}");
                 assert!(single.x.iter().zip(&joint.x).all(|(s, j)| (s - j).abs() <= 1e-12 * (1.0 + s.abs())));
             }
@@ -563,7 +570,11 @@ mod tests {
         let nearby = crate::sparse::add_diagonal(&heavier, &diagonal).unwrap();
         solver.replace_matrix_keep_preconditioner(nearby.clone()).unwrap();
         let lagged = solver.solve(&b, None).unwrap();
-        assert!(lagged.relative_residual <= 1e-8 && lagged.iterations > 2 && lagged.iterations < 40, "{}", lagged.iterations);
+        assert!(
+            lagged.relative_residual <= 1e-8 && lagged.iterations > 2 && lagged.iterations < 40,
+            "{}",
+            lagged.iterations
+        );
         solver.refactor(nearby).unwrap();
         assert!(solver.solve(&b, None).unwrap().iterations <= 2);
         assert!(solver.refactor(CsrMatrix::identity(3)).is_err());

@@ -162,7 +162,9 @@ impl IncompleteCholesky {
             let end = offsets[i + 1];
             if end == offsets[i] || cols[end - 1] != i || !(base_values[end - 1] > 0.0) {
                 let value = if end > offsets[i] && cols[end - 1] == i { base_values[end - 1] } else { 0.0 };
-                return Err(Error::input(format!("diagonal entry {i} of the system is {value}; an SPD matrix needs > 0")));
+                return Err(Error::input(format!(
+                    "diagonal entry {i} of the system is {value}; an SPD matrix needs > 0"
+                )));
             }
         }
         let mut shift = 0.0;
@@ -316,7 +318,10 @@ impl SparseCholesky {
     pub fn solve_columns_in_place(&self, columns: &mut [Vec<f64>]) -> Result<()> {
         let n = self.size();
         if let Some(bad) = columns.iter().position(|c| c.len() != n) {
-            return Err(Error::internal(format!("rhs column {bad} has {} entries, the system {n}", columns[bad].len())));
+            return Err(Error::internal(format!(
+                "rhs column {bad} has {} entries, the system {n}",
+                columns[bad].len()
+            )));
         }
         let mut block: Vec<f64> = columns.iter().flatten().copied().collect();
         self.solve_block_in_place(&mut block, columns.len());
@@ -340,10 +345,61 @@ fn symmetric_view(a: &CsrMatrix<f64>) -> Result<SparseColMatRef<'_, usize, f64>>
 
 fn numeric_factor(symbolic: &SymbolicLlt<usize>, view: SparseColMatRef<'_, usize, f64>) -> Result<Llt<usize, f64>> {
     Llt::try_new_with_symbolic(symbolic.clone(), view, Side::Lower).map_err(|e| match e {
-        faer::sparse::linalg::LltError::Numeric(_) => {
-            Error::input("the system matrix is not positive definite (sparse Cholesky met a non-positive pivot); \
-                          fix at least one vertex per connected part")
-        }
+        faer::sparse::linalg::LltError::Numeric(_) => Error::input(
+            "the system matrix is not positive definite (sparse Cholesky met a non-positive pivot); \
+                          fix at least one vertex per connected part",
+        ),
         faer::sparse::linalg::LltError::Generic(e) => Error::internal(format!("sparse Cholesky: {e:?}")),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pcg::{PcgOptions, SpdSolver};
+    use crate::sparse::{mul_vector, Triplets};
+
+    fn dense_to_csr(rows: &[[f64; 4]]) -> CsrMatrix<f64> {
+        let mut t = Triplets::new(4, 4);
+        for (r, row) in rows.iter().enumerate() {
+            for (c, &v) in row.iter().enumerate() {
+                if v != 0.0 {
+                    t.push(r, c, v);
+                }
+            }
+        }
+        t.to_csr("test matrix").unwrap()
+    }
+
+    #[wasm_bindgen_test::wasm_bindgen_test(unsupported = test)]
+    fn ic0_breakdown_on_kershaws_matrix_is_fixed_by_a_shift() {
+        // Kershaw (1978): SPD, yet IC(0) meets a pivot of -5 in the last row
+        let kershaw = dense_to_csr(&[[3.0, -2.0, 0.0, 2.0], [-2.0, 3.0, -2.0, 0.0], [0.0, -2.0, 3.0, -2.0], [2.0, 0.0, -2.0, 3.0]]);
+        let ic = IncompleteCholesky::new(&kershaw).unwrap();
+        assert!(ic.shift > 0.0);
+        let solver = SpdSolver::new(kershaw.clone(), PreconditionerKind::IncompleteCholesky)
+            .unwrap()
+            .with_options(PcgOptions { tolerance: 1e-12, max_iterations: 50 });
+        let b = [1.0, 2.0, -1.0, 0.5];
+        let solution = solver.solve(&b, None).unwrap();
+        let mut ax = [0.0; 4];
+        mul_vector(&kershaw, &solution.x, &mut ax);
+        assert!(ax.iter().zip(&b).all(|(a, b)| (a - b).abs() < 1e-10), "{ax:?}");
+        // a well-behaved M-matrix needs no shift
+        let laplace = dense_to_csr(&[[2.0, -1.0, 0.0, 0.0], [-1.0, 2.0, -1.0, 0.0], [0.0, -1.0, 2.0, -1.0], [0.0, 0.0, -1.0, 2.0]]);
+        assert_eq!(IncompleteCholesky::new(&laplace).unwrap().shift, 0.0);
+    }
+
+    #[wasm_bindgen_test::wasm_bindgen_test(unsupported = test)]
+    fn indefinite_or_zero_diagonal_matrices_are_refused() {
+        let indefinite = dense_to_csr(&[[1.0, 2.0, 0.0, 0.0], [2.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]);
+        assert!(matches!(Preconditioner::new(&indefinite, PreconditionerKind::Cholesky), Err(Error::Input(_))));
+        let zero_diagonal = dense_to_csr(&[[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]);
+        for kind in [PreconditionerKind::Jacobi, PreconditionerKind::IncompleteCholesky] {
+            match Preconditioner::new(&zero_diagonal, kind) {
+                Err(Error::Input(message)) => assert!(message.contains("diagonal entry 1"), "{message}"),
+                other => panic!("{kind:?}: expected an input error, got {other:?}"),
+            }
+        }
+    }
 }

@@ -146,11 +146,7 @@ pub fn mul_vectors(matrix: &CsrMatrix<f64>, xs: &[&[f64]], ys: &mut [&mut [f64]]
 /// `Error::Internal` when the lengths do not match.
 pub fn transpose_mul_vector(matrix: &CsrMatrix<f64>, y: &[f64]) -> Result<Vec<f64>> {
     if y.len() != matrix.nrows() {
-        return Err(Error::internal(format!(
-            "A^T y: y has {} entries, A has {} rows",
-            y.len(),
-            matrix.nrows()
-        )));
+        return Err(Error::internal(format!("A^T y: y has {} entries, A has {} rows", y.len(), matrix.nrows())));
     }
     let mut out = vec![0.0; matrix.ncols()];
     for (row, lane) in matrix.row_iter().zip(y) {
@@ -388,7 +384,8 @@ mod tests {
     fn fixed_split_moves_coupling_to_rhs() {
         // Q = [[2, -1, 0], [-1, 2, -1], [0, -1, 2]], x1 fixed at 5.
         let mut t = Triplets::new(3, 3);
-        for (r, c, v) in [(0, 0, 2.0), (0, 1, -1.0), (1, 0, -1.0), (1, 1, 2.0), (1, 2, -1.0), (2, 1, -1.0), (2, 2, 2.0)] {
+        for (r, c, v) in [(0, 0, 2.0), (0, 1, -1.0), (1, 0, -1.0), (1, 1, 2.0), (1, 2, -1.0), (2, 1, -1.0), (2, 2, 2.0)]
+        {
             t.push(r, c, v);
         }
         let q = t.to_csr("Q").unwrap();
