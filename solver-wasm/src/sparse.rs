@@ -44,6 +44,13 @@ impl Triplets {
         self.values.push(value);
     }
 
+    /// Appends every entry of `other` (same shape).
+    pub fn extend(&mut self, other: &Triplets) {
+        self.rows.extend_from_slice(&other.rows);
+        self.cols.extend_from_slice(&other.cols);
+        self.values.extend_from_slice(&other.values);
+    }
+
     /// Number of entries pushed so far (duplicates counted).
     pub fn len(&self) -> usize {
         self.values.len()

@@ -1,0 +1,366 @@
+//! The correspondence: the source body deformed into the shape of the target body (Sumner and Popovic
+//! 2004, section 5, as the paper uses it), with the refinements that keep its surface intact.
+//!
+//! Unknowns are the `#V` vertices and `#F` fourth vertices of the source body (`deformation_gradient`).
+//! Energy: `w_s sum_adjacent ||T_i - T_j||^2 + w_i sum_j ||T_j - I||^2 + w_c (closest-point terms)`, with
+//! the markers as hard constraints. Plain SP04 (vertex-to-vertex closest points, weight raised to 5000)
+//! crumples a human pulled onto a cow (the issue measured 25% flipped triangles and 21x the area). What
+//! this file does instead, each for a measured reason:
+//! - Similarity pre-alignment: the source is first brought into the target's frame and units by the
+//!   least-squares similarity of the marker pairs (Umeyama), and everything is solved in coordinates
+//!   where the target's bounding-box diagonal is 1, so the weights mean the same for a cow in metres and
+//!   a fox in centimetres, and the identity term does not fight a change of units.
+//! - Closest points on the surface (BVH), not on vertices, accepted only when the target face's normal
+//!   is within 90 degrees of the deformed vertex normal and the point is within `max_match_distance`:
+//!   an arm never snaps to the far side of a leg.
+//! - A reverse term (target vertex to its closest compatible point on the deformed source, a barycentric
+//!   row within the existing sparsity pattern): without it nothing pulls the source over parts of the
+//!   target it does not yet cover, and the covered parts bunch up instead.
+//! - A guarded schedule (after Amberg et al. 2007's decreasing stiffness): the closest-point weight is
+//!   raised step by step relative to the smoothness, each step iterating the matches; a step that raises
+//!   the share of collapsed triangles above `max_collapsed_share` is undone and the schedule stops there,
+//!   so the closest-point term never crushes triangles.
+//! - Precompute once per pair: the sparsity pattern never changes (closest-point terms touch only the
+//!   diagonal and the corners of one face, already coupled by the gradient rows), so the sparse
+//!   Cholesky is analysed once and every step costs one numeric factorization and one solve.
+
+use glam::{DMat3, DVec3};
+use nalgebra_sparse::CsrMatrix;
+use serde::{Deserialize, Serialize};
+
+use crate::bvh::Bvh;
+use crate::deformation_gradient::{
+    deformation_gradient_operator, edge_adjacent_triangle_pairs, gradient_targets, positions_with_fourth_vertices, smoothness_operator,
+};
+use crate::error::{Error, Result};
+use crate::mesh::{triangle_area, vertex_normals, Mesh};
+use crate::pcg::SpdSolver;
+use crate::preconditioner::PreconditionerKind;
+use crate::similarity::{fit_similarity, Similarity};
+use crate::sparse::{linear_combination, normal_matrix, normal_rhs, FixedSplit, Triplets};
+
+/// A marker pair: a source-body vertex and the target position it must reach.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Marker {
+    pub source_vertex: u32,
+    pub target: DVec3,
+}
+
+/// Weights and schedule; defaults documented per field.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CorrespondenceOptions {
+    /// Smoothness between adjacent triangles' gradients. Default 1.0 (SP04).
+    pub smoothness_weight: f64,
+    /// Gradient toward the identity. Default 0.001 (SP04).
+    pub identity_weight: f64,
+    /// The closest-point weights, step by step. Default [1, 10, 100, 1000] (SP04's schedule, which goes
+    /// on to 5000; the guard below usually ends it earlier).
+    pub closest_point_weights: Vec<f64>,
+    /// Match-and-solve rounds per weight. Default 2.
+    pub iterations_per_step: usize,
+    /// Reverse (target to source) term weight relative to the forward one, per vertex count. Default 0.5.
+    pub reverse_weight: f64,
+    /// Matches farther than this share of the target diagonal are rejected. Default 0.1.
+    pub max_match_distance: f64,
+    /// A step that leaves more collapsed triangles (area below 1% of their rest area, scaled by the
+    /// total area ratio) than this share, and more than the step before, is undone. Default 0.01.
+    pub max_collapsed_share: f64,
+}
+
+impl Default for CorrespondenceOptions {
+    fn default() -> Self {
+        Self {
+            smoothness_weight: 1.0,
+            identity_weight: 0.001,
+            closest_point_weights: vec![1.0, 10.0, 100.0, 1000.0],
+            iterations_per_step: 2,
+            reverse_weight: 0.5,
+            max_match_distance: 0.1,
+            max_collapsed_share: 0.01,
+        }
+    }
+}
+
+/// The SPEC section 5 correspondence figures.
+#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+pub struct CorrespondenceFigures {
+    /// Largest marker distance over the target diagonal `D`.
+    pub marker_residual_max: f64,
+    pub distance_mean: f64,
+    pub distance_p95: f64,
+    /// Share of triangles flipped (normal more than 90 degrees from the target's) or collapsed.
+    pub flipped_triangles: f64,
+    pub area_ratio: f64,
+}
+
+/// What one step of the schedule did.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StepReport {
+    pub closest_point_weight: f64,
+    pub flipped_share: f64,
+    pub collapsed_share: f64,
+    pub distance_mean: f64,
+    pub accepted: bool,
+    pub pcg_iterations: usize,
+}
+
+/// The deformed source body and how it was reached.
+#[derive(Debug, Clone)]
+pub struct Correspondence {
+    /// #V source-body vertices in the target's shape (target coordinates).
+    pub positions: Vec<DVec3>,
+    /// Per triangle: flipped or collapsed against the target (for `flipped_under_garments`).
+    pub flipped: Vec<bool>,
+    pub figures: CorrespondenceFigures,
+    pub steps: Vec<StepReport>,
+    /// The similarity that pre-aligned the source.
+    pub alignment: Similarity,
+}
+
+/// Snaps marker source positions to their nearest source vertex (SPEC section 2).
+pub fn snap_to_vertex(source: &Mesh, bvh: &Bvh, position: DVec3) -> Option<u32> {
+    bvh.closest_point(position).map(|hit| hit.point.nearest_vertex(source))
+}
+
+/// Deforms `source` into the shape of `target` through the `markers`.
+///
+/// # Errors
+/// `Error::Input` for fewer than 3 markers, two markers on one source vertex, markers on one line, or
+/// a source triangle of zero area; solver errors as `SpdSolver`.
+pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options: &CorrespondenceOptions) -> Result<Correspondence> {
+    check_markers(source, markers)?;
+    let alignment = fit_similarity(
+        &markers.iter().map(|m| source.positions[m.source_vertex as usize]).collect::<Vec<_>>(),
+        &markers.iter().map(|m| m.target).collect::<Vec<_>>(),
+    )?;
+    // Work coordinates: the target's box centred at the origin with diagonal 1.
+    let (lo, hi) = target.bounding_box();
+    let (centre, diagonal) = (0.5 * (lo + hi), (hi - lo).length());
+    if !(diagonal > 0.0) {
+        return Err(Error::input(format!("{}: the target body has no extent", target.name)));
+    }
+    let to_work = |p: DVec3| (p - centre) / diagonal;
+    let rest: Vec<DVec3> = source.positions.iter().map(|&p| to_work(alignment.apply(p))).collect();
+    let work_target = Mesh { positions: target.positions.iter().map(|&p| to_work(p)).collect(), ..target.clone() };
+    let target_bvh = Bvh::new(&work_target);
+    let target_normals = work_target.face_normals();
+    let target_vertex_normals = work_target.vertex_normals();
+
+    let n = source.vertex_count();
+    let g = deformation_gradient_operator(&rest, &source.triangles)?;
+    let unknowns = g.ncols();
+    let smooth = smoothness_operator(&g, &edge_adjacent_triangle_pairs(&source.triangles))?;
+    let base = linear_combination(options.smoothness_weight, &normal_matrix(&smooth, None)?, options.identity_weight, &normal_matrix(&g, None)?)?;
+    let identity = gradient_targets(&vec![DMat3::IDENTITY; source.triangle_count()]);
+    let base_rhs: Vec<Vec<f64>> = identity.iter().map(|b| normal_rhs(&g, None, b).map(|r| r.iter().map(|v| v * options.identity_weight).collect())).collect::<Result<_>>()?;
+    let fixed: Vec<usize> = markers.iter().map(|m| m.source_vertex as usize).collect();
+    let fixed_values: [Vec<f64>; 3] = std::array::from_fn(|r| markers.iter().map(|m| to_work(m.target)[r]).collect());
+
+    let rest_areas: Vec<f64> = (0..source.triangle_count()).map(|f| triangle_area(source.triangles[f].map(|v| rest[v as usize]))).collect();
+    let target_area = work_target.total_area();
+
+    // Step 0: markers only.
+    let mut x = positions_with_fourth_vertices(&rest, &source.triangles)?;
+    let mut system = System::new(&base, &fixed)?;
+    let mut steps = Vec::new();
+    let iterations = system.solve(&base, &Triplets::new(unknowns, unknowns), &base_rhs, &fixed_values, &mut x)?;
+    let mut state = evaluate(&x[..n], source, &rest_areas, target_area, &target_bvh, &target_normals);
+    steps.push(StepReport {
+        closest_point_weight: 0.0,
+        flipped_share: state.flipped_share,
+        collapsed_share: state.collapsed_share,
+        distance_mean: state.distance_mean,
+        accepted: true,
+        pcg_iterations: iterations,
+    });
+
+    'schedule: for &weight in &options.closest_point_weights {
+        for _ in 0..options.iterations_per_step.max(1) {
+            let before = x.clone();
+            let (extra, extra_rhs) = closest_point_terms(&x[..n], source, &work_target, &target_bvh, &target_normals, &target_vertex_normals, weight, options);
+            let rhs: Vec<Vec<f64>> = (0..3).map(|r| base_rhs[r].iter().zip(&extra_rhs[r]).map(|(a, b)| a + b).collect()).collect();
+            let iterations = system.solve(&base, &extra, &rhs, &fixed_values, &mut x)?;
+            let next = evaluate(&x[..n], source, &rest_areas, target_area, &target_bvh, &target_normals);
+            let accepted = next.collapsed_share <= options.max_collapsed_share.max(state.collapsed_share);
+            steps.push(StepReport {
+                closest_point_weight: weight,
+                flipped_share: next.flipped_share,
+                collapsed_share: next.collapsed_share,
+                distance_mean: next.distance_mean,
+                accepted,
+                pcg_iterations: iterations,
+            });
+            if !accepted {
+                x = before;
+                break 'schedule;
+            }
+            state = next;
+        }
+    }
+
+    let positions: Vec<DVec3> = x[..n].iter().map(|&p| p * diagonal + centre).collect();
+    let marker_residual_max = markers.iter().map(|m| positions[m.source_vertex as usize].distance(m.target) / diagonal).fold(0.0, f64::max);
+    Ok(Correspondence {
+        positions,
+        flipped: state.flipped,
+        figures: CorrespondenceFigures {
+            marker_residual_max,
+            distance_mean: state.distance_mean,
+            distance_p95: state.distance_p95,
+            flipped_triangles: state.flipped_share,
+            area_ratio: state.area_ratio,
+        },
+        steps,
+        alignment,
+    })
+}
+
+fn check_markers(source: &Mesh, markers: &[Marker]) -> Result<()> {
+    if markers.len() < 3 {
+        return Err(Error::input(format!("the correspondence needs at least 3 marker pairs, got {}", markers.len())));
+    }
+    let mut seen = std::collections::HashMap::new();
+    for (k, m) in markers.iter().enumerate() {
+        if m.source_vertex as usize >= source.vertex_count() {
+            return Err(Error::input(format!("marker {k}: source vertex {} is not on the body ({} vertices)", m.source_vertex, source.vertex_count())));
+        }
+        if !m.target.is_finite() {
+            return Err(Error::input(format!("marker {k}: target position {:?} is not finite", m.target)));
+        }
+        if let Some(other) = seen.insert(m.source_vertex, k) {
+            return Err(Error::input(format!("markers {other} and {k} snap to the same source vertex {}; move one of them", m.source_vertex)));
+        }
+    }
+    Ok(())
+}
+
+/// The reduced system with its factorization, kept across steps.
+struct System {
+    split: FixedSplit,
+    solver: Option<SpdSolver>,
+    fixed: Vec<usize>,
+}
+
+impl System {
+    fn new(base: &CsrMatrix<f64>, fixed: &[usize]) -> Result<Self> {
+        Ok(Self { split: FixedSplit::new(base, fixed)?, solver: None, fixed: fixed.to_vec() })
+    }
+
+    /// Solves `(base + extra) x = rhs` with the fixed unknowns; writes the result into `x`.
+    fn solve(&mut self, base: &CsrMatrix<f64>, extra: &Triplets, rhs: &[Vec<f64>], fixed_values: &[Vec<f64>; 3], x: &mut [DVec3]) -> Result<usize> {
+        let mut all = Triplets::with_capacity(base.nrows(), base.ncols(), base.nnz() + extra.len());
+        for (r, c, &v) in base.triplet_iter() {
+            all.push(r, c, v);
+        }
+        all.extend(extra);
+        self.split = FixedSplit::new(&all.to_csr("correspondence system")?, &self.fixed)?;
+        let matrix = self.split.free_matrix.clone();
+        match &mut self.solver {
+            Some(solver) => solver.refactor(matrix)?,
+            None => self.solver = Some(SpdSolver::new(matrix, PreconditionerKind::Cholesky)?.named("correspondence")),
+        }
+        let solver = self.solver.as_ref().ok_or_else(|| Error::internal("correspondence solver missing"))?;
+        let reduced: Vec<Vec<f64>> = (0..3).map(|r| self.split.reduced_rhs(&rhs[r], &fixed_values[r])).collect::<Result<_>>()?;
+        let warm: Vec<Vec<f64>> = (0..3).map(|r| self.split.free.iter().map(|&i| x[i][r]).collect()).collect();
+        let solutions = solver.solve_many(&reduced, Some(&warm))?;
+        let full: Vec<Vec<f64>> = (0..3).map(|r| self.split.expand(&solutions[r].x, &fixed_values[r])).collect();
+        for (i, p) in x.iter_mut().enumerate() {
+            *p = DVec3::new(full[0][i], full[1][i], full[2][i]);
+        }
+        if let Some(i) = x.iter().position(|p| !p.is_finite()) {
+            return Err(Error::NonFinite { what: format!("correspondence, unknown {i}") });
+        }
+        Ok(solutions.iter().map(|s| s.iterations).max().unwrap_or(0))
+    }
+}
+
+/// Forward (source vertex to target surface) and reverse (target vertex to deformed source) terms.
+#[allow(clippy::too_many_arguments)]
+fn closest_point_terms(
+    deformed: &[DVec3],
+    source: &Mesh,
+    target: &Mesh,
+    target_bvh: &Bvh,
+    target_normals: &[DVec3],
+    target_vertex_normals: &[DVec3],
+    weight: f64,
+    options: &CorrespondenceOptions,
+) -> (Triplets, [Vec<f64>; 3]) {
+    let unknowns = deformed.len() + source.triangle_count();
+    let mut t = Triplets::with_capacity(unknowns, unknowns, deformed.len() + 9 * target.vertex_count());
+    let mut rhs = [vec![0.0; unknowns], vec![0.0; unknowns], vec![0.0; unknowns]];
+    let normals = vertex_normals(deformed, &source.triangles);
+    for (i, (&p, &normal)) in deformed.iter().zip(&normals).enumerate() {
+        let hit = target_bvh.closest_point_filtered(p, options.max_match_distance, &|f| target_normals[f as usize].dot(normal) > 0.0);
+        if let Some(hit) = hit {
+            t.push(i, i, weight);
+            for r in 0..3 {
+                rhs[r][i] += weight * hit.position[r];
+            }
+        }
+    }
+    if options.reverse_weight > 0.0 {
+        let deformed_mesh = Mesh { positions: deformed.to_vec(), ..source.clone() };
+        let source_bvh = Bvh::new(&deformed_mesh);
+        let face_normals = deformed_mesh.face_normals();
+        let w = weight * options.reverse_weight * deformed.len() as f64 / target.vertex_count().max(1) as f64;
+        for (&q, &normal) in target.positions.iter().zip(target_vertex_normals) {
+            let Some(hit) = source_bvh.closest_point_filtered(q, options.max_match_distance, &|f| face_normals[f as usize].dot(normal) > 0.0) else {
+                continue;
+            };
+            let tri = source.triangles[hit.point.face as usize];
+            let b = hit.point.barycentric;
+            for a in 0..3 {
+                for c in 0..3 {
+                    t.push(tri[a] as usize, tri[c] as usize, w * b[a] * b[c]);
+                }
+                for r in 0..3 {
+                    rhs[r][tri[a] as usize] += w * b[a] * q[r];
+                }
+            }
+        }
+    }
+    (t, rhs)
+}
+
+struct Evaluation {
+    flipped: Vec<bool>,
+    flipped_share: f64,
+    collapsed_share: f64,
+    distance_mean: f64,
+    distance_p95: f64,
+    area_ratio: f64,
+}
+
+/// SPEC section 5 figures of a deformed body in work coordinates (target diagonal 1).
+fn evaluate(deformed: &[DVec3], source: &Mesh, rest_areas: &[f64], target_area: f64, target_bvh: &Bvh, target_normals: &[DVec3]) -> Evaluation {
+    let areas: Vec<f64> = source.triangles.iter().map(|t| triangle_area(t.map(|v| deformed[v as usize]))).collect();
+    let total: f64 = areas.iter().sum();
+    let rest_total: f64 = rest_areas.iter().sum();
+    let area_scale = if rest_total > 0.0 { total / rest_total } else { 1.0 };
+    let collapsed: Vec<bool> = (0..areas.len()).map(|f| areas[f] < 0.01 * rest_areas[f] * area_scale).collect();
+    let flipped: Vec<bool> = source
+        .triangles
+        .iter()
+        .enumerate()
+        .map(|(f, t)| {
+            let [a, b, c] = t.map(|v| deformed[v as usize]);
+            let normal = (b - a).cross(c - a).normalize_or_zero();
+            let turned = target_bvh.closest_point((a + b + c) / 3.0).is_some_and(|hit| normal.dot(target_normals[hit.point.face as usize]) < 0.0);
+            collapsed[f] || turned
+        })
+        .collect();
+    let mut distances: Vec<f64> = deformed.iter().map(|&p| target_bvh.closest_point(p).map_or(0.0, |hit| hit.distance)).collect();
+    distances.sort_by(f64::total_cmp);
+    let distance_mean = distances.iter().sum::<f64>() / distances.len().max(1) as f64;
+    let distance_p95 = distances.get(((distances.len() as f64 * 0.95) as usize).min(distances.len().saturating_sub(1))).copied().unwrap_or(0.0);
+    Evaluation {
+        flipped_share: flipped.iter().filter(|&&f| f).count() as f64 / flipped.len().max(1) as f64,
+        collapsed_share: collapsed.iter().filter(|&&f| f).count() as f64 / collapsed.len().max(1) as f64,
+        flipped,
+        distance_mean,
+        distance_p95,
+        area_ratio: if target_area > 0.0 { total / target_area } else { 0.0 },
+    }
+}
