@@ -170,6 +170,26 @@ impl Session {
     }
 }
 
+/// A monotonic clock in milliseconds: `performance.now()` where the host has it (browsers, Node).
+fn now_ms() -> f64 {
+    let performance = js_sys::Reflect::get(&js_sys::global(), &JsValue::from_str("performance")).ok();
+    let now = performance.as_ref().and_then(|p| js_sys::Reflect::get(p, &JsValue::from_str("now")).ok());
+    match (performance, now.and_then(|f| f.dyn_into::<Function>().ok())) {
+        (Some(performance), Some(now)) => now.call0(&performance).ok().and_then(|v| v.as_f64()).unwrap_or_else(js_sys::Date::now),
+        _ => js_sys::Date::now(),
+    }
+}
+
+/// Runs the sparse-solver benchmark (`bench_systems`) on the given body and shirt OBJ files and
+/// returns the report as JSON; `options` is a JSON `BenchOptions` (or empty for the defaults).
+#[wasm_bindgen]
+pub fn run_solver_benchmark(body_obj: &[u8], shirt_obj: &[u8], options: &str) -> Result<String, JsError> {
+    let options: crate::bench_systems::BenchOptions =
+        if options.trim().is_empty() { Default::default() } else { serde_json::from_str(options).map_err(|e| JsError::new(&format!("benchmark options: {e}")))? };
+    let report = crate::bench_systems::run_benchmark_suite(body_obj, shirt_obj, &options, &now_ms).map_err(to_js)?;
+    serde_json::to_string(&report).map_err(|e| JsError::new(&e.to_string()))
+}
+
 impl Session {
     fn loaded(&self, id: u32) -> Result<&LoadedMesh, JsError> {
         self.meshes.get(id as usize).and_then(Option::as_ref).ok_or_else(|| JsError::new(&format!("no mesh with id {id} is loaded")))
