@@ -23,8 +23,9 @@ use crate::geodesic_path::{GeodesicPath, GeodesicSolver, PathPiece};
 use crate::mesh::{Mesh, SurfacePoint};
 use crate::topology::Topology;
 
-/// How a loop's length is read.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// How a loop's length is read (job key `measure`: "geodesic" or "tape").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum LoopMeasure {
     /// The shortest closed path on the surface through the points, in order (the default).
     #[default]

@@ -171,3 +171,21 @@ pub fn default_ratio(ratios: &[f64], fallback: f64) -> f64 {
     let mid = sorted.len() / 2;
     if sorted.len() % 2 == 1 { sorted[mid] } else { 0.5 * (sorted[mid - 1] + sorted[mid]) }
 }
+
+impl LoopConstraint {
+    /// The constraint of a measured source loop with `ratio`: each crossed face gives its corners the
+    /// length of path inside it, shared by where the path crosses (`CrossedFace::weights`).
+    pub fn from_crossings(triangles: &[[u32; 3]], crossed: &[crate::geodesic::CrossedFace], ratio: f64) -> LoopConstraint {
+        let mut vertex_weights = Vec::with_capacity(3 * crossed.len());
+        for c in crossed {
+            let Some(tri) = triangles.get(c.face as usize) else { continue };
+            for k in 0..3 {
+                let w = c.length * c.weights[k];
+                if w > 0.0 {
+                    vertex_weights.push((tri[k], w));
+                }
+            }
+        }
+        LoopConstraint { ratio, vertex_weights }
+    }
+}
