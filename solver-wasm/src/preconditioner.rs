@@ -135,8 +135,10 @@ fn inverse_diagonal(a: &CsrMatrix<f64>) -> Result<Vec<f64>> {
 ///
 /// Breakdown (a pivot `<= 0`, possible for SPD matrices that are not M-matrices, such as the squared
 /// Laplacian) is fixed as Manteuffel (1980) does: factor `A + alpha diag(A)` instead, with alpha
-/// starting at 1e-3 and multiplied by 10 until the factorization succeeds (at most 1e3, at which point
-/// the matrix is nearly diagonal and must factor). `shift` records the alpha used (0 if none).
+/// starting at 1e-3 and doubled until the factorization succeeds (at most 1e3, at which point the
+/// matrix is nearly diagonal and must factor). `shift` records the alpha used (0 if none).
+/// Measured (bench, tolerance 1e-8): doubling stops at 0.032 where x10 stopped at 0.1; eq. 1 went from
+/// 1,710 to 1,278 iterations, SP04 w_c=0 from 5,141 to 5,566, SP04 w_c=1000 stayed at 83.
 #[derive(Debug, Clone)]
 pub struct IncompleteCholesky {
     /// `#n + 1` row offsets of `L` (CSR, columns ascending, diagonal last in each row).
@@ -178,7 +180,7 @@ impl IncompleteCholesky {
             if factor_in_place(offsets, cols, &mut values) {
                 return Ok(Self { offsets: offsets.to_vec(), cols: cols.to_vec(), values, shift });
             }
-            shift = if shift == 0.0 { 1e-3 } else { shift * 10.0 };
+            shift = if shift == 0.0 { 1e-3 } else { shift * 2.0 };
             if shift > 1e3 {
                 return Err(Error::input("incomplete Cholesky broke down even with a diagonal shift of 1e3"));
             }
