@@ -1,0 +1,665 @@
+//! Fitting (paper eq. 3): restores the garment's clearance on the target, keeps its openings' design,
+//! and leaves no vertex inside the body or inside an inner garment.
+//!
+//! Each iteration (default 5) finds, for every garment vertex `y_i`, the closest point `b_i` and
+//! outward normal `n_i` of the collision surface (normal-compatible: among faces facing the way the
+//! garment does, when one lies near), and solves the linear least squares
+//!
+//! `sum_i (n_i^T (y_i - b_i) - t_i)^2 + lambda1 sum_i ||y_i - yhat_i||^2
+//!  + lambda2 sum_hems sum_{i in H} ||y_i - (yhat_i + (s_i d_src_i - d_trg_i) n_H)||^2
+//!  + mu sum_edges ||(y_a - y_b) - (yhat_a - yhat_b)||^2`
+//!
+//! with `t_i = max(s_i eps_i, margin)` (the scaled source clearance, never less than `min_clearance`
+//! times the target's diagonal, so a vertex that sat inside the source body is brought out), `yhat` the
+//! shape-transferred garment, and every boundary loop of the garment a hem with its best-fit plane
+//! (`n_H`, distances `d`) on the source garment and on `yhat`. Two changes to the paper, both measured:
+//! - the hem term acts along `n_H` only (`lambda2 (n_H^T (y_i - goal_i))^2`): the paper's full 3D pull
+//!   to `goal_i` also holds the opening's in-plane size at the shape-transferred one, fighting the
+//!   clearance term at every opening (nested tubes: a hem fitted to clearance 0.3 stopped at 0.244, the
+//!   rest of the tube at 0.293); along the normal alone it keeps the opening exactly as flat;
+//! - the last term is ours:
+//! the paper's terms are all per vertex, so each vertex would snap on its own and neighbours whose
+//! closest points fall on different body parts (armpits, crotch) would crumple; `mu` keeps the
+//! correction smooth (0 gives eq. 3 exactly).
+//!
+//! The clearance rows couple x, y and z through `n n^T`, so the unknowns are interleaved (`3 i + c`)
+//! and solved as one `3 #V` system. Its pattern never changes (every vertex block is stored full), so
+//! the values are rewritten in place each iteration and `SpdSolver::refactor` reuses the Cholesky's
+//! symbolic analysis.
+//!
+//! **Penetration.** After the iterations, every vertex still inside (signed distance < 0: the closest
+//! point's outward normal points away from it) gets its clearance row weighted `push_out_weight` (a
+//! hard-ish constraint to `b + margin n`, the vertex may still slide along the surface) and the system
+//! is re-solved, up to `push_out_rounds` times, so neighbours follow smoothly; vertices once pushed stay
+//! weighted. Whatever is still inside after that is projected out along its normal.
+//!
+//! **Layers.** `CollisionSurface::with_layers` takes the body and the already-fitted inner garments. Each
+//! layer keeps its own BVH (not one merged BVH): "inside" an open garment shell means between it and
+//! the body, which a merged nearest point cannot tell when the body is the nearer surface. A vertex is
+//! inside when it is inside any layer (for a garment layer, only where its closest point is not on the
+//! garment's boundary); otherwise its nearest layer gives the clearance. Inner garments are oriented
+//! outward (flipped if most of their normals face the body).
+
+use glam::DVec3;
+use nalgebra_sparse::CsrMatrix;
+use serde::{Deserialize, Serialize};
+
+use crate::bvh::Bvh;
+use crate::error::{Error, Result};
+use crate::mesh::{vertex_normals, Mesh, SurfacePoint};
+use crate::pcg::{PcgOptions, SpdSolver};
+use crate::preconditioner::PreconditionerKind;
+use crate::shape_transfer::surface_normal;
+use crate::sparse::Triplets;
+use crate::topology::Topology;
+
+/// Options of `Fitting`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct FittingOptions {
+    /// Closest-point / least-squares rounds. Default 5 (the clearance error stops changing after 3-4
+    /// on the shirt).
+    pub iterations: usize,
+    /// `lambda1`, damping toward the shape-transferred garment, relative to the clearance weight 1.
+    /// Default 0.05: the clearance reaches ~95% of its target per round, the shape barely drifts.
+    pub damping: f64,
+    /// `lambda2`, the hem term. Default 1.
+    pub hem_weight: f64,
+    /// `mu`, smoothness of the correction along garment edges. Default 1.
+    pub smoothness: f64,
+    /// Least clearance, relative to the collision surface's `extent`. Default 1e-3.
+    pub min_clearance: f64,
+    /// Re-solves with inside vertices constrained. Default 3.
+    pub push_out_rounds: usize,
+    /// Weight of a constrained vertex's clearance row. Default 100.
+    pub push_out_weight: f64,
+}
+
+impl Default for FittingOptions {
+    fn default() -> Self {
+        Self {
+            iterations: 5,
+            damping: 0.05,
+            hem_weight: 1.0,
+            smoothness: 1.0,
+            min_clearance: 1e-3,
+            push_out_rounds: 3,
+            push_out_weight: 100.0,
+        }
+    }
+}
+
+/// A closest point on a collision surface.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurfaceHit {
+    /// 0 = the body, k = the k-th inner garment.
+    pub layer: usize,
+    pub point: SurfacePoint,
+    pub position: DVec3,
+    /// Unit outward normal at the point.
+    pub normal: DVec3,
+    /// `(query - position) . normal`-signed distance: negative inside.
+    pub signed_distance: f64,
+}
+
+#[derive(Debug, Clone)]
+struct Layer {
+    triangles: Vec<[u32; 3]>,
+    bvh: Bvh,
+    face_normals: Vec<DVec3>,
+    vertex_normals: Vec<DVec3>,
+    /// Per face, whether edge k (corners k, k + 1) is a boundary edge; empty for the body.
+    boundary_edges: Vec<[bool; 3]>,
+}
+
+/// The surfaces a garment must stay outside: the target body and the already-fitted inner garments.
+#[derive(Debug, Clone)]
+pub struct CollisionSurface {
+    layers: Vec<Layer>,
+    extent: f64,
+}
+
+impl CollisionSurface {
+    /// The body alone: `positions` (#V), `triangles` (#F, counter-clockwise seen from outside).
+    ///
+    /// # Errors
+    /// `Error::Input` for an empty mesh, a bad index or a non-finite position.
+    pub fn new(positions: &[DVec3], triangles: &[[u32; 3]]) -> Result<Self> {
+        Self::with_layers((positions, triangles), &[])
+    }
+
+    /// The body and inner garments (each `(positions, triangles)`), inner first.
+    ///
+    /// # Errors
+    /// As `new`, for any layer.
+    pub fn with_layers(body: (&[DVec3], &[[u32; 3]]), garments: &[(&[DVec3], &[[u32; 3]])]) -> Result<Self> {
+        let body_layer = layer(body.0, body.1, false, "collision body")?;
+        let mut surface = Self { layers: vec![body_layer], extent: extent(body.0) };
+        for (k, (positions, triangles)) in garments.iter().enumerate() {
+            let mut garment = layer(positions, triangles, true, &format!("inner garment {k}"))?;
+            // Orient outward: most vertex normals should agree with the body's normal below them.
+            let agreement: f64 = positions
+                .iter()
+                .zip(&garment.vertex_normals)
+                .filter_map(|(&p, &n)| surface.closest_on(0, p, None).map(|hit| n.dot(hit.normal)))
+                .sum();
+            if agreement < 0.0 {
+                let flipped: Vec<[u32; 3]> = triangles.iter().map(|t| [t[0], t[2], t[1]]).collect();
+                garment = layer(positions, &flipped, true, &format!("inner garment {k}"))?;
+            }
+            surface.layers.push(garment);
+        }
+        Ok(surface)
+    }
+
+    /// The body's size: twice the largest distance of its vertices from their centroid. The stand-in
+    /// for SPEC's `D` (bounding-box diagonal, about as large) in the solver's relative lengths, because
+    /// unlike a bounding box it does not change when the inputs are rotated.
+    pub fn extent(&self) -> f64 {
+        self.extent
+    }
+
+    /// The collision point for `query`: the most inside layer if it is inside any, else the nearest.
+    /// `facing` (the garment's outward normal there), if given, prefers faces facing the same way.
+    pub fn closest(&self, query: DVec3, facing: Option<DVec3>) -> Option<SurfaceHit> {
+        let mut inside: Option<SurfaceHit> = None;
+        let mut nearest: Option<SurfaceHit> = None;
+        for k in 0..self.layers.len() {
+            let Some(hit) = self.closest_on(k, query, facing) else { continue };
+            if k > 0 && self.on_boundary(k, &hit.point) {
+                continue;
+            }
+            if hit.signed_distance < 0.0 && inside.map_or(true, |h| hit.signed_distance < h.signed_distance) {
+                inside = Some(hit);
+            }
+            if nearest.map_or(true, |h| hit.signed_distance.abs() < h.signed_distance.abs()) {
+                nearest = Some(hit);
+            }
+        }
+        inside.or(nearest)
+    }
+
+    /// Signed distances (#P) of `points` to the surface, negative inside.
+    pub fn signed_distances(&self, points: &[DVec3]) -> Vec<f64> {
+        points.iter().map(|&p| self.closest(p, None).map_or(f64::INFINITY, |h| h.signed_distance)).collect()
+    }
+
+    fn closest_on(&self, k: usize, query: DVec3, facing: Option<DVec3>) -> Option<SurfaceHit> {
+        let layer = &self.layers[k];
+        let nearest = self.hit(k, query, layer.bvh.closest_point(query)?);
+        // Inside or outside is the nearest point's call; the facing filter only picks the clearance's
+        // reference among outside points (a compatible face not much farther than the nearest one).
+        let Some(facing) = facing else { return Some(nearest) };
+        if nearest.signed_distance < 0.0 || layer.face_normals[nearest.point.face as usize].dot(facing) > 0.0 {
+            return Some(nearest);
+        }
+        let reach = 2.0 * nearest.signed_distance + 0.01 * self.extent;
+        let accept = |f: u32| layer.face_normals[f as usize].dot(facing) > 0.0;
+        match layer.bvh.closest_point_filtered(query, reach, &accept) {
+            Some(found) => {
+                let compatible = self.hit(k, query, found);
+                Some(if compatible.signed_distance >= 0.0 { compatible } else { nearest })
+            }
+            None => Some(nearest),
+        }
+    }
+
+    fn hit(&self, k: usize, query: DVec3, found: crate::bvh::ClosestPoint) -> SurfaceHit {
+        let layer = &self.layers[k];
+        let tri = layer.triangles[found.point.face as usize];
+        let normal = surface_normal(
+            layer.face_normals[found.point.face as usize],
+            tri.map(|v| layer.vertex_normals[v as usize]),
+            found.point.barycentric,
+        );
+        let signed_distance = if (query - found.position).dot(normal) < 0.0 { -found.distance } else { found.distance };
+        SurfaceHit { layer: k, point: found.point, position: found.position, normal, signed_distance }
+    }
+
+    fn on_boundary(&self, k: usize, point: &SurfacePoint) -> bool {
+        let edges = self.layers[k].boundary_edges[point.face as usize];
+        // The point lies on edge e (corners e, e + 1) when the opposite corner's weight is zero.
+        (0..3).any(|e| edges[e] && point.barycentric[(e + 2) % 3] <= 1e-12)
+    }
+}
+
+fn extent(positions: &[DVec3]) -> f64 {
+    if positions.is_empty() {
+        return 0.0;
+    }
+    let centroid = positions.iter().copied().sum::<DVec3>() / positions.len() as f64;
+    2.0 * positions.iter().map(|p| p.distance(centroid)).fold(0.0, f64::max)
+}
+
+fn layer(positions: &[DVec3], triangles: &[[u32; 3]], with_boundary: bool, name: &str) -> Result<Layer> {
+    let mesh = plain_mesh(name, positions, triangles);
+    mesh.validate()?;
+    if triangles.is_empty() {
+        return Err(Error::input(format!("{name}: a collision surface needs triangles")));
+    }
+    let boundary_edges = if with_boundary {
+        let topology = Topology::new(&mesh);
+        topology
+            .triangle_edges
+            .iter()
+            .map(|te| te.map(|e| e != u32::MAX && topology.edge_faces[e as usize].len() == 1))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    Ok(Layer {
+        bvh: Bvh::new(&mesh),
+        face_normals: mesh.face_normals(),
+        vertex_normals: mesh.vertex_normals(),
+        triangles: triangles.to_vec(),
+        boundary_edges,
+    })
+}
+
+/// A `Mesh` with positions and triangles only (for `Bvh` and `Topology`).
+pub(crate) fn plain_mesh(name: &str, positions: &[DVec3], triangles: &[[u32; 3]]) -> Mesh {
+    Mesh {
+        name: name.to_string(),
+        positions: positions.to_vec(),
+        triangles: triangles.to_vec(),
+        uvs: Vec::new(),
+        uv_vertex: Vec::new(),
+        triangle_uvs: Vec::new(),
+        file_vertex_to_vertex: Vec::new(),
+        texture: None,
+        material_name: None,
+        warnings: Vec::new(),
+    }
+}
+
+/// A hem: a boundary loop with its source plane distances.
+#[derive(Debug, Clone)]
+struct Hem {
+    vertices: Vec<u32>,
+    /// Per loop vertex, signed distance to the loop's best-fit plane on the source garment.
+    source_distances: Vec<f64>,
+}
+
+/// The fitted garment.
+#[derive(Debug, Clone)]
+pub struct FittedGarment {
+    /// #Vg positions.
+    pub positions: Vec<DVec3>,
+    /// Least-squares solves done (iterations + push-out rounds).
+    pub solves: usize,
+    /// PCG iterations of each solve.
+    pub pcg_iterations: Vec<usize>,
+    /// Vertices constrained by a push-out round.
+    pub pushed_out: usize,
+    /// Vertices projected out at the end.
+    pub projected: usize,
+}
+
+/// The eq. 3 system of one garment: its edges, hems and matrix pattern, factored once and refactored
+/// per iteration; reused across target bodies.
+#[derive(Debug, Clone)]
+pub struct Fitting {
+    options: FittingOptions,
+    vertex_count: usize,
+    triangles: Vec<[u32; 3]>,
+    edges: Vec<[u32; 2]>,
+    hems: Vec<Hem>,
+    /// #Vg hem weight of each vertex (lambda2 on hem vertices, else 0).
+    hem_weights: Vec<f64>,
+    /// The constant part of the matrix (damping, hem, smoothness), in the fixed pattern.
+    base: CsrMatrix<f64>,
+    /// Per vertex, the value indices of its 3 x 3 diagonal block (row-major).
+    blocks: Vec<[usize; 9]>,
+    solver: Option<SpdSolver>,
+}
+
+impl Fitting {
+    /// Prepares the fitting of the garment `source_positions` (#Vg) / `triangles` (#Fg); its boundary
+    /// loops are its hems.
+    ///
+    /// # Errors
+    /// `Error::Input` for a bad index, a non-finite position or a negative weight.
+    pub fn new(source_positions: &[DVec3], triangles: &[[u32; 3]], options: &FittingOptions) -> Result<Self> {
+        let weights = [options.damping, options.hem_weight, options.smoothness, options.min_clearance, options.push_out_weight];
+        if weights.iter().any(|w| !(*w >= 0.0) || !w.is_finite()) || !(options.damping > 0.0) {
+            return Err(Error::input(format!(
+                "fitting: weights must be finite and non-negative, damping positive: {options:?}"
+            )));
+        }
+        let mesh = plain_mesh("garment", source_positions, triangles);
+        mesh.validate()?;
+        let topology = Topology::new(&mesh);
+        let vertex_count = source_positions.len();
+        let mut hems = Vec::new();
+        let mut hem_weights = vec![0.0; vertex_count];
+        for cycle in topology.boundary_loops.iter().filter(|c| c.len() >= 3) {
+            let points: Vec<DVec3> = cycle.iter().map(|&v| source_positions[v as usize]).collect();
+            let (centroid, normal) = best_fit_plane(&points);
+            hems.push(Hem { vertices: cycle.clone(), source_distances: points.iter().map(|p| (*p - centroid).dot(normal)).collect() });
+            for &v in cycle {
+                hem_weights[v as usize] = options.hem_weight;
+            }
+        }
+
+        // Fixed pattern: full 3 x 3 vertex blocks and the diagonal couplings of every edge.
+        let n = 3 * vertex_count;
+        let mut pattern = Triplets::with_capacity(n, n, 9 * vertex_count + 6 * topology.edges.len());
+        for v in 0..vertex_count {
+            for a in 0..3 {
+                for b in 0..3 {
+                    pattern.push(3 * v + a, 3 * v + b, 1.0);
+                }
+            }
+        }
+        for [a, b] in &topology.edges {
+            for c in 0..3 {
+                pattern.push(3 * *a as usize + c, 3 * *b as usize + c, 1.0);
+                pattern.push(3 * *b as usize + c, 3 * *a as usize + c, 1.0);
+            }
+        }
+        let mut base = pattern.to_csr("fitting pattern")?;
+        base.values_mut().iter_mut().for_each(|v| *v = 0.0);
+        let index_of = |m: &CsrMatrix<f64>, row: usize, col: usize| -> Result<usize> {
+            let offsets = m.row_offsets();
+            let cols = &m.col_indices()[offsets[row]..offsets[row + 1]];
+            cols.binary_search(&col)
+                .map(|k| offsets[row] + k)
+                .map_err(|_| Error::internal(format!("fitting: entry ({row}, {col}) missing from the pattern")))
+        };
+        let mut blocks = Vec::with_capacity(vertex_count);
+        for v in 0..vertex_count {
+            let mut block = [0usize; 9];
+            for a in 0..3 {
+                for b in 0..3 {
+                    block[3 * a + b] = index_of(&base, 3 * v + a, 3 * v + b)?;
+                }
+            }
+            blocks.push(block);
+        }
+        let mut edge_entries = Vec::with_capacity(topology.edges.len());
+        for [a, b] in &topology.edges {
+            let mut entries = [0usize; 6];
+            for c in 0..3 {
+                entries[2 * c] = index_of(&base, 3 * *a as usize + c, 3 * *b as usize + c)?;
+                entries[2 * c + 1] = index_of(&base, 3 * *b as usize + c, 3 * *a as usize + c)?;
+            }
+            edge_entries.push(entries);
+        }
+        let values = base.values_mut();
+        for v in 0..vertex_count {
+            for c in 0..3 {
+                values[blocks[v][4 * c]] += options.damping;
+            }
+        }
+        for ([a, b], entries) in topology.edges.iter().zip(&edge_entries) {
+            for c in 0..3 {
+                values[blocks[*a as usize][4 * c]] += options.smoothness;
+                values[blocks[*b as usize][4 * c]] += options.smoothness;
+                values[entries[2 * c]] -= options.smoothness;
+                values[entries[2 * c + 1]] -= options.smoothness;
+            }
+        }
+        Ok(Self {
+            options: options.clone(),
+            vertex_count,
+            triangles: triangles.to_vec(),
+            edges: topology.edges.clone(),
+            hems,
+            hem_weights,
+            base,
+            blocks,
+            solver: None,
+        })
+    }
+
+    /// Number of hems (boundary loops of three or more vertices).
+    pub fn hem_count(&self) -> usize {
+        self.hems.len()
+    }
+
+    /// Fits `transferred` (#Vg, `yhat`) onto `surface`.
+    /// - `clearances` (#Vg): `s_i eps_i`, the target clearance of each vertex (the scale field at its
+    ///   closest source-body point times its signed source clearance);
+    /// - `scale` (#Vg): `s_i`, which scales the hems' source plane distances.
+    ///
+    /// # Errors
+    /// `Error::Input` when the sizes differ or an input is not finite; solver errors.
+    pub fn fit(&mut self, transferred: &[DVec3], clearances: &[f64], scale: &[f64], surface: &CollisionSurface) -> Result<FittedGarment> {
+        let n = self.vertex_count;
+        if transferred.len() != n || clearances.len() != n || scale.len() != n {
+            return Err(Error::input(format!(
+                "fitting: {} positions, {} clearances, {} scales for a garment of {n} vertices",
+                transferred.len(),
+                clearances.len(),
+                scale.len()
+            )));
+        }
+        for (what, values) in [("clearance", clearances), ("scale", scale)] {
+            if let Some(v) = values.iter().position(|x| !x.is_finite()) {
+                return Err(Error::input(format!("fitting: garment vertex {v} has {what} {}", values[v])));
+            }
+        }
+        if let Some(v) = transferred.iter().position(|p| !p.is_finite()) {
+            return Err(Error::input(format!("fitting: transferred vertex {v} is {:?}", transferred[v])));
+        }
+        let options = self.options.clone();
+        let margin = options.min_clearance * surface.extent();
+        let targets: Vec<f64> = clearances.iter().map(|c| c.max(margin)).collect();
+
+        // Constant right-hand side: damping, hems, smoothness (L yhat).
+        let mut base_rhs = vec![0.0; 3 * n];
+        for i in 0..n {
+            let pull = transferred[i] * options.damping;
+            for c in 0..3 {
+                base_rhs[3 * i + c] += pull[c];
+            }
+        }
+        // Hem rows: along the hem's plane normal only (see the module notes).
+        let mut hem_rows: Vec<(usize, DVec3, f64)> = Vec::new();
+        for hem in &self.hems {
+            let points: Vec<DVec3> = hem.vertices.iter().map(|&v| transferred[v as usize]).collect();
+            let (centroid, normal) = best_fit_plane(&points);
+            for (k, &v) in hem.vertices.iter().enumerate() {
+                let v = v as usize;
+                let target_distance = (points[k] - centroid).dot(normal);
+                let goal = points[k] + normal * (scale[v] * hem.source_distances[k] - target_distance);
+                hem_rows.push((v, normal, normal.dot(goal)));
+                let pull = normal * (self.hem_weights[v] * normal.dot(goal));
+                for c in 0..3 {
+                    base_rhs[3 * v + c] += pull[c];
+                }
+            }
+        }
+        for [a, b] in &self.edges {
+            let d = (transferred[*a as usize] - transferred[*b as usize]) * options.smoothness;
+            for c in 0..3 {
+                base_rhs[3 * *a as usize + c] += d[c];
+                base_rhs[3 * *b as usize + c] -= d[c];
+            }
+        }
+
+        let facing_sign = facing_sign(transferred, &self.triangles, surface);
+
+        let mut y = transferred.to_vec();
+        let mut constrained = vec![false; n];
+        let mut pcg_iterations = Vec::new();
+        let rounds = options.iterations + options.push_out_rounds;
+        for round in 0..rounds {
+            let hits = garment_hits(&y, &self.triangles, facing_sign, surface)?;
+            if round >= options.iterations {
+                let mut any = false;
+                for (i, hit) in hits.iter().enumerate() {
+                    if hit.signed_distance < 0.0 && !constrained[i] {
+                        constrained[i] = true;
+                        any = true;
+                    }
+                }
+                if !any && hits.iter().all(|h| h.signed_distance >= 0.0) {
+                    break;
+                }
+            }
+            let mut matrix = self.base.clone();
+            let mut rhs = base_rhs.clone();
+            {
+                let values = matrix.values_mut();
+                for &(v, normal, _) in &hem_rows {
+                    for a in 0..3 {
+                        for b in 0..3 {
+                            values[self.blocks[v][3 * a + b]] += self.hem_weights[v] * normal[a] * normal[b];
+                        }
+                    }
+                }
+                for (i, hit) in hits.iter().enumerate() {
+                    let weight = if constrained[i] { options.push_out_weight } else { 1.0 };
+                    let target = targets[i];
+                    let nrm = hit.normal;
+                    for a in 0..3 {
+                        for b in 0..3 {
+                            values[self.blocks[i][3 * a + b]] += weight * nrm[a] * nrm[b];
+                        }
+                    }
+                    let along = weight * (target + nrm.dot(hit.position));
+                    for c in 0..3 {
+                        rhs[3 * i + c] += along * nrm[c];
+                    }
+                }
+            }
+            let solver = match self.solver.take() {
+                Some(mut solver) => {
+                    solver.refactor(matrix)?;
+                    solver
+                }
+                None => SpdSolver::new(matrix, PreconditionerKind::Cholesky)?
+                    .named("fitting")
+                    .with_options(PcgOptions { tolerance: 1e-10, max_iterations: 2_000 }),
+            };
+            let warm: Vec<f64> = y.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
+            let solution = solver.solve(&rhs, Some(&warm));
+            self.solver = Some(solver);
+            let solution = solution?;
+            pcg_iterations.push(solution.iterations);
+            for i in 0..n {
+                y[i] = DVec3::new(solution.x[3 * i], solution.x[3 * i + 1], solution.x[3 * i + 2]);
+            }
+        }
+
+        // Last resort: project what is still inside out along its normal.
+        let hits = garment_hits(&y, &self.triangles, facing_sign, surface)?;
+        let mut projected = 0;
+        for (i, hit) in hits.iter().enumerate() {
+            if hit.signed_distance < 0.0 {
+                y[i] = hit.position + hit.normal * margin;
+                projected += 1;
+            }
+        }
+        if let Some(v) = y.iter().position(|p| !p.is_finite()) {
+            return Err(Error::NonFinite { what: format!("fitting: garment vertex {v} is {:?}", y[v]) });
+        }
+        Ok(FittedGarment {
+            positions: y,
+            solves: pcg_iterations.len(),
+            pcg_iterations,
+            pushed_out: constrained.iter().filter(|c| **c).count(),
+            projected,
+        })
+    }
+}
+
+/// The signed clearance (#V) of each vertex of a garment (`positions` #V, `triangles`) to `surface`,
+/// measured as `Fitting::fit` measures it (normal-compatible closest points): the `eps` of the source
+/// garment on the source surface.
+///
+/// # Errors
+/// `Error::Input` for an empty surface.
+pub fn garment_clearances(positions: &[DVec3], triangles: &[[u32; 3]], surface: &CollisionSurface) -> Result<Vec<f64>> {
+    let sign = facing_sign(positions, triangles, surface);
+    Ok(garment_hits(positions, triangles, sign, surface)?.iter().map(|h| h.signed_distance).collect())
+}
+
+/// Which way a garment faces relative to the surface: +1 when its vertex normals mostly agree with
+/// the surface's outward normals, -1 when the garment was modelled inside out.
+fn facing_sign(positions: &[DVec3], triangles: &[[u32; 3]], surface: &CollisionSurface) -> f64 {
+    let normals = vertex_normals(positions, triangles);
+    let agreement: f64 =
+        positions.iter().zip(&normals).filter_map(|(&p, &n)| surface.closest(p, None).map(|h| h.normal.dot(n))).sum();
+    if agreement < 0.0 {
+        -1.0
+    } else {
+        1.0
+    }
+}
+
+fn garment_hits(y: &[DVec3], triangles: &[[u32; 3]], facing_sign: f64, surface: &CollisionSurface) -> Result<Vec<SurfaceHit>> {
+    let normals = vertex_normals(y, triangles);
+    y.iter()
+        .zip(&normals)
+        .map(|(&p, &n)| {
+            let facing = if n == DVec3::ZERO { None } else { Some(n * facing_sign) };
+            surface.closest(p, facing).ok_or_else(|| Error::input("fitting: the collision surface is empty"))
+        })
+        .collect()
+}
+
+/// The best-fit plane of `points` (a loop, in order): `(centroid, unit normal)`, the normal the
+/// least-variance direction, oriented along the loop's Newell normal (right-hand rule over its order).
+pub fn best_fit_plane(points: &[DVec3]) -> (DVec3, DVec3) {
+    if points.is_empty() {
+        return (DVec3::ZERO, DVec3::Z);
+    }
+    let centroid = points.iter().copied().sum::<DVec3>() / points.len() as f64;
+    let mut covariance = [[0.0; 3]; 3];
+    for p in points {
+        let d = *p - centroid;
+        for a in 0..3 {
+            for b in 0..3 {
+                covariance[a][b] += d[a] * d[b];
+            }
+        }
+    }
+    let normal = smallest_eigenvector(covariance);
+    let mut newell = DVec3::ZERO;
+    for k in 0..points.len() {
+        let (a, b) = (points[k] - centroid, points[(k + 1) % points.len()] - centroid);
+        newell += a.cross(b);
+    }
+    (centroid, if normal.dot(newell) < 0.0 { -normal } else { normal })
+}
+
+/// Unit eigenvector of the smallest eigenvalue of a symmetric 3 x 3 matrix, by cyclic Jacobi rotations.
+fn smallest_eigenvector(mut a: [[f64; 3]; 3]) -> DVec3 {
+    let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    for _sweep in 0..32 {
+        let off = a[0][1].abs() + a[0][2].abs() + a[1][2].abs();
+        let scale = a[0][0].abs() + a[1][1].abs() + a[2][2].abs();
+        if off <= 1e-15 * scale || off == 0.0 {
+            break;
+        }
+        for (p, q) in [(0, 1), (0, 2), (1, 2)] {
+            if a[p][q].abs() <= f64::MIN_POSITIVE {
+                continue;
+            }
+            let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+            let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+            let t = if theta == 0.0 { 1.0 } else { t };
+            let c = 1.0 / (t * t + 1.0).sqrt();
+            let s = t * c;
+            for k in 0..3 {
+                let (akp, akq) = (a[k][p], a[k][q]);
+                a[k][p] = c * akp - s * akq;
+                a[k][q] = s * akp + c * akq;
+            }
+            for k in 0..3 {
+                let (apk, aqk) = (a[p][k], a[q][k]);
+                a[p][k] = c * apk - s * aqk;
+                a[q][k] = s * apk + c * aqk;
+            }
+            for row in &mut v {
+                let (vp, vq) = (row[p], row[q]);
+                row[p] = c * vp - s * vq;
+                row[q] = s * vp + c * vq;
+            }
+        }
+    }
+    let k = (0..3).min_by(|&i, &j| a[i][i].total_cmp(&a[j][j])).unwrap_or(2);
+    DVec3::new(v[0][k], v[1][k], v[2][k]).normalize_or(DVec3::Z)
+}
