@@ -2,6 +2,7 @@
 // garment-transfer command line: the same wasm solver as the browser app, on files.
 //
 //   garment-transfer inspect FILE [--json]    a mesh's figures (welded vertices, triangles, parts, openings...)
+//   garment-transfer transfer JOB.json --out OUT.glb [--report REPORT.json] [--with-body] [--deformed-body BODY.glb]
 //   garment-transfer help                     this text
 //
 // Exit status: 0 on success; 1 with one line on standard error for bad input; 2 for bad usage.
@@ -14,6 +15,7 @@ import { fileURLToPath } from 'node:url';
 const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..');
 const USAGE = `usage:
   garment-transfer inspect FILE [--json]   print a mesh's figures (.obj, .glb, .gltf)
+  garment-transfer transfer JOB.json --out OUT.glb [--report REPORT.json] [--with-body] [--deformed-body BODY.glb]
   garment-transfer help`;
 
 class UsageError extends Error {}
@@ -91,12 +93,74 @@ function inspect(args) {
   else console.log(all.map((a) => formatFigures(a.figures, a.file)).join('\n\n'));
 }
 
+/** Parses `--flag value` and `--switch` options; refuses unknown ones. */
+function parseOptions(args, valued, switches) {
+  const positional = [];
+  const options = {};
+  for (let i = 0; i < args.length; i++) {
+    const a = args[i];
+    if (valued.includes(a)) {
+      if (i + 1 >= args.length || args[i + 1].startsWith('--')) throw new UsageError(`${a} needs a file name`);
+      options[a.slice(2)] = args[++i];
+    } else if (switches.includes(a)) options[a.slice(2)] = true;
+    else if (a.startsWith('--')) throw new UsageError(`unknown option ${a}`);
+    else positional.push(a);
+  }
+  return { positional, options };
+}
+
+/** Writes through a temporary file and a rename, so nothing half-written is left at `file`. */
+function writeAtomically(file, bytes) {
+  const temporary = `${file}.partial-${process.pid}`;
+  try {
+    fs.writeFileSync(temporary, bytes);
+    fs.renameSync(temporary, file);
+  } catch (error) {
+    fs.rmSync(temporary, { force: true });
+    throw new Error(`${file}: cannot write (${error.code ?? error.message})`);
+  }
+}
+
+function transfer(args) {
+  const { positional, options } = parseOptions(args, ['--out', '--report', '--deformed-body'], ['--with-body']);
+  if (positional.length !== 1) throw new UsageError('transfer: name one job file');
+  if (!options.out) throw new UsageError('transfer: --out OUT.glb is required');
+  const jobFile = positional[0];
+  let text;
+  try {
+    text = fs.readFileSync(jobFile, 'utf8');
+  } catch (error) {
+    throw new Error(`${jobFile}: cannot read the job file (${error.code === 'ENOENT' ? 'no such file' : error.code ?? error.message})`);
+  }
+  const folder = path.dirname(path.resolve(jobFile));
+  const resolve = (uri) => {
+    if (/^[a-z]+:/i.test(uri)) return undefined; // URLs are for the browser
+    try {
+      return new Uint8Array(fs.readFileSync(path.resolve(folder, uri)));
+    } catch {
+      return undefined;
+    }
+  };
+  const { transfer_job } = loadSolver();
+  const started = Date.now();
+  const output = transfer_job(text, path.basename(jobFile), resolve, (line) => {
+    console.error(`[${((Date.now() - started) / 1000).toFixed(1)} s] ${line}`);
+  }, Boolean(options['with-body']));
+  writeAtomically(options.out, output.glb());
+  if (options.report) writeAtomically(options.report, output.report());
+  if (options['deformed-body']) writeAtomically(options['deformed-body'], output.deformed_body_glb());
+  output.free();
+}
+
 export function main(argv) {
   const [command, ...rest] = argv;
   try {
     switch (command) {
       case 'inspect':
         inspect(rest);
+        return 0;
+      case 'transfer':
+        transfer(rest);
         return 0;
       case 'help':
       case '--help':

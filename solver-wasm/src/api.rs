@@ -190,6 +190,80 @@ pub fn run_solver_benchmark(body_obj: &[u8], shirt_obj: &[u8], options: &str) ->
     serde_json::to_string(&report).map_err(|e| JsError::new(&e.to_string()))
 }
 
+/// What `transfer_job` returns: the result `.glb`, the report, and the deformed source body.
+#[wasm_bindgen]
+pub struct TransferOutput {
+    glb: Vec<u8>,
+    report: String,
+    deformed_body_glb: Vec<u8>,
+}
+
+#[wasm_bindgen]
+impl TransferOutput {
+    /// The transferred garments (and the target body when asked) as a `.glb`.
+    pub fn glb(&self) -> Vec<u8> {
+        self.glb.clone()
+    }
+
+    /// The report (SPEC section 4) as JSON.
+    pub fn report(&self) -> String {
+        self.report.clone()
+    }
+
+    /// The source body deformed into the target's shape, as a `.glb` (same triangles, same order).
+    pub fn deformed_body_glb(&self) -> Vec<u8> {
+        self.deformed_body_glb.clone()
+    }
+}
+
+/// Runs a job file (SPEC section 2). `resolve(uri) -> Uint8Array | undefined` returns the bytes of a
+/// file the job names, relative to the job; `progress(line)` receives one line per stage.
+#[wasm_bindgen]
+pub fn transfer_job(job_text: &str, job_name: &str, resolve: &Function, progress: Option<Function>, with_body: bool) -> Result<TransferOutput, JsError> {
+    let fetch = |uri: &str| -> Option<Vec<u8>> {
+        let value = resolve.call1(&JsValue::NULL, &JsValue::from_str(uri)).ok()?;
+        value.dyn_ref::<Uint8Array>().map(Uint8Array::to_vec)
+    };
+    let job = crate::job::Job::parse(job_text, job_name).map_err(to_js)?;
+    let load = |uri: &str, role: &str| -> Result<Mesh, Error> {
+        let bytes = fetch(uri).ok_or_else(|| Error::input(format!("{job_name}: the {role} file '{uri}' is missing")))?;
+        let folder = uri.rfind('/').map(|i| &uri[..=i]).unwrap_or("");
+        read_mesh(uri, &bytes, &|side: &str| fetch(&format!("{folder}{side}")))
+    };
+    let source = load(&job.source_body.uri, "source body").map_err(to_js)?;
+    let target = load(&job.target_body.uri, "target body").map_err(to_js)?;
+    let garments: Vec<Mesh> = job.garments.iter().map(|g| load(&g.uri, "garment")).collect::<Result<_, _>>().map_err(to_js)?;
+    let mut report_progress = |line: &str| {
+        if let Some(callback) = &progress {
+            let _ = callback.call1(&JsValue::NULL, &JsValue::from_str(line));
+        }
+    };
+    let result = crate::transfer::run_transfer(&job, &source, &target, &garments, &now_ms, &mut report_progress).map_err(to_js)?;
+    let mut items: Vec<ExportItem> = garments
+        .iter()
+        .zip(&result.garments)
+        .map(|(g, positions)| ExportItem {
+            name: g.name.clone(),
+            buffers: g.render_buffers_with(positions, &g.uvs),
+            texture: g.texture.clone(),
+            material_name: g.material_name.clone(),
+        })
+        .collect();
+    if with_body {
+        items.push(ExportItem { name: "target_body".into(), buffers: target.render_buffers(), texture: target.texture.clone(), material_name: target.material_name.clone() });
+    }
+    let glb = write_glb(&items).map_err(to_js)?;
+    let deformed = ExportItem {
+        name: format!("{}_deformed", source.name),
+        buffers: source.render_buffers_with(&result.deformed_body, &source.uvs),
+        texture: None,
+        material_name: None,
+    };
+    let deformed_body_glb = write_glb(&[deformed]).map_err(to_js)?;
+    let report = serde_json::to_string_pretty(&result.report).map_err(|e| JsError::new(&e.to_string()))?;
+    Ok(TransferOutput { glb, report, deformed_body_glb })
+}
+
 impl Session {
     fn loaded(&self, id: u32) -> Result<&LoadedMesh, JsError> {
         self.meshes.get(id as usize).and_then(Option::as_ref).ok_or_else(|| JsError::new(&format!("no mesh with id {id} is loaded")))

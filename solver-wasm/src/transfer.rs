@@ -1,0 +1,180 @@
+//! A whole job, stage after stage (SPEC section 1): scale, correspondence, then for each garment
+//! (inner first) shape transfer and fitting against the body and the garments under it, and the
+//! report of SPEC section 4. Used alike by the command line and the browser's Worker.
+
+use glam::DVec3;
+use serde_json::{json, Value};
+
+use crate::correspondence::{correspondence, Correspondence, Marker};
+use crate::error::{Error, Result};
+use crate::fitting::{garment_clearances, CollisionSurface, Fitting, FittingOptions};
+use crate::garment_metrics::{garment_metrics, MetricsInput};
+use crate::job::{point, Job};
+use crate::mesh::Mesh;
+use crate::scale_stage::{scale_solver, scale_stage, PreparedBody, ScaleStage};
+use crate::shape_transfer::{BodyBinding, ShapeTransfer, ShapeTransferOptions};
+
+/// A marker farther than this share of its body's diagonal from the surface is off the mesh.
+pub const MARKER_SNAP_RELATIVE: f64 = 0.05;
+/// A garment whose farthest vertex is farther than this share of the source body's diagonal from it
+/// does not sit on that body.
+pub const GARMENT_DISTANCE_RELATIVE: f64 = 0.1;
+
+/// The result of a job.
+#[derive(Debug, Clone)]
+pub struct TransferResult {
+    /// Per garment (job order), #Vg transferred positions.
+    pub garments: Vec<Vec<DVec3>>,
+    /// #Vb source body vertices in the target's shape.
+    pub deformed_body: Vec<DVec3>,
+    /// SPEC section 4.
+    pub report: Value,
+}
+
+/// Runs `job` on loaded meshes. `now_ms` is a monotonic clock; `progress` receives one line per stage.
+///
+/// # Errors
+/// `Error::Input` naming the marker, loop or garment at fault; solver errors naming the stage.
+pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], now_ms: &dyn Fn() -> f64, progress: &mut dyn FnMut(&str)) -> Result<TransferResult> {
+    let start = now_ms();
+    let mut timings = serde_json::Map::new();
+    let mut lap = {
+        let mut last = start;
+        move |name: &str, timings: &mut serde_json::Map<String, Value>| {
+            let now = now_ms();
+            let entry = timings.entry(name.to_owned()).or_insert(json!(0.0));
+            *entry = json!(entry.as_f64().unwrap_or(0.0) + (now - last));
+            last = now;
+        }
+    };
+    let source_body = PreparedBody::new(source);
+    let target_body = PreparedBody::new(target);
+    timings.insert("load".into(), json!(0.0));
+
+    progress("scale: measuring loops");
+    let mut scale_field_solver = scale_solver(source, job.options.scale_energy)?;
+    let scale = scale_stage(&source_body, &target_body, &job.loops, &mut scale_field_solver)?;
+    lap("scale", &mut timings);
+
+    progress("correspondence: deforming the source body into the target's shape");
+    let markers = snap_markers(job, &source_body, &target_body)?;
+    let body = correspondence(source, target, &markers, &job.options.correspondence)?;
+    lap("correspondence", &mut timings);
+
+    let mut fitted: Vec<Vec<DVec3>> = Vec::with_capacity(garments.len());
+    let mut metrics = Vec::with_capacity(garments.len());
+    let mut under_garments = vec![false; source.triangle_count()];
+    let mut iterations = json!({});
+    for (k, garment) in garments.iter().enumerate() {
+        progress(&format!("garment {} of {} ({}): shape transfer", k + 1, garments.len(), garment.name));
+        check_garment_on_body(garment, &source_body)?;
+        let binding = BodyBinding::new(&garment.positions, &garment.triangles, source, &source_body.bvh)?;
+        for p in &binding.vertex_points {
+            under_garments[p.face as usize] = true;
+        }
+        let transfer = ShapeTransfer::new(&garment.positions, &garment.triangles, &ShapeTransferOptions::default())?;
+        let transferred = transfer.transfer(&binding, &body.positions)?;
+        lap("shape_transfer", &mut timings);
+
+        progress(&format!("garment {} of {} ({}): fitting", k + 1, garments.len(), garment.name));
+        let s = binding.vertex_field(&scale.field.values)?;
+        let source_surface = CollisionSurface::new(&source.positions, &source.triangles)?;
+        let eps = garment_clearances(&garment.positions, &garment.triangles, &source_surface)?;
+        let clearances: Vec<f64> = s.iter().zip(&eps).map(|(s, e)| s * e).collect();
+        let inner: Vec<(&[DVec3], &[[u32; 3]])> = fitted.iter().zip(garments).map(|(p, g)| (p.as_slice(), g.triangles.as_slice())).collect();
+        let surface = CollisionSurface::with_layers((&target.positions, &target.triangles), &inner)?;
+        let mut fitting = Fitting::new(&garment.positions, &garment.triangles, &FittingOptions::default())?;
+        let result = fitting.fit(&transferred.positions, &clearances, &s, &surface)?;
+        lap("fitting", &mut timings);
+
+        let figures = garment_metrics(
+            &MetricsInput { result: &result.positions, source: &garment.positions, triangles: &garment.triangles, scale: &s, source_distances: &eps },
+            target,
+            &target_body.bvh,
+        )?;
+        let mut entry = serde_json::to_value(&figures).map_err(|e| Error::internal(e.to_string()))?;
+        entry["garment"] = json!(garment.name);
+        entry["pushed_out"] = json!(result.pushed_out);
+        entry["projected"] = json!(result.projected);
+        metrics.push(entry);
+        iterations[format!("shape_transfer_{k}")] = json!(transferred.iterations);
+        iterations[format!("fitting_{k}")] = json!(result.pcg_iterations);
+        fitted.push(result.positions);
+    }
+
+    let report = report(&scale, &body, &under_garments, timings, now_ms() - start, iterations, metrics);
+    progress("done");
+    Ok(TransferResult { garments: fitted, deformed_body: body.positions, report })
+}
+
+fn snap_markers(job: &Job, source: &PreparedBody, target: &PreparedBody) -> Result<Vec<Marker>> {
+    let (source_limit, target_limit) = (MARKER_SNAP_RELATIVE * source.mesh.diagonal(), MARKER_SNAP_RELATIVE * target.mesh.diagonal());
+    job.markers
+        .iter()
+        .enumerate()
+        .map(|(k, m)| {
+            let label = m.name.as_ref().map(|n| format!("marker {k} ('{n}')")).unwrap_or_else(|| format!("marker {k}"));
+            let on_source = source.bvh.closest_point(point(&m.source)).ok_or_else(|| Error::input("the source body is empty"))?;
+            if on_source.distance > source_limit {
+                return Err(Error::input(format!(
+                    "{label}: the source point {:?} is {:.3} from the source body, off its surface (limit {:.3})",
+                    m.source, on_source.distance, source_limit
+                )));
+            }
+            let on_target = target.bvh.closest_point(point(&m.target)).ok_or_else(|| Error::input("the target body is empty"))?;
+            if on_target.distance > target_limit {
+                return Err(Error::input(format!(
+                    "{label}: the target point {:?} is {:.3} from the target body, off its surface (limit {:.3})",
+                    m.target, on_target.distance, target_limit
+                )));
+            }
+            Ok(Marker { source_vertex: on_source.point.nearest_vertex(source.mesh), target: on_target.position })
+        })
+        .collect()
+}
+
+fn check_garment_on_body(garment: &Mesh, body: &PreparedBody) -> Result<()> {
+    let limit = GARMENT_DISTANCE_RELATIVE * body.mesh.diagonal();
+    let farthest = garment.positions.iter().map(|&p| body.bvh.closest_point(p).map_or(f64::INFINITY, |h| h.distance)).fold(0.0, f64::max);
+    if farthest > limit {
+        return Err(Error::input(format!(
+            "{}: the garment does not sit on the source body: a vertex is {:.3} from it ({:.0}% of the body's size; the limit is {:.0}%)",
+            garment.name,
+            farthest,
+            100.0 * farthest / body.mesh.diagonal(),
+            100.0 * GARMENT_DISTANCE_RELATIVE
+        )));
+    }
+    Ok(())
+}
+
+fn report(scale: &ScaleStage, body: &Correspondence, under_garments: &[bool], mut timings: serde_json::Map<String, Value>, total_ms: f64, iterations: Value, metrics: Vec<Value>) -> Value {
+    let under: Vec<bool> = body.flipped.iter().zip(under_garments).filter(|(_, &u)| u).map(|(&f, _)| f).collect();
+    let flipped_under = under.iter().filter(|&&f| f).count() as f64 / under.len().max(1) as f64;
+    for stage in ["load", "scale", "correspondence", "shape_transfer", "fitting", "texture"] {
+        timings.entry(stage.to_owned()).or_insert(json!(0.0));
+    }
+    timings.insert("total".into(), json!(total_ms));
+    let f = &body.figures;
+    json!({
+        "timings_ms": timings,
+        "solver": {
+            "backend": "cpu-pcg",
+            "why": "the GPU path is not built yet; sparse Cholesky-preconditioned CG on the CPU",
+            "iterations": iterations,
+            "residuals": {},
+            "correspondence_steps": body.steps,
+        },
+        "loops": scale.loops,
+        "scale": { "min": scale.field.min, "max": scale.field.max, "mean": scale.field.mean, "default_ratio": scale.default_ratio },
+        "correspondence": {
+            "marker_residual_max": f.marker_residual_max,
+            "distance_mean": f.distance_mean,
+            "distance_p95": f.distance_p95,
+            "flipped_triangles": f.flipped_triangles,
+            "flipped_under_garments": flipped_under,
+            "area_ratio": f.area_ratio,
+        },
+        "metrics": metrics,
+    })
+}
