@@ -5,6 +5,10 @@
 //   1. sparse solvers: the foundation issue's six systems built from the shipped meshes, each solved
 //      by PCG with Jacobi, IC(0) and Cholesky preconditioners and by a direct sparse Cholesky (faer)
 //      as the baseline measured in the same run, natively (cargo, release) and in Node (wasm).
+//   2. scale stage on makehuman_base with the cow preset's 3 loops: loops, precompute, solve, and the
+//      re-solve after one loop point moves (natively and in Node); the paper's figure is 10 s.
+//   3. the whole transfer of the shirt onto the cow (Node, wasm), stage medians from the reports;
+//      the paper's figure for transformation is 0.441 s.
 //
 //   node scripts/bench.mjs [--runs N] [--only native|wasm]
 
@@ -86,6 +90,45 @@ if (only !== 'native') {
   const read = (p) => new Uint8Array(fs.readFileSync(path.join(ROOT, 'public', 'assets', p)));
   const report = JSON.parse(solver.run_solver_benchmark(read('human/makehuman_base.obj'), read('garments/shirt.obj'), JSON.stringify({ runs })));
   table(report, 'sparse solvers, Node (wasm)');
+}
+
+const median = (values) => [...values].sort((a, b) => a - b)[Math.floor(values.length / 2)];
+
+function scaleTable(t, title) {
+  console.log(`== scale stage, ${title}: makehuman_base (${t.body_triangles.toLocaleString('en-US')} triangles), ${t.loops} loops, median of ${t.runs} ==`);
+  console.log(`  geodesic set-up ${ms(t.geodesic_setup_ms)} ms, loops ${ms(t.loops_ms)} ms, precompute ${ms(t.precompute_ms)} ms, solve ${ms(t.solve_ms)} ms`);
+  const first = t.geodesic_setup_ms + t.loops_ms + t.precompute_ms + t.solve_ms;
+  console.log(`  whole stage ${ms(first)} ms (paper: 10,000 ms, ${(10000 / first).toFixed(0)}x); one point moved: ${ms(t.move_point_ms)} ms + re-solve ${ms(t.resolve_ms)} ms\n`);
+}
+
+const presetFile = path.join(ROOT, 'public', 'presets', 'shirt-human-to-cow.job.json');
+if (only !== 'wasm') {
+  const native = spawnSync('cargo', ['run', '--quiet', '--release', '--example', 'bench_stages', '--', '--runs', String(runs)], {
+    cwd: path.join(ROOT, 'solver-wasm'), encoding: 'utf8', stdio: ['ignore', 'pipe', 'inherit'],
+  });
+  if (native.status === 0) scaleTable(JSON.parse(native.stdout), 'native');
+  else { console.error('bench: the native stage benchmark failed'); failed = true; }
+}
+if (only !== 'native') {
+  const solver = createRequire(import.meta.url)(path.join(ROOT, 'solver-wasm', 'pkg-node', 'garment_solver.js'));
+  const body = new Uint8Array(fs.readFileSync(path.join(ROOT, 'public', 'assets', 'human', 'makehuman_base.obj')));
+  scaleTable(JSON.parse(solver.run_scale_benchmark(body, fs.readFileSync(presetFile, 'utf8'), runs)), 'Node (wasm)');
+
+  const folder = path.dirname(presetFile);
+  const resolve = (uri) => { try { return new Uint8Array(fs.readFileSync(path.resolve(folder, uri))); } catch { return undefined; } };
+  const reports = [];
+  for (let r = 0; r < runs; r++) {
+    const out = solver.transfer_job(fs.readFileSync(presetFile, 'utf8'), 'shirt-human-to-cow.job.json', resolve, undefined, false);
+    reports.push(JSON.parse(out.report()));
+    out.free();
+  }
+  const stage = (k) => median(reports.map((rep) => rep.timings_ms[k]));
+  console.log(`== transfer, shirt human to cow, Node (wasm), median of ${runs} ==`);
+  for (const k of ['scale', 'correspondence', 'shape_transfer', 'fitting', 'total']) console.log(`  ${k.padEnd(16)}${padStart(ms(stage(k)), 8)} ms`);
+  const transformation = stage('shape_transfer') + stage('fitting');
+  console.log(`  shape transfer + fitting ${ms(transformation)} ms (paper's transformation: 441 ms, ${(441 / transformation).toFixed(1)}x)`);
+  const c = reports[0].correspondence;
+  console.log(`  correspondence: distance mean ${c.distance_mean.toExponential(2)} D, p95 ${c.distance_p95.toExponential(2)} D, flipped ${(100 * c.flipped_triangles).toFixed(1)}%, under garments ${(100 * c.flipped_under_garments).toFixed(1)}%, area ratio ${c.area_ratio.toFixed(2)}\n`);
 }
 
 process.exitCode = failed ? 1 : 0;

@@ -190,6 +190,13 @@ pub fn run_solver_benchmark(body_obj: &[u8], shirt_obj: &[u8], options: &str) ->
     serde_json::to_string(&report).map_err(|e| JsError::new(&e.to_string()))
 }
 
+/// Times the scale stage (`bench_stages::scale_stage_benchmark`) and returns the medians as JSON.
+#[wasm_bindgen]
+pub fn run_scale_benchmark(body_obj: &[u8], preset_json: &str, runs: u32) -> Result<String, JsError> {
+    let timings = crate::bench_stages::scale_stage_benchmark(body_obj, preset_json, runs as usize, &now_ms).map_err(to_js)?;
+    serde_json::to_string(&timings).map_err(|e| JsError::new(&e.to_string()))
+}
+
 /// What `transfer_job` returns: the result `.glb`, the report, and the deformed source body.
 #[wasm_bindgen]
 pub struct TransferOutput {

@@ -44,3 +44,4 @@ pub mod garment_metrics;
 pub mod job;
 pub mod scale_stage;
 pub mod transfer;
+pub mod bench_stages;

@@ -77,6 +77,8 @@ pub struct ScaleFieldSolver {
     /// The energy's matrix without loops: `-L` or the squared umbrella operator.
     base: CsrMatrix<f64>,
     mean_degree: f64,
+    /// #V index into `base.values()` of each diagonal entry (`base` stores every diagonal).
+    diagonal_slots: Vec<usize>,
     solver: SpdSolver,
 }
 
@@ -99,9 +101,21 @@ impl ScaleFieldSolver {
             }
             ScaleEnergy::Paper => normal_matrix(&umbrella_operator(vertex_count, triangles)?, None)?,
         };
-        let first = add_diagonal(&base, &vec![DEFAULT_PULL * mean_degree.max(1.0); vertex_count])?;
+        // Store every diagonal entry once, so a solve only rewrites values in a fixed pattern.
+        let base = add_diagonal(&base, &vec![0.0; vertex_count])?;
+        let diagonal_slots = (0..vertex_count)
+            .map(|i| {
+                let (start, row) = (base.row_offsets()[i], base.row(i));
+                row.col_indices().iter().position(|&j| j == i).map(|k| start + k)
+            })
+            .collect::<Option<Vec<usize>>>()
+            .ok_or_else(|| Error::internal("scale field: a diagonal entry is missing"))?;
+        let mut first = base.clone();
+        for &slot in &diagonal_slots {
+            first.values_mut()[slot] += DEFAULT_PULL * mean_degree.max(1.0);
+        }
         let solver = SpdSolver::new(first, PreconditionerKind::Cholesky)?.named("scale field");
-        Ok(Self { energy, base, mean_degree: mean_degree.max(1.0), solver })
+        Ok(Self { energy, base, mean_degree: mean_degree.max(1.0), diagonal_slots, solver })
     }
 
     /// The energy this solver uses.
@@ -142,7 +156,11 @@ impl ScaleFieldSolver {
         let pull = DEFAULT_PULL * self.mean_degree;
         let diagonal: Vec<f64> = weight.iter().map(|w| scale * w + pull).collect();
         let rhs: Vec<f64> = (0..n).map(|v| scale * weighted_ratio[v] + pull * default_ratio).collect();
-        self.solver.refactor(add_diagonal(&self.base, &diagonal)?)?;
+        let mut matrix = self.base.clone();
+        for (&slot, d) in self.diagonal_slots.iter().zip(&diagonal) {
+            matrix.values_mut()[slot] += d;
+        }
+        self.solver.refactor(matrix)?;
         let warm = vec![default_ratio; n];
         let solution = self.solver.solve(&rhs, Some(&warm))?;
         let values = solution.x;
