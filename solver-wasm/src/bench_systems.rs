@@ -132,8 +132,8 @@ pub fn correspondence_system(mesh: &Mesh, closest_point_weight: f64) -> Result<B
     let markers: Vec<usize> = (0..MARKER_COUNT).map(|k| (2 * k + 1) * n / (2 * MARKER_COUNT)).collect();
     let split = FixedSplit::new(&q, &markers)?;
     let mut rhs = Vec::with_capacity(3);
-    for r in 0..3 {
-        let mut b = normal_rhs(&g, None, &identity[r])?;
+    for (r, identity_targets) in identity.iter().enumerate() {
+        let mut b = normal_rhs(&g, None, identity_targets)?;
         for (v, b) in b.iter_mut().enumerate().take(n) {
             *b = identity_weight * *b + closest_point_weight * target_shape(mesh.positions[v])[r];
         }

@@ -57,7 +57,7 @@ pub fn deformation_gradient_operator(positions: &[DVec3], triangles: &[[u32; 3]]
         let [v1, v2, v3] = corners(positions, tri, f)?;
         let rest = DMat3::from_cols(v2 - v1, v3 - v1, fourth_vertex(v1, v2, v3) - v1);
         let determinant = rest.determinant();
-        if !(determinant.abs() > 0.0) || !determinant.is_finite() {
+        if !determinant.is_finite() || determinant == 0.0 {
             return Err(Error::input(format!(
                 "triangle {f} {tri:?} has zero area; its deformation gradient is undefined"
             )));
@@ -82,7 +82,7 @@ pub fn deformation_gradient_operator(positions: &[DVec3], triangles: &[[u32; 3]]
 /// # Errors
 /// `Error::Internal` when `x` does not have one point per column of `G`.
 pub fn deformation_gradients(operator: &CsrMatrix<f64>, x: &[DVec3]) -> Result<Vec<DMat3>> {
-    if x.len() != operator.ncols() || operator.nrows() % 3 != 0 {
+    if x.len() != operator.ncols() || !operator.nrows().is_multiple_of(3) {
         return Err(Error::internal(format!(
             "deformation gradients of {} points with a {} x {} operator",
             x.len(),

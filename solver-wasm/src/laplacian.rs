@@ -102,7 +102,7 @@ pub fn cotangent_laplacian(positions: &[DVec3], triangles: &[[u32; 3]]) -> Resul
     for (f, tri) in triangles.iter().enumerate() {
         let corners = triangle_corners(positions, tri, f)?;
         let double_area = (corners[1] - corners[0]).cross(corners[2] - corners[0]).length();
-        if !(double_area > 0.0) {
+        if !double_area.is_finite() || double_area <= 0.0 {
             return Err(Error::input(format!(
                 "triangle {f} {tri:?} has zero area; its cotangent weights are infinite"
             )));

@@ -551,7 +551,7 @@ mod tests {
         assert!(matches!(solver.solve(&b, None), Err(Error::NonFinite { what }) if what.contains("entry 3")));
         let mut warm = vec![0.0; 20];
         warm[5] = f64::INFINITY;
-        assert!(matches!(solver.solve(&vec![1.0; 20], Some(&warm)), Err(Error::NonFinite { .. })));
+        assert!(matches!(solver.solve(&[1.0; 20], Some(&warm)), Err(Error::NonFinite { .. })));
         let mut bad = a;
         bad.values_mut()[0] = f64::NAN;
         assert!(matches!(SpdSolver::new(bad, PreconditionerKind::Jacobi), Err(Error::NonFinite { .. })));

@@ -162,7 +162,7 @@ impl IncompleteCholesky {
         // every row must end with its (positive) diagonal
         for i in 0..n {
             let end = offsets[i + 1];
-            if end == offsets[i] || cols[end - 1] != i || !(base_values[end - 1] > 0.0) {
+            if end == offsets[i] || cols[end - 1] != i || base_values[end - 1].is_nan() || base_values[end - 1] <= 0.0 {
                 let value = if end > offsets[i] && cols[end - 1] == i { base_values[end - 1] } else { 0.0 };
                 return Err(Error::input(format!(
                     "diagonal entry {i} of the system is {value}; an SPD matrix needs > 0"
@@ -238,7 +238,7 @@ fn factor_in_place(offsets: &[usize], cols: &[usize], values: &mut [f64]) -> boo
         for p in start..diag {
             pivot -= work[cols[p]] * work[cols[p]];
         }
-        if !(pivot > 0.0) || !pivot.is_finite() {
+        if !pivot.is_finite() || pivot <= 0.0 {
             return false;
         }
         work[i] = pivot.sqrt();
@@ -376,7 +376,12 @@ mod tests {
     #[wasm_bindgen_test::wasm_bindgen_test(unsupported = test)]
     fn ic0_breakdown_on_kershaws_matrix_is_fixed_by_a_shift() {
         // Kershaw (1978): SPD, yet IC(0) meets a pivot of -5 in the last row
-        let kershaw = dense_to_csr(&[[3.0, -2.0, 0.0, 2.0], [-2.0, 3.0, -2.0, 0.0], [0.0, -2.0, 3.0, -2.0], [2.0, 0.0, -2.0, 3.0]]);
+        let kershaw = dense_to_csr(&[
+            [3.0, -2.0, 0.0, 2.0],
+            [-2.0, 3.0, -2.0, 0.0],
+            [0.0, -2.0, 3.0, -2.0],
+            [2.0, 0.0, -2.0, 3.0],
+        ]);
         let ic = IncompleteCholesky::new(&kershaw).unwrap();
         assert!(ic.shift > 0.0);
         let solver = SpdSolver::new(kershaw.clone(), PreconditionerKind::IncompleteCholesky)
@@ -388,15 +393,22 @@ mod tests {
         mul_vector(&kershaw, &solution.x, &mut ax);
         assert!(ax.iter().zip(&b).all(|(a, b)| (a - b).abs() < 1e-10), "{ax:?}");
         // a well-behaved M-matrix needs no shift
-        let laplace = dense_to_csr(&[[2.0, -1.0, 0.0, 0.0], [-1.0, 2.0, -1.0, 0.0], [0.0, -1.0, 2.0, -1.0], [0.0, 0.0, -1.0, 2.0]]);
+        let laplace = dense_to_csr(&[
+            [2.0, -1.0, 0.0, 0.0],
+            [-1.0, 2.0, -1.0, 0.0],
+            [0.0, -1.0, 2.0, -1.0],
+            [0.0, 0.0, -1.0, 2.0],
+        ]);
         assert_eq!(IncompleteCholesky::new(&laplace).unwrap().shift, 0.0);
     }
 
     #[wasm_bindgen_test::wasm_bindgen_test(unsupported = test)]
     fn indefinite_or_zero_diagonal_matrices_are_refused() {
-        let indefinite = dense_to_csr(&[[1.0, 2.0, 0.0, 0.0], [2.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]);
+        let indefinite =
+            dense_to_csr(&[[1.0, 2.0, 0.0, 0.0], [2.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]);
         assert!(matches!(Preconditioner::new(&indefinite, PreconditionerKind::Cholesky), Err(Error::Input(_))));
-        let zero_diagonal = dense_to_csr(&[[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]);
+        let zero_diagonal =
+            dense_to_csr(&[[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]);
         for kind in [PreconditionerKind::Jacobi, PreconditionerKind::IncompleteCholesky] {
             match Preconditioner::new(&zero_diagonal, kind) {
                 Err(Error::Input(message)) => assert!(message.contains("diagonal entry 1"), "{message}"),
