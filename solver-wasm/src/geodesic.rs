@@ -6,14 +6,20 @@
 //! strip of faces it crosses and pulling it taut, re-routed around vertices until locally shortest).
 //! The tape measure (`girth`) reads the plane section through the points as a tailor's tape would.
 //!
-//! # Measured (tests/geodesic.rs, release build)
-//! - Jittered cylinders, three resolutions: the geodesic loop is within the polygon's chord error of
-//!   2 pi r (under 0.2 %); the edge-graph (Dijkstra) path through the same points is 3-8 % long, and
-//!   differently at each resolution, which is why it is only the start.
-//! - A loop through three points of a great circle of an icosphere: within 0.2 % of 2 pi R.
-//! - The waist of makehuman_base and of the same surface subdivided 1-to-4: same length to 1e-6.
-//! - Live editing: `LoopPath::move_point` re-solves only the two segments next to the moved point;
-//!   a whole 4-point waist on makehuman_base (26,756 triangles) takes about 1 ms natively.
+//! # Measured (tests/geodesic.rs, release build, native; the same cases pass under wasm-pack --node)
+//! - Jittered cylinders with random diagonals, 32 x 12, 64 x 24 and 128 x 48 quads, a 4-point loop at
+//!   one height: geodesic -0.185 %, -0.048 %, -0.011 % from 2 pi r (the inscribed polygon's chord
+//!   error, pi^2 / 6n^2); the edge-graph (Dijkstra) loop through the same points +2.9 %, +3.4 %,
+//!   +2.2 %: too long, and by a different amount at each resolution, which is why it is only the start.
+//! - Three points of a great circle of an icosphere (5,120 faces): -0.061 % (Dijkstra +5.7 %).
+//! - The waist of makehuman_base (4 points of the horizontal slice at y = 2.4): 6.789; the same
+//!   surface subdivided 1-to-4: identical to 1e-6 % (Dijkstra +2.1 % and +2.6 %); makehuman_proxy1591,
+//!   a low-poly body of the same shape: -0.80 % (Dijkstra +18 %).
+//! - Speed on makehuman_base (26,756 triangles): `GeodesicSolver::new` 5-15 ms once per mesh; a whole
+//!   4-point waist 0.15 ms (up to 4 ms cold); `LoopPath::move_point` (the two segments next to the
+//!   dragged point) 0.06 ms.
+//! - Tape measure: a 96-sided jittered cylinder -0.021 % (chord error); a peanut-shaped extrusion reads
+//!   its section's convex-hull perimeter, 3.6 % under the section's own perimeter.
 
 use glam::DVec3;
 
@@ -66,9 +72,26 @@ pub struct CrossedFace {
 
 impl SurfaceLoop {
     /// Builds a loop from its pieces (the path is each piece's start).
-    pub(crate) fn from_pieces(points: Vec<SurfacePoint>, pieces: Vec<PathPiece>, length: f64, measure: LoopMeasure) -> SurfaceLoop {
-        let path = pieces.iter().map(|p| SurfacePoint { face: p.face, barycentric: p.from }).collect();
-        SurfaceLoop { points, path, length, measure, pieces }
+    pub(crate) fn from_pieces(
+        points: Vec<SurfacePoint>,
+        pieces: Vec<PathPiece>,
+        length: f64,
+        measure: LoopMeasure,
+    ) -> SurfaceLoop {
+        let path = pieces
+            .iter()
+            .map(|p| SurfacePoint {
+                face: p.face,
+                barycentric: p.from,
+            })
+            .collect();
+        SurfaceLoop {
+            points,
+            path,
+            length,
+            measure,
+            pieces,
+        }
     }
 
     /// Length of the polyline `path` (for the geodesic measure, equal to `length`).
@@ -83,7 +106,11 @@ impl SurfaceLoop {
         let mut index = std::collections::HashMap::new();
         for piece in &self.pieces {
             let at = *index.entry(piece.face).or_insert_with(|| {
-                out.push(CrossedFace { face: piece.face, length: 0.0, weights: [0.0; 3] });
+                out.push(CrossedFace {
+                    face: piece.face,
+                    length: 0.0,
+                    weights: [0.0; 3],
+                });
                 out.len() - 1
             });
             let entry = &mut out[at];
@@ -106,7 +133,12 @@ impl SurfaceLoop {
 /// # Errors
 /// `Error::Input` naming the loop and the point when a position is not finite or is farther than
 /// `SNAP_DISTANCE_RELATIVE` of the bounding-box diagonal from the surface.
-pub fn snap_points(mesh: &Mesh, bvh: &Bvh, positions: &[DVec3], loop_name: &str) -> Result<Vec<SurfacePoint>> {
+pub fn snap_points(
+    mesh: &Mesh,
+    bvh: &Bvh,
+    positions: &[DVec3],
+    loop_name: &str,
+) -> Result<Vec<SurfacePoint>> {
     let limit = SNAP_DISTANCE_RELATIVE * mesh.diagonal();
     positions
         .iter()
@@ -132,7 +164,11 @@ pub fn snap_points(mesh: &Mesh, bvh: &Bvh, positions: &[DVec3], loop_name: &str)
 
 /// Checks a loop's points against the mesh: faces in range, barycentric coordinates valid (they are
 /// renormalised), at least two distinct points, all on one connected component (that of most points).
-pub(crate) fn checked_points(solver: &GeodesicSolver, loop_name: &str, points: &[SurfacePoint]) -> Result<Vec<SurfacePoint>> {
+pub(crate) fn checked_points(
+    solver: &GeodesicSolver,
+    loop_name: &str,
+    points: &[SurfacePoint],
+) -> Result<Vec<SurfacePoint>> {
     let mut out = Vec::with_capacity(points.len());
     for (i, p) in points.iter().enumerate() {
         if p.face as usize >= solver.face_count() {
@@ -151,7 +187,10 @@ pub(crate) fn checked_points(solver: &GeodesicSolver, loop_name: &str, points: &
         }
         let w = p.barycentric.map(|w| w.max(0.0));
         let sum: f64 = w.iter().sum();
-        out.push(SurfacePoint { face: p.face, barycentric: w.map(|x| x / sum) });
+        out.push(SurfacePoint {
+            face: p.face,
+            barycentric: w.map(|x| x / sum),
+        });
     }
     let positions: Vec<DVec3> = out.iter().map(|p| solver.position(p)).collect();
     if !positions.iter().any(|p| *p != positions[0]) {
@@ -161,9 +200,18 @@ pub(crate) fn checked_points(solver: &GeodesicSolver, loop_name: &str, points: &
             positions.first().copied().unwrap_or(DVec3::ZERO)
         )));
     }
-    let components: Vec<u32> = out.iter().map(|p| solver.face_component[p.face as usize]).collect();
+    let components: Vec<u32> = out
+        .iter()
+        .map(|p| solver.face_component[p.face as usize])
+        .collect();
     let count = |c: u32| components.iter().filter(|&&x| x == c).count();
-    let main = components.iter().copied().fold(components[0], |best, c| if count(c) > count(best) { c } else { best });
+    let main = components.iter().copied().fold(components[0], |best, c| {
+        if count(c) > count(best) {
+            c
+        } else {
+            best
+        }
+    });
     if let Some(i) = components.iter().position(|&c| c != main) {
         return Err(Error::input(format!(
             "loop '{loop_name}': point {i} (face {}) is on another connected part of the mesh than the rest of the loop",
@@ -174,8 +222,10 @@ pub(crate) fn checked_points(solver: &GeodesicSolver, loop_name: &str, points: &
 }
 
 fn check_length(solver: &GeodesicSolver, loop_name: &str, length: f64) -> Result<()> {
-    if !(length > ZERO_LENGTH_RELATIVE * solver.diagonal) {
-        return Err(Error::input(format!("loop '{loop_name}' has zero length ({length:e}): its points all but coincide")));
+    if length.is_nan() || length <= ZERO_LENGTH_RELATIVE * solver.diagonal {
+        return Err(Error::input(format!(
+            "loop '{loop_name}' has zero length ({length:e}): its points all but coincide"
+        )));
     }
     Ok(())
 }
@@ -198,7 +248,11 @@ impl LoopPath {
     /// coordinates, fewer than 2 distinct points, a point on another connected component, zero length.
     pub fn new(solver: &GeodesicSolver, name: &str, points: &[SurfacePoint]) -> Result<LoopPath> {
         let points = checked_points(solver, name, points)?;
-        let mut path = LoopPath { name: name.to_owned(), segments: vec![GeodesicPath::default(); points.len()], points };
+        let mut path = LoopPath {
+            name: name.to_owned(),
+            segments: vec![GeodesicPath::default(); points.len()],
+            points,
+        };
         for i in 0..path.points.len() {
             path.solve_segment(solver, i)?;
         }
@@ -210,15 +264,27 @@ impl LoopPath {
     ///
     /// # Errors
     /// As `new`; on error the loop is left as it was.
-    pub fn move_point(&mut self, solver: &GeodesicSolver, index: usize, point: SurfacePoint) -> Result<()> {
+    pub fn move_point(
+        &mut self,
+        solver: &GeodesicSolver,
+        index: usize,
+        point: SurfacePoint,
+    ) -> Result<()> {
         let n = self.points.len();
         if index >= n {
-            return Err(Error::input(format!("loop '{}' has {n} points; there is no point {index}", self.name)));
+            return Err(Error::input(format!(
+                "loop '{}' has {n} points; there is no point {index}",
+                self.name
+            )));
         }
         let mut moved = self.points.clone();
         moved[index] = point;
         let checked = checked_points(solver, &self.name, &moved)?;
-        let mut next = LoopPath { name: self.name.clone(), points: checked, segments: self.segments.clone() };
+        let mut next = LoopPath {
+            name: self.name.clone(),
+            points: checked,
+            segments: self.segments.clone(),
+        };
         if n <= 2 {
             for i in 0..n {
                 next.solve_segment(solver, i)?;
@@ -245,9 +311,13 @@ impl LoopPath {
             }
             blocked
         });
-        let segment = solver
-            .path(&a, &b, avoid.as_deref())
-            .map_err(|e| Error::input(format!("loop '{}': from point {i} to point {}: {e}", self.name, (i + 1) % n)))?;
+        let segment = solver.path(&a, &b, avoid.as_deref()).map_err(|e| {
+            Error::input(format!(
+                "loop '{}': from point {i} to point {}: {e}",
+                self.name,
+                (i + 1) % n
+            ))
+        })?;
         self.segments[i] = segment;
         Ok(())
     }
@@ -259,8 +329,17 @@ impl LoopPath {
 
     /// The loop as a `SurfaceLoop`.
     pub fn to_surface_loop(&self) -> SurfaceLoop {
-        let pieces: Vec<PathPiece> = self.segments.iter().flat_map(|s| s.pieces.iter().copied()).collect();
-        SurfaceLoop::from_pieces(self.points.clone(), pieces, self.length(), LoopMeasure::Geodesic)
+        let pieces: Vec<PathPiece> = self
+            .segments
+            .iter()
+            .flat_map(|s| s.pieces.iter().copied())
+            .collect();
+        SurfaceLoop::from_pieces(
+            self.points.clone(),
+            pieces,
+            self.length(),
+            LoopMeasure::Geodesic,
+        )
     }
 }
 
@@ -269,7 +348,12 @@ impl LoopPath {
 ///
 /// # Errors
 /// As `LoopPath::new`.
-pub fn geodesic_loop(mesh: &Mesh, topology: &Topology, loop_name: &str, points: &[SurfacePoint]) -> Result<SurfaceLoop> {
+pub fn geodesic_loop(
+    mesh: &Mesh,
+    topology: &Topology,
+    loop_name: &str,
+    points: &[SurfacePoint],
+) -> Result<SurfaceLoop> {
     let solver = GeodesicSolver::new(mesh, topology);
     Ok(LoopPath::new(&solver, loop_name, points)?.to_surface_loop())
 }
@@ -278,7 +362,13 @@ pub fn geodesic_loop(mesh: &Mesh, topology: &Topology, loop_name: &str, points: 
 ///
 /// # Errors
 /// As `geodesic_loop` or `girth::tape_loop`.
-pub fn measure_loop(mesh: &Mesh, topology: &Topology, loop_name: &str, points: &[SurfacePoint], measure: LoopMeasure) -> Result<SurfaceLoop> {
+pub fn measure_loop(
+    mesh: &Mesh,
+    topology: &Topology,
+    loop_name: &str,
+    points: &[SurfacePoint],
+    measure: LoopMeasure,
+) -> Result<SurfaceLoop> {
     match measure {
         LoopMeasure::Geodesic => geodesic_loop(mesh, topology, loop_name, points),
         LoopMeasure::Tape => crate::girth::tape_loop(mesh, topology, loop_name, points),

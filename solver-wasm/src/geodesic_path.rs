@@ -20,14 +20,19 @@
 //!    holding the end point (a point on an edge or vertex lies in several faces).
 //!
 //! # Alternatives considered
-//! - The edge-graph path itself overestimates by 2-8 % depending on the triangulation (measured by
-//!   `tests/geodesic.rs` on jittered cylinders: printed beside the geodesic figures), so ratios of two
-//!   loops drawn on meshes of different resolution would be off by several percent.
-//! - FlipOut (Sharp and Crane 2020) reaches the same exact geodesic through intrinsic edge flips but
-//!   needs an intrinsic triangulation (signposts) and a common-subdivision trace to give the path back
-//!   as surface points; the strip method works on the input faces directly and gives crossings per
-//!   face, which the scale field needs. Both are exact at convergence (FlipOut's paper reports the
-//!   same lengths as MMP exact geodesics to 1e-6 where the paths agree).
+//! - The edge-graph path itself overestimates by 2-6 % on regular meshes and 18 % on a low-poly body,
+//!   differently at each resolution (`tests/geodesic.rs` prints it beside the geodesic), so the ratio
+//!   of two loops drawn on meshes of different resolution would be off by several percent.
+//! - One start or two: a bumpy body has several local geodesics between two far points (round either
+//!   side of a bump); on 2,000 random pairs over makehuman_base, starting from `a` and from `b` gave
+//!   different lengths in 47 % of pairs (by 0.01-1 %). `path` solves both ways and keeps the shorter:
+//!   symmetric, and the longer local minimum is kept only when both starts lead to it.
+//! - FlipOut (Sharp and Crane 2020) reaches the same kind of result, an exact polyhedral geodesic
+//!   (locally shortest, in the start path's isotopy class), in milliseconds, by edge flips of an
+//!   intrinsic triangulation; but it needs signposts and a trace through the input faces to give the
+//!   path back as surface points. The strip method works on the input faces directly and yields the
+//!   crossing of every face, which the scale field needs; here it already takes well under a
+//!   millisecond per segment, so FlipOut's speed on huge meshes is not needed.
 //! - The heat method or fast marching give distances with O(h) error and paths only by tracing a
 //!   gradient, which zig-zags less but is still approximate, and costs a linear solve per source.
 
@@ -38,6 +43,7 @@ use glam::{DVec2, DVec3};
 
 use crate::error::{Error, Result};
 use crate::mesh::{Mesh, SurfacePoint};
+use crate::geodesic_strip::{cross, funnel, unsigned_angle, Bend, Portal, Side, END_ID, START_ID};
 use crate::topology::Topology;
 
 /// Below this a barycentric weight counts as zero (the point is on the opposite edge or a vertex).
@@ -45,8 +51,6 @@ const ON_EDGE: f64 = 1e-9;
 /// A bend is re-routed when the angle on its far side is under pi by more than this (radians).
 const ANGLE_SLACK: f64 = 1e-9;
 const NONE: u32 = u32::MAX;
-const START_ID: u32 = u32::MAX - 1;
-const END_ID: u32 = u32::MAX - 2;
 
 /// The part of a path inside one face, as barycentric coordinates of that face.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -97,28 +101,6 @@ struct End {
     faces: Vec<u32>,
 }
 
-#[derive(Debug, Clone, Copy)]
-struct Portal {
-    left: DVec2,
-    right: DVec2,
-    left_vertex: u32,
-    right_vertex: u32,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Side {
-    Left,
-    Right,
-}
-
-/// A point of the funnel path: the portal it sits on and which end of it (None for the two ends).
-#[derive(Debug, Clone, Copy)]
-struct Bend {
-    portal: usize,
-    side: Option<Side>,
-    point: DVec2,
-}
-
 #[derive(Clone, Copy, PartialEq)]
 struct HeapItem(f64, u32);
 impl Eq for HeapItem {}
@@ -131,14 +113,6 @@ impl Ord for HeapItem {
     fn cmp(&self, other: &Self) -> Ordering {
         other.0.total_cmp(&self.0).then(other.1.cmp(&self.1)) // min-heap on the key
     }
-}
-
-fn cross(a: DVec2, b: DVec2) -> f64 {
-    a.x * b.y - a.y * b.x
-}
-
-fn unsigned_angle(a: DVec2, b: DVec2) -> f64 {
-    cross(a, b).abs().atan2(a.dot(b))
 }
 
 impl GeodesicSolver {
@@ -154,7 +128,11 @@ impl GeodesicSolver {
                     if e == NONE {
                         return NONE;
                     }
-                    topology.edge_faces[e as usize].iter().copied().find(|&g| g != f as u32).unwrap_or(NONE)
+                    topology.edge_faces[e as usize]
+                        .iter()
+                        .copied()
+                        .find(|&g| g != f as u32)
+                        .unwrap_or(NONE)
                 })
             })
             .collect();
@@ -176,7 +154,10 @@ impl GeodesicSolver {
                 let v = tri[k] as usize;
                 vertex_faces[fill[v] as usize] = f as u32;
                 fill[v] += 1;
-                let (a, b) = (corners[(k + 1) % 3] - corners[k], corners[(k + 2) % 3] - corners[k]);
+                let (a, b) = (
+                    corners[(k + 1) % 3] - corners[k],
+                    corners[(k + 2) % 3] - corners[k],
+                );
                 if a.length_squared() > 0.0 && b.length_squared() > 0.0 {
                     angle_sum[v] += a.angle_between(b);
                 }
@@ -223,28 +204,45 @@ impl GeodesicSolver {
     /// The position of a surface point (its face must be in range).
     pub fn position(&self, point: &SurfacePoint) -> DVec3 {
         let tri = self.triangles[point.face as usize];
-        (0..3).map(|k| self.positions[tri[k] as usize] * point.barycentric[k]).sum()
+        (0..3)
+            .map(|k| self.positions[tri[k] as usize] * point.barycentric[k])
+            .sum()
     }
 
     fn faces_of(&self, v: u32) -> &[u32] {
         let v = v as usize;
-        &self.vertex_faces[self.vertex_face_offsets[v] as usize..self.vertex_face_offsets[v + 1] as usize]
+        &self.vertex_faces
+            [self.vertex_face_offsets[v] as usize..self.vertex_face_offsets[v + 1] as usize]
     }
 
     fn end(&self, point: &SurfacePoint) -> End {
         let tri = self.triangles[point.face as usize];
         let zero: Vec<usize> = (0..3).filter(|&k| point.barycentric[k] < ON_EDGE).collect();
         let position = self.position(point);
-        let mut end = End { point: *point, position, vertex: None, edge: None, faces: vec![point.face] };
+        let mut end = End {
+            point: *point,
+            position,
+            vertex: None,
+            edge: None,
+            faces: vec![point.face],
+        };
         if zero.len() >= 2 {
             let k = (0..3).find(|k| !zero.contains(k)).unwrap_or(0);
             end.vertex = Some(tri[k]);
             end.faces = self.faces_of(tri[k]).to_vec();
         } else if zero.len() == 1 {
             let (p, q) = (tri[(zero[0] + 1) % 3], tri[(zero[0] + 2) % 3]);
-            let (wp, wq) = (point.barycentric[(zero[0] + 1) % 3], point.barycentric[(zero[0] + 2) % 3]);
+            let (wp, wq) = (
+                point.barycentric[(zero[0] + 1) % 3],
+                point.barycentric[(zero[0] + 2) % 3],
+            );
             end.edge = Some((p, q, wq / (wp + wq)));
-            end.faces = self.faces_of(p).iter().copied().filter(|&g| self.triangles[g as usize].contains(&q)).collect();
+            end.faces = self
+                .faces_of(p)
+                .iter()
+                .copied()
+                .filter(|&g| self.triangles[g as usize].contains(&q))
+                .collect();
         }
         end
     }
@@ -277,7 +275,12 @@ impl GeodesicSolver {
     /// The edge-graph shortest path from `a` to `b` (A* over edges, from `a`'s face corners to `b`'s):
     /// the vertices it visits and its length `|a - v1| + ... + |vk - b|`. `blocked` vertices (#V) are
     /// not entered, except as the end. `None` when `b` cannot be reached.
-    pub fn edge_path(&self, a: &SurfacePoint, b: &SurfacePoint, blocked: Option<&[bool]>) -> Option<(Vec<u32>, f64)> {
+    pub fn edge_path(
+        &self,
+        a: &SurfacePoint,
+        b: &SurfacePoint,
+        blocked: Option<&[bool]>,
+    ) -> Option<(Vec<u32>, f64)> {
         let (pa, pb) = (self.position(a), self.position(b));
         let targets = self.triangles[b.face as usize];
         let n = self.positions.len();
@@ -304,12 +307,16 @@ impl GeodesicSolver {
                 path.reverse();
                 return Some((path, dist[v as usize] + h(v)));
             }
-            let (lo, hi) = (self.neighbor_offsets[v as usize] as usize, self.neighbor_offsets[v as usize + 1] as usize);
+            let (lo, hi) = (
+                self.neighbor_offsets[v as usize] as usize,
+                self.neighbor_offsets[v as usize + 1] as usize,
+            );
             for &w in &self.neighbors[lo..hi] {
                 if blocked.is_some_and(|b| b[w as usize]) && !targets.contains(&w) {
                     continue;
                 }
-                let d = dist[v as usize] + (self.positions[w as usize] - self.positions[v as usize]).length();
+                let d = dist[v as usize]
+                    + (self.positions[w as usize] - self.positions[v as usize]).length();
                 if d < dist[w as usize] {
                     dist[w as usize] = d;
                     prev[w as usize] = v;
@@ -336,7 +343,10 @@ impl GeodesicSolver {
                     continue; // not an edge at v
                 }
                 let h = self.face_neighbors[g as usize][k];
-                if h == NONE || came_from.contains_key(&h) || !self.triangles[h as usize].contains(&v) {
+                if h == NONE
+                    || came_from.contains_key(&h)
+                    || !self.triangles[h as usize].contains(&v)
+                {
                     continue;
                 }
                 came_from.insert(h, g);
@@ -406,7 +416,12 @@ impl GeodesicSolver {
         let mut tri = tri0;
         let wa = self.barycentric_in(a, strip[0]);
         let pa = corners[0] * wa[0] + corners[1] * wa[1] + corners[2] * wa[2];
-        let mut portals = vec![Portal { left: pa, right: pa, left_vertex: START_ID, right_vertex: START_ID }];
+        let mut portals = vec![Portal {
+            left: pa,
+            right: pa,
+            left_vertex: START_ID,
+            right_vertex: START_ID,
+        }];
         for &g in &strip[1..] {
             let next = self.triangles[g as usize];
             // The shared edge (p, q) and the vertex s behind it in the previous face.
@@ -418,11 +433,22 @@ impl GeodesicSolver {
             let (kp, kq) = (shared[0], shared[1]);
             let (p2, q2, s2) = (corners[kp], corners[kq], corners[behind]);
             let (p, q) = (tri[kp], tri[kq]);
-            let r = next.iter().copied().find(|v| *v != p && *v != q).unwrap_or(p);
-            let (p3, q3, r3) = (self.positions[p as usize], self.positions[q as usize], self.positions[r as usize]);
+            let r = next
+                .iter()
+                .copied()
+                .find(|v| *v != p && *v != q)
+                .unwrap_or(p);
+            let (p3, q3, r3) = (
+                self.positions[p as usize],
+                self.positions[q as usize],
+                self.positions[r as usize],
+            );
             let e3 = q3 - p3;
             let len3 = e3.length().max(f64::MIN_POSITIVE);
-            let (x, y) = ((r3 - p3).dot(e3) / len3, (r3 - p3).cross(e3).length() / len3);
+            let (x, y) = (
+                (r3 - p3).dot(e3) / len3,
+                (r3 - p3).cross(e3).length() / len3,
+            );
             let e2 = q2 - p2;
             let u = e2 / e2.length().max(f64::MIN_POSITIVE);
             let w = DVec2::new(-u.y, u.x);
@@ -430,12 +456,28 @@ impl GeodesicSolver {
             let r2 = p2 + u * x + w * (side * y);
             let mut new_corners = [DVec2::ZERO; 3];
             for k in 0..3 {
-                new_corners[k] = if next[k] == p { p2 } else if next[k] == q { q2 } else { r2 };
+                new_corners[k] = if next[k] == p {
+                    p2
+                } else if next[k] == q {
+                    q2
+                } else {
+                    r2
+                };
             }
             let portal = if cross(p2 - s2, q2 - s2) > 0.0 {
-                Portal { left: q2, right: p2, left_vertex: q, right_vertex: p }
+                Portal {
+                    left: q2,
+                    right: p2,
+                    left_vertex: q,
+                    right_vertex: p,
+                }
             } else {
-                Portal { left: p2, right: q2, left_vertex: p, right_vertex: q }
+                Portal {
+                    left: p2,
+                    right: q2,
+                    left_vertex: p,
+                    right_vertex: q,
+                }
             };
             portals.push(portal);
             corners = new_corners;
@@ -444,7 +486,12 @@ impl GeodesicSolver {
         let last = *strip.last().unwrap_or(&strip[0]);
         let wb = self.barycentric_in(b, last);
         let pb = corners[0] * wb[0] + corners[1] * wb[1] + corners[2] * wb[2];
-        portals.push(Portal { left: pb, right: pb, left_vertex: END_ID, right_vertex: END_ID });
+        portals.push(Portal {
+            left: pb,
+            right: pb,
+            left_vertex: END_ID,
+            right_vertex: END_ID,
+        });
         Some(portals)
     }
 
@@ -454,8 +501,20 @@ impl GeodesicSolver {
         let mut out = Vec::new();
         for t in 1..bends.len().saturating_sub(1) {
             let Some(side) = bends[t].side else { continue };
-            let vertex_of = |k: usize| if side == Side::Left { portals[k].left_vertex } else { portals[k].right_vertex };
-            let other_of = |k: usize| if side == Side::Left { portals[k].right } else { portals[k].left };
+            let vertex_of = |k: usize| {
+                if side == Side::Left {
+                    portals[k].left_vertex
+                } else {
+                    portals[k].right_vertex
+                }
+            };
+            let other_of = |k: usize| {
+                if side == Side::Left {
+                    portals[k].right
+                } else {
+                    portals[k].left
+                }
+            };
             let k = bends[t].portal;
             let v = vertex_of(k);
             if v >= END_ID || !self.reroutable[v as usize] {
@@ -485,8 +544,15 @@ impl GeodesicSolver {
         let (mut g, mut from, mut out) = (start, entered, Vec::new());
         for _ in 0..256 {
             let tri = self.triangles[g as usize];
-            let k = (0..3).find(|&k| (tri[k] == v && tri[(k + 1) % 3] != from) || (tri[(k + 1) % 3] == v && tri[k] != from))?;
-            let y = if tri[k] == v { tri[(k + 1) % 3] } else { tri[k] };
+            let k = (0..3).find(|&k| {
+                (tri[k] == v && tri[(k + 1) % 3] != from)
+                    || (tri[(k + 1) % 3] == v && tri[k] != from)
+            })?;
+            let y = if tri[k] == v {
+                tri[(k + 1) % 3]
+            } else {
+                tri[k]
+            };
             let h = self.face_neighbors[g as usize][k];
             if h == NONE {
                 return None;
@@ -505,30 +571,86 @@ impl GeodesicSolver {
     ///
     /// # Errors
     /// `Error::Input` when `b` cannot be reached from `a` (another connected component).
-    pub fn path(&self, a: &SurfacePoint, b: &SurfacePoint, avoid: Option<&[bool]>) -> Result<GeodesicPath> {
+    pub fn path(
+        &self,
+        a: &SurfacePoint,
+        b: &SurfacePoint,
+        avoid: Option<&[bool]>,
+    ) -> Result<GeodesicPath> {
+        // On a bumpy surface two points can have several local geodesics (round either side of a
+        // bump); the edge path's start picks one. Starting from each end and keeping the shorter halves
+        // how often the longer one is kept, and makes the answer the same both ways.
+        let there = self.path_one_way(a, b, avoid)?;
+        if avoid.is_some() {
+            return Ok(there);
+        }
+        let back = self.path_one_way(b, a, None)?;
+        if back.length < there.length * (1.0 - 1e-12) {
+            let pieces = back
+                .pieces
+                .iter()
+                .rev()
+                .map(|p| PathPiece {
+                    from: p.to,
+                    to: p.from,
+                    ..*p
+                })
+                .collect();
+            return Ok(GeodesicPath {
+                pieces,
+                length: back.length,
+            });
+        }
+        Ok(there)
+    }
+
+    fn path_one_way(
+        &self,
+        a: &SurfacePoint,
+        b: &SurfacePoint,
+        avoid: Option<&[bool]>,
+    ) -> Result<GeodesicPath> {
         let (ea, eb) = (self.end(a), self.end(b));
         if let Some(&f) = ea.faces.iter().find(|f| eb.faces.contains(f)) {
             let length = (ea.position - eb.position).length();
-            let piece = PathPiece { face: f, from: self.barycentric_in(&ea, f), to: self.barycentric_in(&eb, f), length };
-            return Ok(GeodesicPath { pieces: if length > 0.0 { vec![piece] } else { Vec::new() }, length });
+            let piece = PathPiece {
+                face: f,
+                from: self.barycentric_in(&ea, f),
+                to: self.barycentric_in(&eb, f),
+                length,
+            };
+            return Ok(GeodesicPath {
+                pieces: if length > 0.0 {
+                    vec![piece]
+                } else {
+                    Vec::new()
+                },
+                length,
+            });
         }
-        let start = avoid.and_then(|blocked| self.edge_path(a, b, Some(blocked))).or_else(|| self.edge_path(a, b, None));
+        let start = avoid
+            .and_then(|blocked| self.edge_path(a, b, Some(blocked)))
+            .or_else(|| self.edge_path(a, b, None));
         let Some((vertices, _)) = start else {
             return Err(Error::input(format!(
                 "no path on the surface from face {} to face {}: they are not connected",
                 a.face, b.face
             )));
         };
-        let mut strip = self
-            .strip_along(&vertices, &ea, &eb)
-            .ok_or_else(|| Error::internal(format!("could not walk the faces along the path {vertices:?}")))?;
+        let mut strip = self.strip_along(&vertices, &ea, &eb).ok_or_else(|| {
+            Error::internal(format!(
+                "could not walk the faces along the path {vertices:?}"
+            ))
+        })?;
         let max_rounds = 4 * strip.len() + 100;
         let mut round = 0;
         let (portals, bends) = loop {
             self.clean(&mut strip, &ea, &eb);
-            let portals = self
-                .unfold(&strip, &ea, &eb)
-                .ok_or_else(|| Error::internal(format!("faces {strip:?} are not a strip of edge-adjacent faces")))?;
+            let portals = self.unfold(&strip, &ea, &eb).ok_or_else(|| {
+                Error::internal(format!(
+                    "faces {strip:?} are not a strip of edge-adjacent faces"
+                ))
+            })?;
             let bends = funnel(&portals);
             let wrong = self.violations(&portals, &bends);
             round += 1;
@@ -541,7 +663,11 @@ impl GeodesicSolver {
                 if j >= limit {
                     continue; // overlaps a re-route already made this round
                 }
-                let entered = if side == Side::Left { portals[i].right_vertex } else { portals[i].left_vertex };
+                let entered = if side == Side::Left {
+                    portals[i].right_vertex
+                } else {
+                    portals[i].left_vertex
+                };
                 if let Some(fan) = self.fan_other_way(v, strip[i - 1], entered, strip[j]) {
                     strip.splice(i..j, fan);
                     changed = true;
@@ -556,7 +682,14 @@ impl GeodesicSolver {
     }
 
     /// The path's pieces, face by face, from the funnel's bends.
-    fn pieces(&self, strip: &[u32], portals: &[Portal], bends: &[Bend], a: &End, b: &End) -> GeodesicPath {
+    fn pieces(
+        &self,
+        strip: &[u32],
+        portals: &[Portal],
+        bends: &[Bend],
+        a: &End,
+        b: &End,
+    ) -> GeodesicPath {
         // Where the path crosses each portal: (left vertex, right vertex, share of the way to the right).
         let mut crossings = Vec::with_capacity(portals.len());
         let mut t = 0;
@@ -565,73 +698,75 @@ impl GeodesicSolver {
                 t += 1;
             }
             let s = if bends[t].portal == k && bends[t].side.is_some() {
-                if bends[t].side == Some(Side::Left) { 0.0 } else { 1.0 }
-            } else if t + 1 < bends.len() && bends[t + 1].portal == k && bends[t + 1].side.is_some() {
-                if bends[t + 1].side == Some(Side::Left) { 0.0 } else { 1.0 }
+                if bends[t].side == Some(Side::Left) {
+                    0.0
+                } else {
+                    1.0
+                }
+            } else if t + 1 < bends.len() && bends[t + 1].portal == k && bends[t + 1].side.is_some()
+            {
+                if bends[t + 1].side == Some(Side::Left) {
+                    0.0
+                } else {
+                    1.0
+                }
             } else {
                 let (q0, q1) = (bends[t].point, bends[(t + 1).min(bends.len() - 1)].point);
                 let d = q1 - q0;
                 let denominator = cross(portal.right - portal.left, d);
-                if denominator.abs() > 0.0 { (cross(q0 - portal.left, d) / denominator).clamp(0.0, 1.0) } else { 0.5 }
+                if denominator.abs() > 0.0 {
+                    (cross(q0 - portal.left, d) / denominator).clamp(0.0, 1.0)
+                } else {
+                    0.5
+                }
             };
             crossings.push((portal.left_vertex, portal.right_vertex, s));
         }
         let in_face = |f: u32, (l, r, s): (u32, u32, f64)| {
             let tri = self.triangles[f as usize];
-            tri.map(|v| if v == l { 1.0 - s } else if v == r { s } else { 0.0 })
+            tri.map(|v| {
+                if v == l {
+                    1.0 - s
+                } else if v == r {
+                    s
+                } else {
+                    0.0
+                }
+            })
         };
         let mut path = GeodesicPath::default();
         for (k, &f) in strip.iter().enumerate() {
-            let from = if k == 0 { self.barycentric_in(a, f) } else { in_face(f, crossings[k - 1]) };
-            let to = if k + 1 == strip.len() { self.barycentric_in(b, f) } else { in_face(f, crossings[k]) };
-            let (p, q) = (self.position(&SurfacePoint { face: f, barycentric: from }), self.position(&SurfacePoint { face: f, barycentric: to }));
+            let from = if k == 0 {
+                self.barycentric_in(a, f)
+            } else {
+                in_face(f, crossings[k - 1])
+            };
+            let to = if k + 1 == strip.len() {
+                self.barycentric_in(b, f)
+            } else {
+                in_face(f, crossings[k])
+            };
+            let (p, q) = (
+                self.position(&SurfacePoint {
+                    face: f,
+                    barycentric: from,
+                }),
+                self.position(&SurfacePoint {
+                    face: f,
+                    barycentric: to,
+                }),
+            );
             let length = (q - p).length();
             if length > 0.0 {
-                path.pieces.push(PathPiece { face: f, from, to, length });
+                path.pieces.push(PathPiece {
+                    face: f,
+                    from,
+                    to,
+                    length,
+                });
                 path.length += length;
             }
         }
         path
     }
-}
-
-/// The shortest path through the portals (first and last degenerate: the two ends), by the funnel
-/// algorithm: the ends and every portal end where the path bends, in order.
-fn funnel(portals: &[Portal]) -> Vec<Bend> {
-    let start = portals[0].left;
-    let mut bends = vec![Bend { portal: 0, side: None, point: start }];
-    let (mut apex, mut apex_id) = (start, START_ID);
-    let mut apex_i: usize;
-    let (mut left, mut left_id, mut left_i) = (start, START_ID, 0usize);
-    let (mut right, mut right_id, mut right_i) = (start, START_ID, 0usize);
-    let mut i = 1;
-    while i < portals.len() {
-        let p = portals[i];
-        // Right side: does the portal's right end narrow the funnel?
-        if cross(right - apex, p.right - apex) >= 0.0 {
-            if right_id == apex_id || cross(left - apex, p.right - apex) < 0.0 {
-                (right, right_id, right_i) = (p.right, p.right_vertex, i);
-            } else {
-                bends.push(Bend { portal: left_i, side: Some(Side::Left), point: left });
-                (apex, apex_id, apex_i) = (left, left_id, left_i);
-                (right, right_id, right_i) = (apex, apex_id, apex_i);
-                i = apex_i + 1;
-                continue;
-            }
-        }
-        if cross(left - apex, p.left - apex) <= 0.0 {
-            if left_id == apex_id || cross(right - apex, p.left - apex) > 0.0 {
-                (left, left_id, left_i) = (p.left, p.left_vertex, i);
-            } else {
-                bends.push(Bend { portal: right_i, side: Some(Side::Right), point: right });
-                (apex, apex_id, apex_i) = (right, right_id, right_i);
-                (left, left_id, left_i) = (apex, apex_id, apex_i);
-                i = apex_i + 1;
-                continue;
-            }
-        }
-        i += 1;
-    }
-    bends.push(Bend { portal: portals.len() - 1, side: None, point: portals[portals.len() - 1].left });
-    bends
 }

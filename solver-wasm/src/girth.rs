@@ -25,7 +25,12 @@ use crate::topology::Topology;
 /// # Errors
 /// `Error::Input` naming the loop: the checks of `geodesic::LoopPath::new`, points that all lie on one
 /// line (no plane through them), a plane that cuts no face.
-pub fn tape_loop(mesh: &Mesh, topology: &Topology, loop_name: &str, points: &[SurfacePoint]) -> Result<SurfaceLoop> {
+pub fn tape_loop(
+    mesh: &Mesh,
+    topology: &Topology,
+    loop_name: &str,
+    points: &[SurfacePoint],
+) -> Result<SurfaceLoop> {
     let solver = GeodesicSolver::new(mesh, topology);
     let points = checked_points(&solver, loop_name, points)?;
     let positions: Vec<DVec3> = points.iter().map(|p| p.position(mesh)).collect();
@@ -49,9 +54,18 @@ pub fn tape_loop(mesh: &Mesh, topology: &Topology, loop_name: &str, points: &[Su
         )));
     }
     let normal = DVec3::from_array(vectors[order[0]]).normalize();
-    let (axis_u, axis_v) = (DVec3::from_array(vectors[order[2]]).normalize(), normal.cross(DVec3::from_array(vectors[order[2]])).normalize());
+    let (axis_u, axis_v) = (
+        DVec3::from_array(vectors[order[2]]).normalize(),
+        normal
+            .cross(DVec3::from_array(vectors[order[2]]))
+            .normalize(),
+    );
 
-    let height: Vec<f64> = mesh.positions.iter().map(|p| (*p - centroid).dot(normal)).collect();
+    let height: Vec<f64> = mesh
+        .positions
+        .iter()
+        .map(|p| (*p - centroid).dot(normal))
+        .collect();
     let above = |v: u32| height[v as usize] >= 0.0;
     // Crossing of each cut edge: (share t of the way from edges[e][0] to edges[e][1], position).
     let mut crossing: HashMap<u32, (f64, DVec3)> = HashMap::new();
@@ -59,13 +73,23 @@ pub fn tape_loop(mesh: &Mesh, topology: &Topology, loop_name: &str, points: &[Su
         if above(a) != above(b) {
             let (ha, hb) = (height[a as usize], height[b as usize]);
             let t = ha / (ha - hb);
-            crossing.insert(e as u32, (t, mesh.positions[a as usize].lerp(mesh.positions[b as usize], t)));
+            crossing.insert(
+                e as u32,
+                (
+                    t,
+                    mesh.positions[a as usize].lerp(mesh.positions[b as usize], t),
+                ),
+            );
         }
     }
     // Each cut face joins its two cut edges.
     let mut links: HashMap<u32, Vec<(u32, u32)>> = HashMap::new(); // edge -> [(face, other edge)]
     for (f, edges) in topology.triangle_edges.iter().enumerate() {
-        let cut: Vec<u32> = edges.iter().copied().filter(|e| *e != u32::MAX && crossing.contains_key(e)).collect();
+        let cut: Vec<u32> = edges
+            .iter()
+            .copied()
+            .filter(|e| *e != u32::MAX && crossing.contains_key(e))
+            .collect();
         if cut.len() == 2 {
             links.entry(cut[0]).or_default().push((f as u32, cut[1]));
             links.entry(cut[1]).or_default().push((f as u32, cut[0]));
@@ -88,29 +112,57 @@ pub fn tape_loop(mesh: &Mesh, topology: &Topology, loop_name: &str, points: &[Su
         .map(|c| (distance_to(c), c))
         .min_by(|a, b| a.0.total_cmp(&b.0))
         .map(|(_, c)| c)
-        .ok_or_else(|| Error::input(format!("loop '{loop_name}': the plane through its points does not cut {}", mesh.name)))?;
+        .ok_or_else(|| {
+            Error::input(format!(
+                "loop '{loop_name}': the plane through its points does not cut {}",
+                mesh.name
+            ))
+        })?;
 
     // Pieces: the face of entry k + 1 runs from entry k's crossing to entry k + 1's.
     let in_face = |f: u32, e: u32| {
         let [a, b] = topology.edges[e as usize];
         let t = crossing[&e].0;
-        mesh.triangles[f as usize].map(|v| if v == a { 1.0 - t } else if v == b { t } else { 0.0 })
+        mesh.triangles[f as usize].map(|v| {
+            if v == a {
+                1.0 - t
+            } else if v == b {
+                t
+            } else {
+                0.0
+            }
+        })
     };
     let mut pieces = Vec::with_capacity(best.len());
     for pair in best.windows(2) {
         let ((_, from), (face, to)) = (pair[0], pair[1]);
         let length = (crossing[&to].1 - crossing[&from].1).length();
-        pieces.push(PathPiece { face, from: in_face(face, from), to: in_face(face, to), length });
+        pieces.push(PathPiece {
+            face,
+            from: in_face(face, from),
+            to: in_face(face, to),
+            length,
+        });
     }
-    let planar: Vec<DVec2> = best.iter().map(|&(_, e)| {
-        let d = crossing[&e].1 - centroid;
-        DVec2::new(d.dot(axis_u), d.dot(axis_v))
-    }).collect();
+    let planar: Vec<DVec2> = best
+        .iter()
+        .map(|&(_, e)| {
+            let d = crossing[&e].1 - centroid;
+            DVec2::new(d.dot(axis_u), d.dot(axis_v))
+        })
+        .collect();
     let length = hull_perimeter(&planar);
-    if !(length > ZERO_LENGTH_RELATIVE * mesh.diagonal()) {
-        return Err(Error::input(format!("loop '{loop_name}' has zero length ({length:e}) as a tape measure")));
+    if length.is_nan() || length <= ZERO_LENGTH_RELATIVE * mesh.diagonal() {
+        return Err(Error::input(format!(
+            "loop '{loop_name}' has zero length ({length:e}) as a tape measure"
+        )));
     }
-    Ok(SurfaceLoop::from_pieces(points, pieces, length, LoopMeasure::Tape))
+    Ok(SurfaceLoop::from_pieces(
+        points,
+        pieces,
+        length,
+        LoopMeasure::Tape,
+    ))
 }
 
 /// Chains of cut edges: each a list of `(face reached through, edge)`, the first entry's face
@@ -156,16 +208,24 @@ pub fn hull_perimeter(points: &[DVec2]) -> f64 {
     let mut hull: Vec<DVec2> = Vec::with_capacity(2 * sorted.len());
     for pass in 0..2 {
         let floor = hull.len();
-        let iter: Box<dyn Iterator<Item = &DVec2>> = if pass == 0 { Box::new(sorted.iter()) } else { Box::new(sorted.iter().rev()) };
+        let iter: Box<dyn Iterator<Item = &DVec2>> = if pass == 0 {
+            Box::new(sorted.iter())
+        } else {
+            Box::new(sorted.iter().rev())
+        };
         for &p in iter {
-            while hull.len() >= floor + 2 && turn(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
+            while hull.len() >= floor + 2
+                && turn(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
                 hull.pop();
             }
             hull.push(p);
         }
         hull.pop(); // the last point starts the other half
     }
-    (0..hull.len()).map(|i| (hull[(i + 1) % hull.len()] - hull[i]).length()).sum()
+    (0..hull.len())
+        .map(|i| (hull[(i + 1) % hull.len()] - hull[i]).length())
+        .sum()
 }
 
 /// Eigenvalues and eigenvectors (rows) of a symmetric 3 x 3 matrix, by cyclic Jacobi rotations.
@@ -187,15 +247,15 @@ fn symmetric_eigen(mut a: [[f64; 3]; 3]) -> ([f64; 3], [[f64; 3]; 3]) {
             let c = 1.0 / (t * t + 1.0).sqrt();
             let s = t * c;
             // a <- J^T a J with J the rotation in the (p, q) plane.
-            for k in 0..3 {
-                let (akp, akq) = (a[k][p], a[k][q]);
-                a[k][p] = c * akp - s * akq;
-                a[k][q] = s * akp + c * akq;
+            for row in &mut a {
+                let (akp, akq) = (row[p], row[q]);
+                row[p] = c * akp - s * akq;
+                row[q] = s * akp + c * akq;
             }
+            let (row_p, row_q) = (a[p], a[q]);
             for k in 0..3 {
-                let (apk, aqk) = (a[p][k], a[q][k]);
-                a[p][k] = c * apk - s * aqk;
-                a[q][k] = s * apk + c * aqk;
+                a[p][k] = c * row_p[k] - s * row_q[k];
+                a[q][k] = s * row_p[k] + c * row_q[k];
             }
             for row in &mut v {
                 let (vp, vq) = (row[p], row[q]);

@@ -5,8 +5,8 @@
 //! - `obj`, `gltf_import`, `gltf_export`: file formats.
 //! - `topology`: edges, one-rings, boundary loops, components, non-manifold edges.
 //! - `bvh`: closest-point queries on a triangle mesh.
-//! - `geodesic_path`, `geodesic`, `girth`: shortest paths on the surface, measured loops (geodesic and
-//!   tape measure) for the scale stage.
+//! - `geodesic_strip`, `geodesic_path`, `geodesic`, `girth`: shortest paths on the surface, measured
+//!   loops (geodesic and tape measure) for the scale stage.
 //! - `inspect`: a mesh's figures, as `garment-transfer inspect` prints them.
 //! - `sparse`, `pcg`, `preconditioner`: triplet assembly, preconditioned conjugate gradient.
 //! - `laplacian`, `deformation_gradient`: the operators the stages assemble.
@@ -30,6 +30,7 @@ pub mod gltf_import;
 pub mod gltf_export;
 pub mod import;
 pub mod inspect;
+pub mod geodesic_strip;
 pub mod geodesic_path;
 pub mod geodesic;
 pub mod girth;
