@@ -8,8 +8,9 @@
 //! this file does instead, each for a measured reason:
 //! - Similarity pre-alignment: the source is first brought into the target's frame and units by the
 //!   least-squares similarity of the marker pairs (Umeyama), and everything is solved in coordinates
-//!   where the target's bounding-box diagonal is 1, so the weights mean the same for a cow in metres and
-//!   a fox in centimetres, and the identity term does not fight a change of units.
+//!   where the target has unit size (its centroid at the origin, twice its radius 1), so the weights
+//!   mean the same for a cow in metres, a fox in centimetres, in any orientation, and the identity term
+//!   does not fight a change of units.
 //! - Closest points on the surface (BVH), not on vertices, accepted only when the target face's normal
 //!   is within 90 degrees of the deformed vertex normal and the point is within `max_match_distance`:
 //!   an arm never snaps to the far side of a leg.
@@ -61,7 +62,7 @@ pub struct CorrespondenceOptions {
     pub iterations_per_step: usize,
     /// Reverse (target to source) term weight relative to the forward one, per vertex count. Default 0.5.
     pub reverse_weight: f64,
-    /// Matches farther than this share of the target diagonal are rejected. Default 0.1.
+    /// Matches farther than this share of the target's size (twice its radius) are rejected. Default 0.1.
     pub max_match_distance: f64,
     /// A step that leaves more collapsed triangles (area below 1% of their rest area, scaled by the
     /// total area ratio) than this share, and more than the step before, is undone. Default 0.01.
@@ -134,13 +135,17 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
         &markers.iter().map(|m| source.positions[m.source_vertex as usize]).collect::<Vec<_>>(),
         &markers.iter().map(|m| m.target).collect::<Vec<_>>(),
     )?;
-    // Work coordinates: the target's box centred at the origin with diagonal 1.
-    let (lo, hi) = target.bounding_box();
-    let (centre, diagonal) = (0.5 * (lo + hi), (hi - lo).length());
-    if !(diagonal > 0.0) {
+    // Work coordinates: the target's vertex centroid at the origin and twice its largest distance from
+    // it as the unit. Unlike the bounding box, both are unchanged when the target is rotated, so the
+    // weights mean the same in any orientation and units.
+    let centre = target.positions.iter().sum::<DVec3>() / target.vertex_count().max(1) as f64;
+    let unit = 2.0 * target.positions.iter().map(|p| p.distance(centre)).fold(0.0, f64::max);
+    if !(unit > 0.0) {
         return Err(Error::input(format!("{}: the target body has no extent", target.name)));
     }
-    let to_work = |p: DVec3| (p - centre) / diagonal;
+    // SPEC section 5 reports distances over the bounding-box diagonal D.
+    let work_to_d = unit / target.diagonal().max(f64::MIN_POSITIVE);
+    let to_work = |p: DVec3| (p - centre) / unit;
     let rest: Vec<DVec3> = source.positions.iter().map(|&p| to_work(alignment.apply(p))).collect();
     let work_target = Mesh { positions: target.positions.iter().map(|&p| to_work(p)).collect(), ..target.clone() };
     let target_bvh = Bvh::new(&work_target);
@@ -199,15 +204,15 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
         }
     }
 
-    let positions: Vec<DVec3> = x[..n].iter().map(|&p| p * diagonal + centre).collect();
-    let marker_residual_max = markers.iter().map(|m| positions[m.source_vertex as usize].distance(m.target) / diagonal).fold(0.0, f64::max);
+    let positions: Vec<DVec3> = x[..n].iter().map(|&p| p * unit + centre).collect();
+    let marker_residual_max = markers.iter().map(|m| positions[m.source_vertex as usize].distance(m.target)).fold(0.0, f64::max) / target.diagonal().max(f64::MIN_POSITIVE);
     Ok(Correspondence {
         positions,
         flipped: state.flipped,
         figures: CorrespondenceFigures {
             marker_residual_max,
-            distance_mean: state.distance_mean,
-            distance_p95: state.distance_p95,
+            distance_mean: state.distance_mean * work_to_d,
+            distance_p95: state.distance_p95 * work_to_d,
             flipped_triangles: state.flipped_share,
             area_ratio: state.area_ratio,
         },
@@ -333,7 +338,7 @@ struct Evaluation {
     area_ratio: f64,
 }
 
-/// SPEC section 5 figures of a deformed body in work coordinates (target diagonal 1).
+/// SPEC section 5 figures of a deformed body in work coordinates (target size 1).
 fn evaluate(deformed: &[DVec3], source: &Mesh, rest_areas: &[f64], target_area: f64, target_bvh: &Bvh, target_normals: &[DVec3]) -> Evaluation {
     let areas: Vec<f64> = source.triangles.iter().map(|t| triangle_area(t.map(|v| deformed[v as usize]))).collect();
     let total: f64 = areas.iter().sum();
