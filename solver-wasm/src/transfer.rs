@@ -166,7 +166,15 @@ fn report(scale: &ScaleStage, body: &Correspondence, under_garments: &[bool], mu
             "correspondence_steps": body.steps,
         },
         "loops": scale.loops,
-        "scale": { "min": scale.field.min, "max": scale.field.max, "mean": scale.field.mean, "default_ratio": scale.default_ratio },
+        "scale": {
+            "min": scale.field.min,
+            "max": scale.field.max,
+            "mean": scale.field.mean,
+            "default_ratio": scale.default_ratio,
+            "iterations": scale.field.iterations,
+            // Per source-body vertex, in the body file's vertex order (after welding), for display.
+            "values": scale.field.values,
+        },
         "correspondence": {
             "marker_residual_max": f.marker_residual_max,
             "distance_mean": f.distance_mean,
