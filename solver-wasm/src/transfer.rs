@@ -92,7 +92,14 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
             target,
             &target_body.bvh,
         )?;
+        // Layered clothing: vertices of this garment inside a garment under it (the body is layer 0).
+        let inside_inner = if fitted.is_empty() {
+            0
+        } else {
+            surface.signed_distances(&result.positions).iter().filter(|&&d| d < -1e-4 * surface.extent()).count()
+        };
         let mut entry = serde_json::to_value(&figures).map_err(|e| Error::internal(e.to_string()))?;
+        entry["vertices_inside_inner_garments"] = json!(inside_inner);
         entry["garment"] = json!(garment.name);
         entry["pushed_out"] = json!(result.pushed_out);
         entry["projected"] = json!(result.projected);
