@@ -3,19 +3,23 @@
 //
 //   garment-transfer inspect FILE [--json]    a mesh's figures (welded vertices, triangles, parts, openings...)
 //   garment-transfer transfer JOB.json --out OUT.glb [--report REPORT.json] [--with-body] [--deformed-body BODY.glb]
+//   garment-transfer batch JOB... --out-dir DIR [--with-body] [--threads N]   many jobs on worker threads
 //   garment-transfer help                     this text
 //
 // Exit status: 0 on success; 1 with one line on standard error for bad input; 2 for bad usage.
 
 import fs from 'node:fs';
 import path from 'node:path';
+import os from 'node:os';
 import { createRequire } from 'node:module';
 import { fileURLToPath } from 'node:url';
+import { Worker, isMainThread, parentPort, workerData } from 'node:worker_threads';
 
 const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..');
 const USAGE = `usage:
   garment-transfer inspect FILE [--json]   print a mesh's figures (.obj, .glb, .gltf)
   garment-transfer transfer JOB.json --out OUT.glb [--report REPORT.json] [--with-body] [--deformed-body BODY.glb]
+  garment-transfer batch JOB.json... --out-dir DIR [--with-body] [--threads N]
   garment-transfer help`;
 
 class UsageError extends Error {}
@@ -121,11 +125,8 @@ function writeAtomically(file, bytes) {
   }
 }
 
-function transfer(args) {
-  const { positional, options } = parseOptions(args, ['--out', '--report', '--deformed-body'], ['--with-body']);
-  if (positional.length !== 1) throw new UsageError('transfer: name one job file');
-  if (!options.out) throw new UsageError('transfer: --out OUT.glb is required');
-  const jobFile = positional[0];
+/** Runs one job file; writes `out`, and `report` / `deformedBody` when named. */
+function runJob(jobFile, { out, report, deformedBody, withBody, progress }) {
   let text;
   try {
     text = fs.readFileSync(jobFile, 'utf8');
@@ -142,20 +143,83 @@ function transfer(args) {
     }
   };
   const { transfer_job } = loadSolver();
-  const started = Date.now();
-  const output = transfer_job(text, path.basename(jobFile), resolve, (line) => {
-    console.error(`[${((Date.now() - started) / 1000).toFixed(1)} s] ${line}`);
-  }, Boolean(options['with-body']));
-  writeAtomically(options.out, output.glb());
-  if (options.report) writeAtomically(options.report, output.report());
-  if (options['deformed-body']) writeAtomically(options['deformed-body'], output.deformed_body_glb());
-  output.free();
+  const output = transfer_job(text, path.basename(jobFile), resolve, progress, Boolean(withBody));
+  try {
+    writeAtomically(out, output.glb());
+    if (report) writeAtomically(report, output.report());
+    if (deformedBody) writeAtomically(deformedBody, output.deformed_body_glb());
+  } finally {
+    output.free();
+  }
 }
 
-export function main(argv) {
+function transfer(args) {
+  const { positional, options } = parseOptions(args, ['--out', '--report', '--deformed-body'], ['--with-body']);
+  if (positional.length !== 1) throw new UsageError('transfer: name one job file');
+  if (!options.out) throw new UsageError('transfer: --out OUT.glb is required');
+  const started = Date.now();
+  runJob(positional[0], {
+    out: options.out,
+    report: options.report,
+    deformedBody: options['deformed-body'],
+    withBody: options['with-body'],
+    progress: (line) => console.error(`[${((Date.now() - started) / 1000).toFixed(1)} s] ${line}`),
+  });
+}
+
+/** `batch`: each job on a worker thread (one wasm instance each), at most `--threads` at once. */
+async function batch(args) {
+  const { positional, options } = parseOptions(args, ['--out-dir', '--threads'], ['--with-body']);
+  if (positional.length === 0) throw new UsageError('batch: name at least one job file');
+  if (!options['out-dir']) throw new UsageError('batch: --out-dir DIR is required');
+  const threads = options.threads ? Number(options.threads) : Math.max(1, Math.min(positional.length, os.availableParallelism?.() ?? os.cpus().length));
+  if (!Number.isInteger(threads) || threads < 1) throw new UsageError('batch: --threads needs a positive whole number');
+  fs.mkdirSync(options['out-dir'], { recursive: true });
+  const queue = positional.map((jobFile) => {
+    const stem = path.basename(jobFile).replace(/\.job\.json$|\.json$/, '');
+    return { jobFile, out: path.join(options['out-dir'], `${stem}.glb`), report: path.join(options['out-dir'], `${stem}.report.json`), withBody: Boolean(options['with-body']) };
+  });
+  let failed = 0;
+  const runOne = (job) =>
+    new Promise((resolve) => {
+      const worker = new Worker(fileURLToPath(import.meta.url), { workerData: job });
+      let settled = false;
+      const finish = (error) => {
+        if (settled) return;
+        settled = true;
+        if (error) {
+          failed++;
+          console.error(`garment-transfer: ${error}`);
+        } else console.error(`done: ${job.jobFile} -> ${job.out}`);
+        resolve();
+      };
+      worker.on('message', (m) => finish(m.error));
+      worker.on('error', (e) => finish(`${job.jobFile}: ${e.message}`));
+      worker.on('exit', (code) => finish(code === 0 ? null : `${job.jobFile}: the worker stopped (exit ${code})`));
+    });
+  const lanes = Array.from({ length: Math.min(threads, queue.length) }, async () => {
+    while (queue.length) await runOne(queue.shift());
+  });
+  await Promise.all(lanes);
+  if (failed) throw new Error(`${failed} of ${positional.length} jobs failed`);
+}
+
+if (!isMainThread && workerData?.jobFile) {
+  try {
+    runJob(workerData.jobFile, { ...workerData, progress: undefined });
+    parentPort.postMessage({});
+  } catch (error) {
+    parentPort.postMessage({ error: error.message });
+  }
+}
+
+export async function main(argv) {
   const [command, ...rest] = argv;
   try {
     switch (command) {
+      case 'batch':
+        await batch(rest);
+        return 0;
       case 'inspect':
         inspect(rest);
         return 0;
@@ -180,6 +244,8 @@ export function main(argv) {
   }
 }
 
-if (process.argv[1] && fs.realpathSync(process.argv[1]) === fileURLToPath(import.meta.url)) {
-  process.exitCode = main(process.argv.slice(2));
+if (isMainThread && process.argv[1] && fs.realpathSync(process.argv[1]) === fileURLToPath(import.meta.url)) {
+  main(process.argv.slice(2)).then((code) => {
+    process.exitCode = code;
+  });
 }
