@@ -1,5 +1,6 @@
 // End to end: the app in headless Chromium against the Vite dev server (and, last, the production
-// build served from a sub-path). Writes docs/screenshot.png.
+// build served from a sub-path). The user's workflow (workflow.mjs) runs in the same suite; it writes
+// docs/screenshots/ and docs/screenshot.png.
 import assert from 'node:assert/strict';
 import { mkdirSync, mkdtempSync, rmSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
@@ -16,6 +17,7 @@ import {
   startVite,
   viewportRects,
 } from './harness.mjs';
+import { workflowTests } from './workflow.mjs';
 
 /** Each viewport must be drawn on: a good share of non-background pixels, and shading, not flat fill. */
 async function assertViewportsDrawn(page, png) {
@@ -35,11 +37,13 @@ async function figure(page, side, mesh, label) {
 describe('the app on the dev server', { timeout: 300_000 }, () => {
   let vite;
   let browser;
+  const env = {};
 
   before(async () => {
     assertSolverPackageBuilt();
     vite = await startVite();
     browser = await launchBrowser();
+    Object.assign(env, { vite, browser });
   });
 
   after(async () => {
@@ -53,8 +57,8 @@ describe('the app on the dev server', { timeout: 300_000 }, () => {
     assert.deepEqual(problems, []);
 
     const png = await page.screenshot();
-    mkdirSync(join(repoDir, 'docs'), { recursive: true });
-    writeFileSync(join(repoDir, 'docs/screenshot.png'), png);
+    mkdirSync(join(repoDir, 'docs/screenshots'), { recursive: true });
+    writeFileSync(join(repoDir, 'docs/screenshots/00-open.png'), png);
     await assertViewportsDrawn(page, png);
 
     assert.equal(await figure(page, 'source', 'makehuman_base', 'vertices'), '13,380');
@@ -142,6 +146,8 @@ describe('the app on the dev server', { timeout: 300_000 }, () => {
     assert.match(await page.locator('[data-testid="figures-target"]').innerText(), /vertices/);
     await page.close();
   });
+
+  workflowTests(env);
 });
 
 describe('the production build', { timeout: 300_000 }, () => {

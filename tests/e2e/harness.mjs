@@ -142,13 +142,21 @@ export async function openApp(context, url, timeoutMs = 120_000) {
   page.on('console', (message) => {
     if (message.type() === 'error') problems.push(`console: ${message.text()}`);
   });
-  let arrived = false;
+  let documentOrigin = null;
   page.on('framenavigated', (frame) => {
     // The dev server reloads a page when it finds new dependencies: that must not happen mid-test.
-    if (arrived && frame === page.mainFrame()) problems.push(`the page navigated by itself to ${frame.url()}`);
+    // (The app's own history.replaceState is a navigation of the same document: that is fine.)
+    if (documentOrigin === null || frame !== page.mainFrame()) return;
+    const was = documentOrigin;
+    void page
+      .evaluate(() => performance.timeOrigin)
+      .then((origin) => {
+        if (origin !== was && documentOrigin === was) problems.push(`the page navigated by itself to ${frame.url()}`);
+      })
+      .catch(() => {});
   });
   await page.goto(url);
-  arrived = true;
+  documentOrigin = await page.evaluate(() => performance.timeOrigin);
   try {
     await page.waitForFunction(() => document.body.dataset.ready !== 'false', null, { timeout: timeoutMs });
   } catch (error) {

@@ -1,23 +1,29 @@
-// The app: wires the state, the two viewports, the figures panels and the solver client. Loading a
-// side asks the solver worker for each mesh, builds its view, and frames the camera on the result.
+// The app: the job (with its undo history) is the state; the app keeps the two viewports, the
+// solver's meshes, the tools' drawings and the transfer's result in step with it. Loading a side asks
+// the solver worker for each mesh, builds its view, and frames the camera on the result; a change of
+// the job's meshes reloads only the side it touches.
 import { type Texture, Vector3 } from 'three';
-import {
-  type AssetRef,
-  type Preset,
-  type SideContent,
-  resolveUri,
-  sameSideContent,
-  sideContent,
-  textureChoice,
-} from './presets';
-import { FetchError, SolverInternalError } from './solver/errors';
+import type { Command } from './job/commands';
+import { JobHistory } from './job/history';
+import { type Job, type JobSide, type Vec3, jobProblem, serialiseJob } from './job/job';
+import { LocalFiles } from './files';
+import { type AssetRef, PRESETS, type SideContent, resolveUri, textureChoice } from './presets';
 import type { SolverClient } from './solver/client';
-import type { LoadedMesh } from './solver/protocol';
+import { FetchError, SolverInternalError } from './solver/errors';
+import type { LoadedMesh, LoopMeasurement } from './solver/protocol';
+import { TransferClient, type TransferResult, isCancelled } from './solver/transfer-client';
 import { type AppState, SIDES, type SideId } from './state';
+import { LoopTool } from './tools/loop-tool';
+import { MarkerTool } from './tools/marker-tool';
+import type { ToolHost } from './tools/host';
+import type { ToolPointer } from './tools/tool';
 import type { ErrorList } from './ui/errors';
 import { renderFigures } from './ui/figures';
+import { type StageProgress, advanceStages, plannedStages } from './ui/progress';
+import { type Handle, type Highlight, type LoopDrawing, type MarkerDot, SideAnnotations } from './viewport/annotations';
 import { checkerTexture } from './viewport/checker';
 import { MeshView } from './viewport/mesh-view';
+import { type SurfacePick, isOccluded, pickSurface, preparePicking, rayThrough } from './viewport/picking';
 import { decodeTexture } from './viewport/texture';
 import { DEFAULT_VIEW_DIRECTION, type Viewport } from './viewport/viewport';
 
@@ -32,53 +38,497 @@ export interface AppParts {
   viewports: Record<SideId, Viewport>;
   sides: Record<SideId, SideDom>;
   errors: ErrorList;
-  /** The URL preset URIs are relative to. */
+  /** The URL job URIs are relative to. */
   baseUri: string;
+  transfer?: TransferClient;
 }
+
+export type ToolId = 'orbit' | 'marker' | 'loop';
 
 type SideAsset = SideContent['assets'][number];
 
-export class App {
+/** A loop side's measurement: the solver's answer for exactly these points, or why there is none. */
+interface MeasuredLoop {
+  key: string;
+  result: LoopMeasurement | null;
+  error: string | null;
+}
+
+/** What changed, for the panels to redraw: the job, the tool, the transfer, the measurements. */
+export type AppListener = () => void;
+
+export class App implements ToolHost {
+  readonly history: JobHistory;
+  readonly files = new LocalFiles();
+  readonly markerTool: MarkerTool;
+  readonly loopTool: LoopTool;
+  tool: ToolId = 'orbit';
+  highlight: Highlight = { marker: null, loop: null };
+  stages: StageProgress[] = [];
+  transferState: 'idle' | 'running' | 'done' | 'failed' | 'cancelled' = 'idle';
+  lastResult: TransferResult | null = null;
+  /** What the status bar says (set by the tools' hints and the transfer). */
+  statusLine = '';
+  readonly listeners = new Set<AppListener>();
+
   private readonly state: AppState;
   private readonly solver: SolverClient;
+  private readonly transferClient: TransferClient;
+  private readonly annotations: Record<SideId, SideAnnotations>;
+  private readonly loadedKey: Record<SideId, string | null> = { source: null, target: null };
+  private readonly sideLoads: Record<SideId, Promise<void>> = { source: Promise.resolve(), target: Promise.resolve() };
+  private readonly measured = new Map<string, MeasuredLoop>();
+  private resultView: MeshView | null = null;
+  private resultSolverId: number | null = null;
+  private live: { index: number; side: JobSide; at: number; position: Vec3 } | null = null;
+  private liveRequest: { busy: boolean; queued: Vec3 | null; primed: boolean } = { busy: false, queued: null, primed: false };
+  private transferRun = 0;
+  /** The checker the result is drawn with: compiled and uploaded in the target view ahead of time. */
+  private resultChecker: Texture | null = null;
 
-  constructor(private readonly parts: AppParts) {
+  constructor(private readonly parts: AppParts, job: Job) {
     this.state = parts.state;
     this.solver = parts.solver;
+    this.transferClient = parts.transfer ?? new TransferClient();
+    this.history = new JobHistory(job);
+    this.markerTool = new MarkerTool(this);
+    this.loopTool = new LoopTool(this);
+    this.annotations = {
+      source: new SideAnnotations(parts.viewports.source.container, 'source'),
+      target: new SideAnnotations(parts.viewports.target.container, 'target'),
+    };
+    for (const side of SIDES) {
+      const viewport = parts.viewports[side];
+      viewport.scene.add(this.annotations[side].group);
+      viewport.renderListeners.add(() => {
+        const { width, height } = viewport.size;
+        const body = this.bodyView(side);
+        const eye = viewport.camera.position;
+        const tolerance = this.annotations[side].radius * 1.5;
+        this.annotations[side].placeLabels(viewport.camera, width, height, body ? (point) => isOccluded(body.object, eye, point, tolerance) : undefined);
+      });
+      this.listenToPointer(side);
+    }
     this.state.subscribe(() => this.reflectState());
+    this.history.subscribe((_, command) => this.onJobChange(command));
     this.solver.onReset = () => {
-      // The worker was replaced: the meshes of loaded sides are gone with it. (A side still loading
-      // fails by itself: its requests were rejected.)
+      // The worker was replaced: the meshes of loaded sides are gone with it.
       for (const side of SIDES) {
         if (this.state.sides[side].status !== 'ready') continue;
         this.parts.viewports[side].clear();
         this.state.clear(side);
+        this.loadedKey[side] = null;
         this.parts.errors.show(new SolverInternalError(`the solver restarted after a crash; the ${side} side was cleared`));
       }
+      this.resultView = null;
+      this.resultSolverId = null;
+      this.measured.clear();
     };
   }
 
-  /**
-   * Loads both sides of `preset`; resolves when both have finished (or failed). A side that already
-   * shows what the preset asks for is kept as it is (camera included).
-   */
-  async loadPreset(preset: Preset): Promise<void> {
-    const previous = this.state.preset;
-    this.state.setPreset(preset);
-    await Promise.all(
-      SIDES.map((side) => {
-        const content = sideContent(preset, side);
-        const unchanged =
-          previous !== null &&
-          this.state.sides[side].status === 'ready' &&
-          sameSideContent(sideContent(previous, side), content);
-        return unchanged ? Promise.resolve() : this.loadSide(side, content);
-      }),
-    );
+  get job(): Job {
+    return this.history.job;
   }
 
-  clearSide(side: SideId): void {
+  subscribe(listener: AppListener): () => void {
+    this.listeners.add(listener);
+    return () => this.listeners.delete(listener);
+  }
+
+  /** Opens `job` as a fresh start (no undo past it) and loads its meshes. */
+  async open(job: Job): Promise<void> {
+    this.markerTool.pending = null;
+    this.markerTool.selected = null;
+    this.loopTool.active = null;
+    this.history.reset(job);
+    await this.loadMeshes();
+  }
+
+  /** Runs `command` as one undo step. */
+  execute(command: Command): void {
+    this.history.execute(command);
+  }
+
+  undo(): void {
+    this.history.undo();
+  }
+
+  redo(): void {
+    this.history.redo();
+  }
+
+  /** Resolves when both sides show what the job names (loaded or failed). */
+  async loadMeshes(): Promise<void> {
+    for (const side of SIDES) {
+      const content = this.sideContentOf(side);
+      const key = contentKey(content);
+      if (this.loadedKey[side] === key) continue;
+      this.loadedKey[side] = key;
+      this.sideLoads[side] = this.loadSide(side, content);
+    }
+    await Promise.all(SIDES.map((side) => this.sideLoads[side]));
+  }
+
+  setTool(tool: ToolId): void {
+    if (this.tool === tool) return;
+    this.markerTool.reset();
+    this.loopTool.finish();
+    this.tool = tool;
+    // Picking is on the body: while a tool is on, the source garments are see-through.
+    for (const view of this.parts.viewports.source.contents) if (view.role === 'garment') view.setGhosted(tool !== 'orbit');
+    this.redraw();
+  }
+
+  setHighlight(highlight: Partial<Highlight>): void {
+    const next = { ...this.highlight, ...highlight };
+    if (next.marker === this.highlight.marker && next.loop === this.highlight.loop) return;
+    this.highlight = next;
+    this.redraw();
+  }
+
+  /** The measured length of loop `index` on `side`, or why there is none. */
+  loopMeasurement(index: number, side: JobSide): { length: number | null; error: string | null; pending: boolean } {
+    const loop = this.job.loops[index];
+    if (!loop || loop[side].length < 2) return { length: null, error: null, pending: false };
+    const entry = this.measured.get(`${side}:${index}`);
+    const key = this.measureKey(index, side, this.pointsOf(index, side));
+    if (!entry || entry.key !== key) return { length: null, error: null, pending: true };
+    return { length: entry.result?.length ?? null, error: entry.error, pending: false };
+  }
+
+  // ---- transfer -------------------------------------------------------------------------------
+
+  /** Runs the job through the solver in the transfer worker; the result replaces the last one. */
+  async transfer(): Promise<boolean> {
+    const job = this.job;
+    const problem = jobProblem(job);
+    if (problem) {
+      this.parts.errors.show(new Error(`Cannot transfer: ${problem}`));
+      return false;
+    }
+    const run = ++this.transferRun;
+    this.stages = plannedStages(job.garments.map((garment) => stemOf(garment.uri)));
+    this.transferState = 'running';
+    this.statusLine = 'Transferring…';
+    document.body.dataset.transfer = 'running';
+    this.emit();
+    let result: TransferResult;
+    try {
+      result = await this.transferClient.run(
+        { jobText: serialiseJob(job), jobName: 'job.json', baseUri: this.parts.baseUri, localFiles: this.files.all() },
+        (line, atMs) => {
+          if (run !== this.transferRun) return;
+          this.stages = advanceStages(this.stages, line, atMs);
+          this.emit();
+        },
+      );
+    } catch (error) {
+      if (run !== this.transferRun) return false;
+      const cancelled = isCancelled(error);
+      this.transferState = cancelled ? 'cancelled' : 'failed';
+      this.statusLine = cancelled ? 'Transfer cancelled' : 'Transfer failed';
+      document.body.dataset.transfer = this.transferState;
+      if (!cancelled) this.parts.errors.show(error);
+      this.emit();
+      return false;
+    }
+    if (run !== this.transferRun) return false;
+    try {
+      await this.showResult(job, result);
+    } catch (error) {
+      this.transferState = 'failed';
+      document.body.dataset.transfer = 'failed';
+      this.parts.errors.show(error);
+      this.emit();
+      return false;
+    }
+    this.stages = advanceStages(this.stages, 'done', result.totalMs);
+    this.lastResult = result;
+    this.transferState = 'done';
+    this.statusLine = `Transferred in ${Math.round(result.totalMs)} ms`;
+    await this.parts.viewports.target.nextFrame();
+    document.body.dataset.transfer = 'done';
+    this.emit();
+    return true;
+  }
+
+  cancelTransfer(): void {
+    if (!this.transferClient.cancel()) return;
+    // The next run needs a fresh worker: start it now (starting one costs the main thread a moment,
+    // better spent on the click that cancelled than on the next run).
+    this.transferClient.warmUp();
+  }
+
+  get transferring(): boolean {
+    return this.transferState === 'running';
+  }
+
+  private async showResult(job: Job, result: TransferResult): Promise<void> {
+    await this.sideLoads.target;
+    const loaded = await this.solver.loadMesh('result.glb', result.glb.slice());
+    const garment = job.garments[0] ?? { uri: 'result.glb' };
+    const ref = { uri: garment.uri, texture: garment.texture };
+    const choice = textureChoice(ref, { hasEmbeddedTexture: loaded.texture !== null, hasUvs: loaded.info.has_uvs });
+    const shared = choice.kind === 'builtin' ? this.resultChecker : null;
+    let texture: Texture | null = shared;
+    if (!shared) {
+      try {
+        texture = await this.textureFor(ref, loaded);
+      } catch (error) {
+        this.parts.errors.show(error);
+      }
+    }
+    const view = new MeshView(loaded, 'garment', texture, shared === null);
+    view.object.name = 'result';
+    this.clearResult();
+    this.resultView = view;
+    this.resultSolverId = loaded.id;
+    await this.parts.viewports.target.addPrepared(view);
+  }
+
+  private clearResult(): void {
+    if (this.resultView) this.parts.viewports.target.remove(this.resultView);
+    if (this.resultSolverId !== null) void this.solver.freeMesh(this.resultSolverId).catch(() => {});
+    this.resultView = null;
+    this.resultSolverId = null;
+  }
+
+  // ---- tool host ------------------------------------------------------------------------------
+
+  pickBody(side: JobSide, pointer: ToolPointer): SurfacePick | null {
+    const body = this.bodyView(side);
+    if (!body) return null;
+    return pickSurface(body.object, this.rayAt(side, pointer));
+  }
+
+  handleAt(side: JobSide, pointer: ToolPointer): Handle | null {
+    return this.annotations[side].handleAt(this.rayAt(side, pointer));
+  }
+
+  setOrbit(side: JobSide, enabled: boolean): void {
+    this.parts.viewports[side].controls.enabled = enabled;
+  }
+
+  hint(message: string): void {
+    this.statusLine = message;
+    this.emit();
+  }
+
+  previewMarker(index: number, side: JobSide, position: Vec3): void {
+    this.annotations[side].moveMarker(index, position);
+    this.parts.viewports[side].requestRender();
+  }
+
+  previewLoopPoint(index: number, side: JobSide, at: number, position: Vec3): void {
+    const starting = !this.live || this.live.index !== index || this.live.side !== side || this.live.at !== at;
+    this.live = { index, side, at, position };
+    if (starting) this.liveRequest = { busy: false, queued: null, primed: false };
+    this.drawSide(side);
+    this.sendLiveMeasure(position);
+  }
+
+  redraw(): void {
+    for (const side of SIDES) this.drawSide(side);
+    this.emit();
+  }
+
+  // ---- internals ------------------------------------------------------------------------------
+
+  private onJobChange(command: Command | null): void {
+    const meshesChange = (c: Command): boolean =>
+      c.type === 'mesh.set' || c.type === 'garments.set' || c.type === 'job.replace' || (c.type === 'batch' && c.commands.some(meshesChange));
+    if (command === null || meshesChange(command)) void this.loadMeshes();
+    if (command && (command.type === 'loop.point.move' || command.type === 'job.replace')) this.live = null;
+    if (this.markerTool.selected !== null && this.markerTool.selected >= this.job.markers.length) this.markerTool.selected = null;
+    if (this.loopTool.active !== null && this.loopTool.active >= this.job.loops.length) this.loopTool.active = null;
+    this.measureLoops();
+    this.redraw();
+  }
+
+  private emit(): void {
+    for (const listener of this.listeners) listener();
+  }
+
+  private bodyView(side: SideId): MeshView | undefined {
+    if (this.state.sides[side].status !== 'ready') return undefined;
+    return this.parts.viewports[side].contents.find((view) => view.role === 'body');
+  }
+
+  private rayAt(side: SideId, pointer: ToolPointer) {
+    const viewport = this.parts.viewports[side];
+    const { width, height } = viewport.size;
+    return rayThrough(viewport.camera, pointer.x, pointer.y, width, height);
+  }
+
+  private pointsOf(index: number, side: JobSide): Vec3[] {
+    const loop = this.job.loops[index];
+    if (!loop) return [];
+    const points = loop[side];
+    const live = this.live;
+    if (live && live.index === index && live.side === side) {
+      return points.map((p, k) => (k === live.at ? live.position : p));
+    }
+    return points;
+  }
+
+  private measureKey(index: number, side: JobSide, points: Vec3[]): string {
+    const loop = this.job.loops[index];
+    const body = this.bodyView(side);
+    return JSON.stringify([body?.solverId ?? null, loop?.measure ?? 'geodesic', points]);
+  }
+
+  /** Asks the solver for every loop side whose points changed since it was last measured. */
+  private measureLoops(): void {
+    for (const [index, loop] of this.job.loops.entries()) {
+      for (const side of SIDES) {
+        const slot = `${side}:${index}`;
+        const points = loop[side];
+        const body = this.bodyView(side);
+        if (points.length < 2 || !body) continue;
+        const key = this.measureKey(index, side, points);
+        if (this.measured.get(slot)?.key === key) continue;
+        const request = { key, result: null, error: null } as MeasuredLoop;
+        this.measured.set(slot, request);
+        this.solver
+          .measureLoop(body.solverId, loop.name, points, loop.measure ?? 'geodesic')
+          .then(
+            (result) => {
+              request.result = result;
+            },
+            (error: unknown) => {
+              request.error = error instanceof Error ? error.message : String(error);
+            },
+          )
+          .finally(() => {
+            if (this.measured.get(slot) === request) {
+              this.drawSide(side);
+              this.emit();
+            }
+          });
+      }
+    }
+  }
+
+  /** One live re-measure in flight at a time; the latest position waits for it. */
+  private sendLiveMeasure(position: Vec3): void {
+    const live = this.live;
+    const body = live ? this.bodyView(live.side) : undefined;
+    const loop = live ? this.job.loops[live.index] : undefined;
+    if (!live || !body || !loop || loop[live.side].length < 2) return;
+    if (this.liveRequest.busy) {
+      this.liveRequest.queued = position;
+      return;
+    }
+    const state = this.liveRequest;
+    state.busy = true;
+    const measure = loop.measure ?? 'geodesic';
+    const points = this.pointsOf(live.index, live.side);
+    const slot = `${live.side}:${live.index}`;
+    const key = this.measureKey(live.index, live.side, points);
+    // Geodesic loops are edited in place (two segments re-solved); the first move primes the editor
+    // with the loop as it was. A tape measure is re-read whole.
+    const prime = measure === 'geodesic' && !state.primed ? this.solver.measureLoop(body.solverId, loop.name, loop[live.side], measure) : null;
+    state.primed = true;
+    const request =
+      measure === 'geodesic'
+        ? (prime ?? Promise.resolve()).then(() => this.solver.moveLoopPoint(body.solverId, live.at, position))
+        : this.solver.measureLoop(body.solverId, loop.name, points, measure);
+    request
+      .then(
+        (result) => this.measured.set(slot, { key, result, error: null }),
+        (error: unknown) => this.measured.set(slot, { key, result: null, error: error instanceof Error ? error.message : String(error) }),
+      )
+      .finally(() => {
+        if (this.liveRequest !== state) return;
+        state.busy = false;
+        this.drawSide(live.side);
+        this.emit();
+        const queued = state.queued;
+        state.queued = null;
+        if (queued) this.sendLiveMeasure(queued);
+      });
+  }
+
+  private drawSide(side: SideId): void {
+    const job = this.job;
+    const showTools = true;
+    const markers: MarkerDot[] = showTools ? job.markers.map((marker, index) => ({ index, position: marker[side] })) : [];
+    if (side === 'source' && this.markerTool.pending) {
+      markers.push({ index: job.markers.length, position: this.markerTool.pending, pending: true });
+    }
+    const loops: LoopDrawing[] = job.loops.map((_, index) => {
+      const points = this.pointsOf(index, side);
+      const entry = this.measured.get(`${side}:${index}`);
+      return { index, points, path: entry?.result?.path ?? null };
+    });
+    const selected = this.tool === 'marker' ? this.markerTool.selected : null;
+    const highlight = { ...this.highlight, loop: this.highlight.loop ?? (this.tool === 'loop' ? this.loopTool.active : null) };
+    this.annotations[side].draw(markers, loops, highlight, selected);
+    this.parts.viewports[side].requestRender();
+  }
+
+  private listenToPointer(side: SideId): void {
+    const container = this.parts.viewports[side].container;
+    const pointerOf = (event: PointerEvent): ToolPointer => {
+      const box = container.getBoundingClientRect();
+      return { x: event.clientX - box.left, y: event.clientY - box.top };
+    };
+    let pressing = false;
+    const activeTool = () => (this.tool === 'marker' ? this.markerTool : this.tool === 'loop' ? this.loopTool : null);
+    // Capture phase: the tool sees the press before OrbitControls, so grabbing a handle can stop
+    // the camera from orbiting.
+    container.addEventListener(
+      'pointerdown',
+      (event) => {
+        const tool = activeTool();
+        if (!tool || event.button !== 0) return;
+        pressing = true;
+        tool.press(side, pointerOf(event));
+      },
+      { capture: true },
+    );
+    window.addEventListener('pointermove', (event) => {
+      const tool = activeTool();
+      if (pressing && tool) {
+        tool.pointerMove(pointerOf(event));
+        return;
+      }
+      if (event.target instanceof Node && container.contains(event.target)) this.hoverAt(side, pointerOf(event));
+    });
+    window.addEventListener('pointerup', (event) => {
+      const tool = activeTool();
+      if (!pressing || !tool) return;
+      pressing = false;
+      tool.release(pointerOf(event));
+    });
+    container.addEventListener('pointerleave', () => {
+      if (!pressing && this.highlight.marker !== null) this.setHighlight({ marker: null });
+    });
+  }
+
+  private hoverAt(side: SideId, pointer: ToolPointer): void {
+    const handle = this.handleAt(side, pointer);
+    this.setHighlight({ marker: handle?.kind === 'marker' ? handle.index : null });
+    this.parts.viewports[side].container.style.cursor = handle ? 'grab' : this.tool === 'orbit' ? '' : 'crosshair';
+  }
+
+  private sideContentOf(side: SideId): SideContent {
+    const job = this.job;
+    if (side === 'target') {
+      return { assets: [{ role: 'body', ref: { uri: job.target_body.uri, ...bodyTexture(job.target_body.uri) } }], view: presetView(job.target_body.uri) };
+    }
+    return {
+      assets: [
+        { role: 'body', ref: { uri: job.source_body.uri, ...bodyTexture(job.source_body.uri) } },
+        ...job.garments.map((garment) => ({ role: 'garment' as const, ref: { ...garment } })),
+      ],
+    };
+  }
+
+  private clearSide(side: SideId): void {
     for (const asset of this.state.sides[side].assets) void this.solver.freeMesh(asset.solverId).catch(() => {});
+    for (const [slot] of this.measured) if (slot.startsWith(`${side}:`)) this.measured.delete(slot);
+    if (side === 'target') this.clearResult();
     this.parts.viewports[side].clear();
     this.state.clear(side);
   }
@@ -92,8 +542,8 @@ export class App {
     const failure = settled.find((result): result is PromiseRejectedResult => result.status === 'rejected');
     const loaded = settled.flatMap((result) => (result.status === 'fulfilled' ? [result.value] : []));
     if (failure || !this.state.isCurrent(side, generation)) {
-      for (const { loaded: mesh, view } of loaded) {
-        view.dispose();
+      for (const { loaded: mesh, view: meshView } of loaded) {
+        meshView.dispose();
         void this.solver.freeMesh(mesh.id).catch(() => {});
       }
       if (failure && this.state.failLoad(side, generation, String(failure.reason))) {
@@ -101,18 +551,33 @@ export class App {
       }
       return;
     }
-    for (const [index, { loaded: mesh, view }] of loaded.entries()) {
+    for (const [index, { loaded: mesh, view: meshView }] of loaded.entries()) {
       const asset = assets[index] as SideAsset;
       this.state.addAsset(side, generation, { role: asset.role, uri: asset.ref.uri, solverId: mesh.id, info: mesh.info });
-      viewport.add(view);
+      if (asset.role === 'garment') meshView.setGhosted(this.tool !== 'orbit');
+      viewport.add(meshView);
+    }
+    const body = viewport.contents.find((meshView) => meshView.role === 'body');
+    if (body) {
+      preparePicking(body.object);
+      this.annotations[side].radius = body.info.diagonal * 0.006;
     }
     viewport.frame(viewport.contentBounds(), view ? new Vector3(...view) : DEFAULT_VIEW_DIRECTION);
+    if (side === 'target' && !this.resultChecker) {
+      this.resultChecker = checkerTexture();
+      viewport.prewarm(MeshView.materialFor('garment', this.resultChecker));
+    }
+    this.transferClient.warmUp();
     this.state.finishLoad(side, generation);
+    this.measureLoops();
+    this.drawSide(side);
   }
 
   private async loadAsset(asset: SideAsset): Promise<{ loaded: LoadedMesh; view: MeshView }> {
-    const url = resolveUri(asset.ref.uri, this.parts.baseUri);
-    const loaded = await this.solver.loadMeshFromUrl(url);
+    const local = this.files.get(asset.ref.uri);
+    const loaded = local
+      ? await this.solver.loadMesh(asset.ref.uri, local, this.files.othersThan(asset.ref.uri))
+      : await this.solver.loadMeshFromUrl(resolveUri(asset.ref.uri, this.parts.baseUri));
     let texture: Texture | null = null;
     try {
       texture = await this.textureFor(asset.ref, loaded);
@@ -136,6 +601,8 @@ export class App {
         return decodeTexture(new Blob([image.bytes as BlobPart], { type: image.mime }), loaded.info.name);
       }
       case 'file': {
+        const local = this.files.get(choice.uri);
+        if (local) return decodeTexture(new Blob([local as BlobPart]), choice.uri);
         const url = resolveUri(choice.uri, this.parts.baseUri);
         const response = await fetch(url).catch((error: unknown) => {
           throw new FetchError(`${url}: ${String(error)}`, choice.uri);
@@ -169,4 +636,27 @@ function viewOf(loaded: LoadedMesh, asset: SideAsset, texture: Texture | null): 
     }
     throw error;
   }
+}
+
+function contentKey(content: SideContent): string {
+  return JSON.stringify([content.assets.map(({ role, ref }) => [role, ref.uri, ref.texture ?? null]), content.view ?? null]);
+}
+
+/** A preset body's display texture (spot.obj names no material: its preset gives the image). */
+function bodyTexture(uri: string): { texture?: string } {
+  for (const preset of PRESETS) {
+    for (const body of [preset.source.body, preset.target.body]) {
+      if (body.uri === uri && body.texture) return { texture: body.texture };
+    }
+  }
+  return {};
+}
+
+function presetView(uri: string): SideContent['view'] {
+  return PRESETS.find((preset) => preset.target.body.uri === uri)?.target.view;
+}
+
+export function stemOf(uri: string): string {
+  const name = uri.slice(uri.lastIndexOf('/') + 1).split(/[?#]/, 1)[0] ?? uri;
+  return name.replace(/\.[^.]*$/, '');
 }

@@ -1,11 +1,20 @@
-// Entry point: finds the page's parts, starts the solver client and the app, and loads the preset
-// named in the URL (`?preset=fox`), else the default one. `document.body.dataset.ready` becomes
-// "true" once both sides are loaded and drawn ("error" if one failed): the end-to-end test waits on it.
-import { App, type SideDom } from './app';
-import { PRESETS, presetById } from './presets';
+// Entry point: finds the page's parts, builds the app, and opens the first job: a share link's
+// (`#job=...`), else the preset named in the URL (`?preset=fox`), else the autosaved session, else
+// the default preset. `document.body.dataset.ready` becomes "true" once both sides are loaded and
+// drawn ("error" if one failed); `dataset.transfer` follows the transfer: the e2e tests wait on both.
+import { App, type SideDom, type ToolId } from './app';
+import { saveFile, saveJob, savedFiles, savedJob } from './autosave';
+import { assignDrop, type Slot } from './files';
+import type { Command } from './job/commands';
+import { type GarmentRef, type Job, JobFormatError, emptyJob, parseJob, rebaseJob, serialiseJob } from './job/job';
+import { BUILTIN_TEXTURES, PRESETS, type Preset, presetById, resolveUri } from './presets';
+import { decodeJobHash, shareUrl } from './share';
 import { SolverClient } from './solver/client';
 import { AppState, SIDES, type SideId } from './state';
+import { LOOP_NAMES } from './tools/loop-tool';
 import { ErrorList } from './ui/errors';
+import { type PanelDom, renderLoops, renderMarkers, renderSlots, renderTransfer } from './ui/panels';
+import { type Shortcut, installShortcuts, keys, renderHelp, shortcut } from './ui/shortcuts';
 import { Viewport } from './viewport/viewport';
 
 function element<T extends HTMLElement>(selector: string): T {
@@ -13,8 +22,6 @@ function element<T extends HTMLElement>(selector: string): T {
   if (!found) throw new Error(`the page has no ${selector}`);
   return found;
 }
-
-const params = new URLSearchParams(location.search);
 
 const sides = {} as Record<SideId, SideDom>;
 const viewports = {} as Record<SideId, Viewport>;
@@ -24,23 +31,47 @@ for (const side of SIDES) {
   viewports[side] = new Viewport(element<HTMLElement>(`#side-${side} .viewport`));
 }
 
+const baseUri = document.baseURI;
 const state = new AppState();
 const errors = new ErrorList(element('#errors'));
 const solver = new SolverClient();
-const app = new App({ state, solver, viewports, sides, errors, baseUri: document.baseURI });
+const defaultPreset = presetById(null);
+const app = new App(
+  { state, solver, viewports, sides, errors, baseUri },
+  emptyJob(defaultPreset.source.body, defaultPreset.source.garments, defaultPreset.target.body),
+);
 const status = element<HTMLElement>('#status');
+const panel: PanelDom = {
+  slots: element('#slots'),
+  markerList: element('#marker-list'),
+  markerCount: element('#marker-count'),
+  loopBody: element('#loop-list tbody'),
+  stages: element('#stages'),
+  report: element('#report'),
+};
 
-const select = element<HTMLSelectElement>('#preset-select');
-for (const preset of PRESETS) select.add(new Option(preset.label, preset.id));
+// ---- opening jobs ---------------------------------------------------------------------------
 
-async function show(presetId: string | null): Promise<void> {
-  const preset = presetById(presetId);
-  select.value = preset.id;
+async function presetJob(preset: Preset): Promise<Job> {
+  const { source, target } = preset;
+  if (!preset.job) return emptyJob(source.body, source.garments, target.body);
+  const url = resolveUri(preset.job, baseUri);
+  const response = await fetch(url);
+  if (!response.ok) throw new JobFormatError(`${preset.job}: HTTP ${response.status}`);
+  return rebaseJob(parseJob(await response.text(), preset.job), url, baseUri, BUILTIN_TEXTURES);
+}
+
+/** Opens `job` and waits until both sides are drawn; then the page is ready. */
+async function show(job: Job, label: string): Promise<void> {
   document.body.dataset.ready = 'false';
-  status.textContent = `Loading ${preset.label}…`;
+  status.textContent = `Loading ${label}…`;
   const started = performance.now();
-  await app.loadPreset(preset);
-  if (state.preset !== preset) return; // another preset was chosen meanwhile
+  await app.open(job);
+  await settle(started);
+}
+
+async function settle(started: number): Promise<void> {
+  await app.loadMeshes();
   if (!state.ready) {
     status.textContent = 'Loading failed';
     document.body.dataset.ready = 'error';
@@ -51,11 +82,307 @@ async function show(presetId: string | null): Promise<void> {
   document.body.dataset.ready = 'true';
 }
 
+const select = element<HTMLSelectElement>('#preset-select');
+for (const preset of PRESETS) select.add(new Option(preset.label, preset.id));
+
+async function openPreset(preset: Preset): Promise<void> {
+  select.value = preset.id;
+  try {
+    await show(await presetJob(preset), preset.label);
+  } catch (error) {
+    errors.show(error);
+    document.body.dataset.ready = 'error';
+  }
+}
+
 select.addEventListener('change', () => {
   const url = new URL(location.href);
   url.searchParams.set('preset', select.value);
+  url.hash = '';
   history.replaceState(null, '', url);
-  void show(select.value);
+  void openPreset(presetById(select.value));
 });
 
-void show(params.get('preset'));
+async function start(): Promise<void> {
+  const params = new URLSearchParams(location.search);
+  let linked: Job | null = null;
+  try {
+    linked = decodeJobHash(location.hash);
+  } catch (error) {
+    errors.show(error);
+  }
+  if (linked) {
+    select.value = '';
+    await show(linked, 'the linked job');
+    // A link restores the state and recomputes the result.
+    if (state.ready) void app.transfer();
+    return;
+  }
+  if (!params.has('preset')) {
+    const saved = savedJob();
+    if (saved) {
+      try {
+        for (const [name, bytes] of await savedFiles()) app.files.set(name, bytes);
+      } catch {
+        // no IndexedDB (private mode): files dropped earlier are asked for again by the load errors
+      }
+      select.value = '';
+      await show(saved, 'the saved session');
+      return;
+    }
+  }
+  await openPreset(presetById(params.get('preset')));
+}
+
+// ---- autosave, and the URL once the job is edited ---------------------------------------------
+
+let saveTimer = 0;
+app.history.subscribe((job, command) => {
+  if (command !== null && (location.search || location.hash)) {
+    // The URL named a preset or a link; once edited it names neither, so a reload restores the session.
+    history.replaceState(null, '', location.pathname);
+  }
+  clearTimeout(saveTimer);
+  saveTimer = window.setTimeout(() => {
+    try {
+      saveJob(job);
+    } catch (error) {
+      errors.show(new Error(`The session could not be saved: ${String(error)}`));
+    }
+  }, 200);
+});
+
+// ---- files: open, drop, import ---------------------------------------------------------------
+
+async function takeFiles(files: File[], droppedOn: 'source' | 'target' | null): Promise<void> {
+  const plan = assignDrop(
+    files.map((file) => file.name),
+    droppedOn,
+  );
+  for (const name of plan.unknown) {
+    errors.show(new Error(`Cannot use ${name}: not a mesh (.obj, .glb, .gltf), a side file (.bin, .mtl, an image) or a job (.job.json)`));
+  }
+  const bytesOf = new Map<string, Uint8Array>();
+  await Promise.all(files.map(async (file) => bytesOf.set(file.name, new Uint8Array(await file.arrayBuffer()))));
+  for (const name of plan.sideFiles) {
+    app.files.set(name, bytesOf.get(name) as Uint8Array);
+    void saveFile(name, bytesOf.get(name) as Uint8Array).catch(() => {});
+  }
+  for (const name of plan.jobs) {
+    try {
+      const job = parseJob(new TextDecoder().decode(bytesOf.get(name)), name);
+      app.execute({ type: 'job.replace', from: app.job, to: job });
+    } catch (error) {
+      errors.show(error);
+    }
+  }
+  const commands: Command[] = [];
+  const garments: GarmentRef[] = [];
+  status.textContent = `Reading ${plan.meshes.map((mesh) => mesh.name).join(', ')}…`;
+  for (const { name, slot } of plan.meshes) {
+    const bytes = bytesOf.get(name) as Uint8Array;
+    // Checked by the solver before it goes into the job: a broken file is named in an error and the
+    // job keeps what it had.
+    try {
+      const loaded = await solver.loadMesh(name, bytes.slice(), app.files.othersThan(name));
+      void solver.freeMesh(loaded.id).catch(() => {});
+    } catch (error) {
+      errors.show(error);
+      continue;
+    }
+    app.files.set(name, bytes);
+    void saveFile(name, bytes).catch(() => {});
+    if (slot === 'garments') garments.push({ uri: name, texture: 'checker' });
+    else commands.push(meshCommand(slot, name));
+  }
+  if (garments.length > 0) commands.push({ type: 'garments.set', from: app.job.garments, to: garments });
+  if (commands.length > 0) {
+    const started = performance.now();
+    document.body.dataset.ready = 'false';
+    app.execute(commands.length === 1 ? (commands[0] as Command) : { type: 'batch', label: 'open files', commands });
+    await settle(started);
+  } else {
+    status.textContent = plan.meshes.length > 0 ? 'Nothing loaded' : status.textContent;
+  }
+}
+
+function meshCommand(slot: Exclude<Slot, 'garments'>, uri: string): Command {
+  return { type: 'mesh.set', slot, from: app.job[slot], to: { uri } };
+}
+
+const dropOverlay = element<HTMLElement>('#drop-overlay');
+let dragDepth = 0;
+window.addEventListener('dragenter', (event) => {
+  if (!event.dataTransfer?.types.includes('Files')) return;
+  dragDepth++;
+  dropOverlay.hidden = false;
+});
+window.addEventListener('dragleave', () => {
+  dragDepth = Math.max(0, dragDepth - 1);
+  if (dragDepth === 0) dropOverlay.hidden = true;
+});
+window.addEventListener('dragover', (event) => {
+  event.preventDefault();
+  if (event.dataTransfer) event.dataTransfer.dropEffect = 'copy';
+  for (const target of dropOverlay.querySelectorAll<HTMLElement>('[data-drop]')) {
+    target.classList.toggle('over', target.contains(event.target as Node));
+  }
+});
+window.addEventListener('drop', (event) => {
+  event.preventDefault();
+  dragDepth = 0;
+  dropOverlay.hidden = true;
+  const files = [...(event.dataTransfer?.files ?? [])];
+  if (files.length === 0) return;
+  const at = event.target instanceof Element ? event.target : null;
+  const side = (at?.closest<HTMLElement>('[data-drop]')?.dataset.drop ?? at?.closest<HTMLElement>('.side')?.dataset.side ?? null) as
+    | SideId
+    | null;
+  void takeFiles(files, side);
+});
+
+const openInput = element<HTMLInputElement>('#open-files');
+openInput.addEventListener('change', () => {
+  const files = [...(openInput.files ?? [])];
+  openInput.value = '';
+  void takeFiles(files, null);
+});
+
+// ---- export and share ------------------------------------------------------------------------
+
+const exportJob = element<HTMLAnchorElement>('#export-job');
+const exportResult = element<HTMLAnchorElement>('#export-result');
+let jobUrl = '';
+let resultUrl = '';
+let linkedResult: unknown = null;
+
+let linkedJob: Job | null = null;
+
+function refreshDownloads(): void {
+  if (linkedJob !== app.job) {
+    linkedJob = app.job;
+    if (jobUrl) URL.revokeObjectURL(jobUrl);
+    jobUrl = URL.createObjectURL(new Blob([serialiseJob(app.job)], { type: 'application/json' }));
+    exportJob.href = jobUrl;
+  }
+  const result = app.transferState === 'done' ? app.lastResult : null;
+  if (result === linkedResult) return;
+  linkedResult = result;
+  if (resultUrl) URL.revokeObjectURL(resultUrl);
+  resultUrl = result ? URL.createObjectURL(new Blob([result.glb as BlobPart], { type: 'model/gltf-binary' })) : '';
+  if (resultUrl) exportResult.href = resultUrl;
+  else exportResult.removeAttribute('href');
+  exportResult.setAttribute('aria-disabled', String(!result));
+}
+
+const shareBox = element<HTMLElement>('#share-box');
+const shareLink = element<HTMLInputElement>('#share-link');
+function share(): void {
+  const url = shareUrl(location.href, app.job);
+  shareLink.value = url;
+  shareBox.hidden = false;
+  shareLink.select();
+  void navigator.clipboard?.writeText(url).then(
+    () => (status.textContent = 'Link copied'),
+    () => {},
+  );
+}
+element('#share').addEventListener('click', share);
+element('#share-close').addEventListener('click', () => (shareBox.hidden = true));
+
+// ---- toolbar ---------------------------------------------------------------------------------
+
+const toolButtons = [...document.querySelectorAll<HTMLButtonElement>('button[data-tool]')];
+for (const button of toolButtons) button.addEventListener('click', () => app.setTool(button.dataset.tool as ToolId));
+const undoButton = element<HTMLButtonElement>('#undo');
+const redoButton = element<HTMLButtonElement>('#redo');
+undoButton.addEventListener('click', () => app.undo());
+redoButton.addEventListener('click', () => app.redo());
+const transferButton = element<HTMLButtonElement>('#transfer');
+const cancelButton = element<HTMLButtonElement>('#cancel');
+transferButton.addEventListener('click', () => void app.transfer());
+cancelButton.addEventListener('click', () => app.cancelTransfer());
+
+const loopName = element<HTMLInputElement>('#loop-name');
+const loopNames = element<HTMLDataListElement>('#loop-names');
+for (const name of LOOP_NAMES) loopNames.append(new Option(name, name));
+loopName.addEventListener('input', () => (app.loopTool.nextName = loopName.value.trim() || 'loop'));
+element('#loop-finish').addEventListener('click', () => {
+  app.setTool('loop');
+  app.loopTool.finish();
+});
+
+let lastStatus = '';
+function reflect(): void {
+  document.body.dataset.tool = app.tool;
+  for (const button of toolButtons) button.setAttribute('aria-pressed', String(button.dataset.tool === app.tool));
+  undoButton.disabled = !app.history.canUndo;
+  redoButton.disabled = !app.history.canRedo;
+  undoButton.title = app.history.undoLabel ? `Undo ${app.history.undoLabel} (Ctrl+Z)` : 'Undo (Ctrl+Z)';
+  redoButton.title = app.history.redoLabel ? `Redo ${app.history.redoLabel} (Ctrl+Shift+Z)` : 'Redo (Ctrl+Shift+Z)';
+  transferButton.disabled = app.transferring;
+  cancelButton.disabled = !app.transferring;
+  if (app.statusLine !== lastStatus) {
+    lastStatus = app.statusLine;
+    status.textContent = app.statusLine;
+  }
+  renderSlots(panel, app);
+  renderMarkers(panel, app);
+  renderLoops(panel, app);
+  renderTransfer(panel, app);
+  refreshDownloads();
+}
+app.subscribe(reflect);
+app.history.subscribe(reflect);
+
+// ---- keyboard --------------------------------------------------------------------------------
+
+const help = element<HTMLElement>('#help');
+const toggleHelp = () => (help.hidden = !help.hidden);
+element('#help-button').addEventListener('click', toggleHelp);
+element('#help-close').addEventListener('click', () => (help.hidden = true));
+help.addEventListener('click', (event) => {
+  if (event.target === help) help.hidden = true;
+});
+
+const shortcuts: Shortcut[] = [
+  shortcut('V', 'orbit the cameras (no tool)', keys.plain('v'), () => app.setTool('orbit')),
+  shortcut('M', 'marker tool: click the source, then the target', keys.plain('m'), () => app.setTool('marker')),
+  shortcut('L', 'loop tool: click round a body part', keys.plain('l'), () => app.setTool('loop')),
+  shortcut('N', 'end the loop: the next click starts a new one', keys.plain('n'), () => {
+    app.setTool('loop');
+    app.loopTool.finish();
+  }),
+  shortcut('Delete / Backspace', 'delete the selected marker', (e) => e.key === 'Delete' || e.key === 'Backspace', () => {
+    app.markerTool.deleteSelected();
+  }),
+  shortcut('Ctrl+Z', 'undo', keys.withMod('z', false), () => app.undo()),
+  shortcut('Ctrl+Shift+Z / Ctrl+Y', 'redo', (e) => keys.withMod('z', true)(e) || keys.withMod('y', false)(e), () => app.redo()),
+  shortcut('T', 'run the transfer', keys.plain('t'), () => void app.transfer()),
+  shortcut('Esc', 'cancel the transfer, the half-placed marker, or close this help', (e) => e.key === 'Escape', () => {
+    if (!help.hidden) help.hidden = true;
+    else if (app.transferring) app.cancelTransfer();
+    else {
+      app.markerTool.reset();
+      app.loopTool.finish();
+    }
+  }),
+  shortcut('F', 'frame both cameras on their models', keys.plain('f'), () => {
+    for (const side of SIDES) viewports[side].frame();
+  }),
+  shortcut('S', 'share: put the job in a link', keys.plain('s'), share),
+  shortcut('?', 'show or hide this help', (e) => e.key === '?', toggleHelp),
+];
+installShortcuts(shortcuts);
+renderHelp(element('#help-keys'), shortcuts);
+
+reflect();
+void start();
+
+declare global {
+  interface Window {
+    /** For the end-to-end tests and the console: the app and its job as JSON. */
+    garmentApp?: { app: App; jobJson(): string };
+  }
+}
+window.garmentApp = { app, jobJson: () => serialiseJob(app.job) };

@@ -14,6 +14,8 @@ export type ViewDirection = readonly [number, number, number];
 export interface Preset {
   id: string;
   label: string;
+  /** The preset's job file (markers and loops), relative to the app; without one the job has none. */
+  job?: string;
   source: { body: AssetRef; garments: AssetRef[]; view?: ViewDirection };
   target: { body: AssetRef; view?: ViewDirection };
 }
@@ -32,6 +34,7 @@ export const PRESETS: readonly Preset[] = [
   {
     id: 'cow',
     label: 'Shirt: human to cow',
+    job: 'presets/shirt-human-to-cow.job.json',
     source: HUMAN_WITH_SHIRT,
     // spot.obj names no material library: its texture comes from the preset.
     target: {

@@ -7,6 +7,7 @@ import type {
   Envelope,
   FileSource,
   LoadedMesh,
+  LoopMeasurement,
   NamedFile,
   Reply,
   Request,
@@ -58,6 +59,16 @@ export class SolverClient {
   /** The surface point of mesh `id` nearest to `point`. */
   closestPoint(id: number, point: [number, number, number]): Promise<SurfacePoint> {
     return this.request({ op: 'closestPoint', id, point }) as Promise<SurfacePoint>;
+  }
+
+  /** Measures the closed loop through `points` on mesh `id`; it becomes the loop `moveLoopPoint` edits. */
+  measureLoop(id: number, name: string, points: [number, number, number][], measure: 'geodesic' | 'tape' = 'geodesic'): Promise<LoopMeasurement> {
+    return this.request({ op: 'measureLoop', id, name, points, measure }) as Promise<LoopMeasurement>;
+  }
+
+  /** Moves point `index` of the loop last measured on mesh `id` and re-measures it. */
+  moveLoopPoint(id: number, index: number, point: [number, number, number]): Promise<LoopMeasurement> {
+    return this.request({ op: 'moveLoopPoint', id, index, point }) as Promise<LoopMeasurement>;
   }
 
   async freeMesh(id: number): Promise<void> {

@@ -74,7 +74,41 @@ export interface LoadedMesh {
 export type Request =
   | { op: 'load'; file: NamedFile; sideFiles: NamedFile[] }
   | { op: 'free'; id: number }
-  | { op: 'closestPoint'; id: number; point: [number, number, number] };
+  | { op: 'closestPoint'; id: number; point: [number, number, number] }
+  /** Measures a closed loop on mesh `id` and keeps it as the one `moveLoopPoint` edits. */
+  | { op: 'measureLoop'; id: number; name: string; points: [number, number, number][]; measure: 'geodesic' | 'tape' }
+  /** Moves one point of the loop last measured on mesh `id` (re-solving its two segments). */
+  | { op: 'moveLoopPoint'; id: number; index: number; point: [number, number, number] };
+
+/** A loop as the solver measured it. */
+export interface LoopMeasurement {
+  /** In mesh units. */
+  length: number;
+  /** #Q x 3 positions of the closed polyline on the surface (first point not repeated). */
+  path: number[];
+  /** #P x 3 the loop's points, snapped to the surface. */
+  points: number[];
+}
+
+/** What the transfer worker is asked: a job and the local (dropped) files it may name. */
+export interface TransferRequest {
+  jobText: string;
+  jobName: string;
+  /** URIs in the job are relative to this URL. */
+  baseUri: string;
+  /** Dropped files by the name the job uses for them. */
+  localFiles: Record<string, Uint8Array>;
+}
+
+/** Starts the transfer worker's wasm ahead of the first run. */
+export interface TransferWarmUp {
+  warmUp: true;
+}
+
+export type TransferReply =
+  | { type: 'progress'; line: string; atMs: number }
+  | { type: 'done'; glb: Uint8Array; report: string; deformedBodyGlb: Uint8Array; totalMs: number }
+  | { type: 'error'; error: WireError };
 
 export type ResultOf<R extends Request> = R['op'] extends 'load'
   ? LoadedMesh

@@ -1,39 +1,43 @@
 // The solver worker: owns the one wasm `Session`, fetches files, and answers the client's requests
 // (protocol.ts). Render buffers go back as transferables, so nothing is copied twice.
-import init, { Session } from '../../../solver-wasm/pkg/garment_solver.js';
-import wasmUrl from '../../../solver-wasm/pkg/garment_solver_bg.wasm?url';
-import { extensionOf, fileNameOf, referencedFiles } from './dependencies';
-import type { Envelope, LoadedMesh, MeshInfo, NamedFile, Reply, SurfacePoint, WireError } from './protocol';
+import { type LoopEditor, Session } from '../../../solver-wasm/pkg/garment_solver.js';
+import type { Envelope, LoadedMesh, LoopMeasurement, MeshInfo, NamedFile, Reply, SurfacePoint, WireError } from './protocol';
+import { WorkerError, bytesOf, callCore as callCoreChecked, fetchSideFiles, initSolver, messageOf, toWire } from './worker-common';
 
 interface WorkerScope {
   onmessage: ((event: MessageEvent<Envelope>) => void) | null;
   postMessage(message: Reply, transfer: Transferable[]): void;
 }
-const scope = self as unknown as WorkerScope;
 
-/** Thrown inside the worker; becomes a `WireError` of the same kind. */
-class WorkerError extends Error {
-  constructor(
-    readonly kind: WireError['kind'],
-    message: string,
-    readonly file?: string,
-    readonly fatal = false,
-  ) {
-    super(message);
-  }
-}
+const scope = self as unknown as WorkerScope;
 
 let sessionPromise: Promise<Session> | null = null;
 
 function session(): Promise<Session> {
-  sessionPromise ??= init({ module_or_path: wasmUrl }).then(
+  sessionPromise ??= initSolver().then(
     () => new Session(),
     (error: unknown) => {
       sessionPromise = null;
-      throw new WorkerError('init', `cannot instantiate the solver's wasm module: ${messageOf(error)}`);
+      throw error;
     },
   );
   return sessionPromise;
+}
+
+/** One loop editor per body mesh, built on first use (the geodesic data costs a few milliseconds). */
+const loopEditors = new Map<number, LoopEditor>();
+
+function loopEditor(s: Session, id: number): LoopEditor {
+  let editor = loopEditors.get(id);
+  if (!editor) {
+    editor = callCoreChecked(() => s.loop_editor(id), 'input');
+    loopEditors.set(id, editor);
+  }
+  return editor;
+}
+
+function callCore<T>(s: Session, call: (core: Session) => T, kind: WireError['kind'], file?: string): T {
+  return callCoreChecked(() => call(s), kind, file);
 }
 
 scope.onmessage = (event) => {
@@ -50,8 +54,22 @@ async function handle(envelope: Envelope): Promise<void> {
         result = await load(envelope.file, envelope.sideFiles, transfer);
         break;
       case 'free':
+        loopEditors.get(envelope.id)?.free();
+        loopEditors.delete(envelope.id);
         (await session()).free_mesh(envelope.id);
         break;
+      case 'measureLoop': {
+        const editor = loopEditor(await session(), envelope.id);
+        const points = Float64Array.from(envelope.points.flat());
+        result = JSON.parse(callCoreChecked(() => editor.measure(envelope.name, points, envelope.measure), 'input')) as LoopMeasurement;
+        break;
+      }
+      case 'moveLoopPoint': {
+        const editor = loopEditor(await session(), envelope.id);
+        const [x, y, z] = envelope.point;
+        result = JSON.parse(callCoreChecked(() => editor.move_point(envelope.index, x, y, z), 'input')) as LoopMeasurement;
+        break;
+      }
       case 'closestPoint': {
         const [x, y, z] = envelope.point;
         const json = callCore(await session(), (s) => s.closest_point(envelope.id, x, y, z), 'input');
@@ -102,8 +120,7 @@ async function load(file: NamedFile, sideFiles: NamedFile[], transfer: Transfera
 
 /**
  * The side files to hand the core before the mesh: those given explicitly (a drop), and for a fetched
- * file those it names (fetched next to it). A named file that cannot be fetched is left to the core,
- * which reports what it misses in its own words.
+ * file those it names (fetched next to it).
  */
 async function collectSideFiles(
   file: NamedFile,
@@ -112,67 +129,12 @@ async function collectSideFiles(
 ): Promise<{ name: string; bytes: Uint8Array }[]> {
   const out = await Promise.all(given.map(async (side) => ({ name: side.name, bytes: await bytesOf(side) })));
   if (file.source.kind !== 'url') return out;
-  const known = new Set(out.map((side) => side.name));
-  const queue: { parentUrl: string; name: string; bytes: Uint8Array }[] = [
-    { parentUrl: file.source.url, name: file.name, bytes },
-  ];
-  while (queue.length > 0) {
-    const parent = queue.shift() as (typeof queue)[number];
-    for (const reference of referencedFiles(parent.name, parent.bytes)) {
-      const name = fileNameOf(reference);
-      if (known.has(name)) continue;
-      known.add(name);
-      const url = new URL(reference, parent.parentUrl).href;
-      const fetched = await fetchBytes(url, name).catch(() => null);
-      if (!fetched) continue;
-      out.push({ name, bytes: fetched });
-      if (extensionOf(name) === 'mtl') queue.push({ parentUrl: url, name, bytes: fetched });
-    }
+  const fetched = await fetchSideFiles(file.source.url, file.name, bytes, new Set(out.map((side) => side.name)));
+  const names = new Set(out.map((side) => side.name));
+  for (const side of fetched) {
+    if (names.has(side.name)) continue;
+    names.add(side.name);
+    out.push({ name: side.name, bytes: side.bytes });
   }
   return out;
-}
-
-async function bytesOf(file: NamedFile): Promise<Uint8Array> {
-  return file.source.kind === 'bytes' ? file.source.bytes : fetchBytes(file.source.url, file.name);
-}
-
-async function fetchBytes(url: string, name: string): Promise<Uint8Array> {
-  let response: Response;
-  try {
-    response = await fetch(url);
-  } catch (error) {
-    throw new WorkerError('fetch', `${url}: ${messageOf(error)}`, name);
-  }
-  if (!response.ok) throw new WorkerError('fetch', `${url}: HTTP ${response.status}`, name);
-  return new Uint8Array(await response.arrayBuffer());
-}
-
-/**
- * Calls the core. Its thrown `Error`s carry the core's message and are of `kind`; a wasm trap (a panic)
- * is always internal and fatal: the instance's memory can no longer be trusted, so the client replaces
- * this worker.
- */
-function callCore<T>(s: Session, call: (core: Session) => T, kind: WireError['kind'], file?: string): T {
-  try {
-    return call(s);
-  } catch (error) {
-    if (error instanceof WebAssembly.RuntimeError) {
-      throw new WorkerError('internal', `the solver crashed: ${error.message}`, file, true);
-    }
-    throw new WorkerError(kind, messageOf(error), file);
-  }
-}
-
-function toWire(error: unknown): WireError {
-  if (error instanceof WorkerError) {
-    const wire: WireError = { kind: error.kind, message: error.message };
-    if (error.file !== undefined) wire.file = error.file;
-    if (error.fatal) wire.fatal = true;
-    return wire;
-  }
-  return { kind: 'internal', message: messageOf(error) };
-}
-
-function messageOf(error: unknown): string {
-  return error instanceof Error ? error.message : String(error);
 }

@@ -1,6 +1,7 @@
 // The procedural checker shown on garments with UVs: it makes stretch and UV seams visible. The pixels
 // come from a pure function (unit-tested); a canvas turns them into a texture.
 import { CanvasTexture, RepeatWrapping, SRGBColorSpace } from 'three';
+import { textureAnisotropy } from './viewport';
 
 export type Rgb = readonly [number, number, number];
 
@@ -64,7 +65,7 @@ export function checkerTexture(options: CheckerOptions = DEFAULT_CHECKER): Canva
   texture.colorSpace = SRGBColorSpace;
   texture.wrapS = RepeatWrapping;
   texture.wrapT = RepeatWrapping;
-  texture.anisotropy = 8;
+  texture.anisotropy = textureAnisotropy();
   texture.name = 'checker';
   return texture;
 }

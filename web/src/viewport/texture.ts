@@ -5,13 +5,14 @@
 // it flips OBJ's v on import), so an image is uploaded as it is, first row at v = 0, whatever the
 // mesh's format.
 import { SRGBColorSpace, Texture } from 'three';
+import { textureAnisotropy } from './viewport';
 
 export async function decodeTexture(image: Blob, name = ''): Promise<Texture> {
   const bitmap = await createImageBitmap(image, { imageOrientation: 'from-image' });
   const texture = new Texture(bitmap);
   texture.flipY = false; // three cannot flip a bitmap; none is needed in glTF's convention
   texture.colorSpace = SRGBColorSpace;
-  texture.anisotropy = 8;
+  texture.anisotropy = textureAnisotropy();
   texture.name = name;
   texture.needsUpdate = true;
   return texture;

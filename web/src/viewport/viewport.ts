@@ -2,6 +2,10 @@
 // controls move, the content changes, or the canvas is resized (never in a loop).
 import {
   Box3,
+  BoxGeometry,
+  type Material,
+  Mesh,
+  type Texture,
   Color,
   DirectionalLight,
   HemisphereLight,
@@ -9,6 +13,7 @@ import {
   Scene,
   Vector3,
   WebGLRenderer,
+  WebGLRenderTarget,
 } from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import type { MeshView } from './mesh-view';
@@ -26,10 +31,12 @@ export class Viewport {
   readonly renderer: WebGLRenderer;
   readonly controls: OrbitControls;
   /** Called after each frame is drawn. */
-  onRender: (() => void) | null = null;
+  readonly renderListeners = new Set<() => void>();
   private frameWaiters: (() => void)[] = [];
 
   private readonly views = new Set<MeshView>();
+  private readonly warmMaterials: Material[] = [];
+  private warmTarget: WebGLRenderTarget | null = null;
   private frameRequested = 0;
   private readonly resizeObserver: ResizeObserver;
 
@@ -37,7 +44,7 @@ export class Viewport {
     readonly container: HTMLElement,
     options: ViewportOptions = {},
   ) {
-    this.renderer = new WebGLRenderer({ antialias: true });
+    this.renderer = new WebGLRenderer({ antialias: !isSoftwareGl() });
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
     this.renderer.domElement.setAttribute('role', 'img');
     this.renderer.domElement.setAttribute('aria-label', container.dataset.label ?? '3D view');
@@ -70,6 +77,40 @@ export class Viewport {
     this.views.add(view);
     this.scene.add(view.object);
     this.requestRender();
+  }
+
+  /**
+   * Adds `view` in two steps: first the scene is drawn into a 1 x 1 target (which uploads the new
+   * buffers and, on a software GL, builds the draw routines for them), then, once the GPU has done
+   * that (a fence, polled between tasks), the real frame. On SwiftShader the result's first frame
+   * cost the main thread ~140 ms in one go when drawn straight away (the compositor waits for the
+   * GPU); split, each part stays well under the 100 ms of a long task.
+   */
+  async addPrepared(view: MeshView): Promise<void> {
+    this.scene.add(view.object);
+    this.renderOffscreen();
+    await gpuDone(this.renderer.getContext());
+    this.add(view);
+  }
+
+  /** Draws the scene into a 1 x 1 target: everything is set up on the GPU, nothing shows. */
+  private renderOffscreen(): void {
+    this.warmTarget ??= new WebGLRenderTarget(1, 1);
+    this.renderer.setRenderTarget(this.warmTarget);
+    this.renderer.render(this.scene, this.camera);
+    this.renderer.setRenderTarget(null);
+  }
+
+  /** Removes and disposes one mesh view. */
+  remove(view: MeshView): void {
+    if (!this.views.delete(view)) return;
+    view.dispose();
+    this.requestRender();
+  }
+
+  /** The canvas size in CSS pixels. */
+  get size(): { width: number; height: number } {
+    return { width: Math.max(1, this.container.clientWidth), height: Math.max(1, this.container.clientHeight) };
   }
 
   /** Removes and disposes every mesh view. */
@@ -107,13 +148,38 @@ export class Viewport {
     this.requestRender();
   }
 
+  /**
+   * Draws `material` once now, on a two-pixel box just in front of the camera, so that the first
+   * frame that shows a real mesh with it does not stall the main thread: that frame compiles the
+   * shader and uploads the texture, and a software GL (SwiftShader, as in headless Chromium) also
+   * builds its draw routine for the new state on first draw: ~150-200 ms measured on the result's
+   * first frame, which lands while a transfer must keep the page responsive. The material is kept
+   * until the viewport goes: disposing it would release the compiled program.
+   */
+  prewarm(material: Material): void {
+    const probe = new Mesh(new BoxGeometry(), material);
+    const distance = this.camera.near * 2;
+    const { height } = this.size;
+    const size = (4 * distance * Math.tan((this.camera.fov * Math.PI) / 360)) / height;
+    probe.position.copy(this.camera.position).addScaledVector(this.camera.getWorldDirection(new Vector3()), distance);
+    probe.scale.setScalar(size);
+    this.scene.add(probe);
+    this.renderer.render(this.scene, this.camera);
+    // The same into the 1 x 1 target of `addPrepared` (its programs are render-target variants).
+    this.renderOffscreen();
+    probe.removeFromParent();
+    probe.geometry.dispose();
+    this.warmMaterials.push(material);
+    this.requestRender();
+  }
+
   /** Schedules one frame (several requests before it is drawn make one frame). */
   requestRender(): void {
     if (this.frameRequested !== 0) return;
     this.frameRequested = requestAnimationFrame(() => {
       this.frameRequested = 0;
       this.renderer.render(this.scene, this.camera);
-      this.onRender?.();
+      for (const listener of this.renderListeners) listener();
       const waiters = this.frameWaiters;
       this.frameWaiters = [];
       for (const resolve of waiters) resolve();
@@ -132,6 +198,11 @@ export class Viewport {
     this.clear();
     if (this.frameRequested !== 0) cancelAnimationFrame(this.frameRequested);
     this.resizeObserver.disconnect();
+    this.warmTarget?.dispose();
+    for (const material of this.warmMaterials) {
+      (material as Material & { map?: Texture | null }).map?.dispose();
+      material.dispose();
+    }
     this.controls.dispose();
     this.renderer.dispose();
     this.renderer.domElement.remove();
@@ -145,6 +216,58 @@ export class Viewport {
     this.camera.updateProjectionMatrix();
     this.requestRender();
   }
+}
+
+/** Resolves once the GPU has finished the commands issued so far (polled, never blocking). */
+function gpuDone(gl: WebGLRenderingContext | WebGL2RenderingContext): Promise<void> {
+  if (!('fenceSync' in gl)) return new Promise((resolve) => setTimeout(resolve, 50));
+  const sync = gl.fenceSync(gl.SYNC_GPU_COMMANDS_COMPLETE, 0);
+  gl.flush();
+  return new Promise((resolve) => {
+    const started = performance.now();
+    const poll = () => {
+      const done = !sync || gl.getSyncParameter(sync, gl.SYNC_STATUS) === gl.SIGNALED;
+      if (done || performance.now() - started > 2000) {
+        if (sync) gl.deleteSync(sync);
+        resolve();
+      } else setTimeout(poll, 8);
+    };
+    setTimeout(poll, 8);
+  });
+}
+
+let softwareGl: boolean | null = null;
+
+/**
+ * True where WebGL is a software rasteriser (SwiftShader, llvmpipe: headless Chromium, machines
+ * without a GPU). There every frame of a viewport costs the main thread its whole draw time (the
+ * compositor reads the canvas back), and multisampling roughly doubles it: measured on the cow
+ * with the transferred shirt, 146 ms with MSAA and about half without. So such a GL draws without
+ * antialiasing, which keeps each frame under the 100 ms a long task starts at.
+ */
+export function isSoftwareGl(): boolean {
+  if (softwareGl !== null) return softwareGl;
+  softwareGl = false;
+  try {
+    const gl = document.createElement('canvas').getContext('webgl2');
+    if (gl) {
+      const info = gl.getExtension('WEBGL_debug_renderer_info');
+      const renderer = String(gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER));
+      softwareGl = /swiftshader|llvmpipe|software|softpipe/i.test(renderer);
+      gl.getExtension('WEBGL_lose_context')?.loseContext();
+    }
+  } catch {
+    softwareGl = false;
+  }
+  return softwareGl;
+}
+
+/**
+ * Anisotropic filtering for textures: 8 taps on a GPU; none on a software GL, where it cost the cow's
+ * frame about 60 % of its draw time (60 -> 25 ms measured).
+ */
+export function textureAnisotropy(): number {
+  return isSoftwareGl() ? 1 : 8;
 }
 
 /**

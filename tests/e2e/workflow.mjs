@@ -1,0 +1,361 @@
+// End to end, the user's workflow: markers, loops, undo/redo, the transfer in its worker (with the
+// main thread's long tasks measured), drag and drop, share links, export/import, autosave and the
+// help overlay. Registered inside app.test.mjs's dev-server suite (one browser, one Vite), so the
+// transfer's timing is not disturbed by a second browser running beside it. Writes the screenshots
+// of each step to docs/screenshots/ and the README's picture, docs/screenshot.png.
+import assert from 'node:assert/strict';
+import { mkdirSync, readFileSync, writeFileSync } from 'node:fs';
+import { join } from 'node:path';
+import { test } from 'node:test';
+import { openApp, repoDir, viewportRects } from './harness.mjs';
+
+const SHOTS = join(repoDir, 'docs/screenshots');
+
+async function shoot(page, name) {
+  mkdirSync(SHOTS, { recursive: true });
+  const png = await page.screenshot();
+  writeFileSync(join(SHOTS, name), png);
+  return png;
+}
+
+const jobOf = (page) => page.evaluate(() => JSON.parse(window.garmentApp.jobJson()));
+
+async function openPreset(env, preset) {
+  const opened = await openApp(env.browser.context, `${env.vite.url}?preset=${preset}`);
+  assert.equal(opened.ready, 'true', `the ${preset} preset did not load: ${opened.errors}`);
+  return opened;
+}
+
+const openCow = (env) => openPreset(env, 'cow');
+/** The fox preset has no markers or loops yet: clicks land on the bodies, not on handles. */
+const openFox = (env) => openPreset(env, 'fox');
+
+/** The centre of a viewport, plus an offset in CSS pixels. */
+async function viewportPoint(page, side, dx = 0, dy = 0) {
+  const box = await page.locator(`[data-testid="viewport-${side}"]`).boundingBox();
+  return { x: box.x + box.width / 2 + dx, y: box.y + box.height / 2 + dy };
+}
+
+async function click(page, point) {
+  await page.mouse.move(point.x, point.y);
+  await page.mouse.down();
+  await page.mouse.up();
+}
+
+/** Share of a viewport's pixels in the checker's blue (the transferred shirt), from a screenshot. */
+async function checkerShare(page, png, side) {
+  const rect = (await viewportRects(page))[side === 'source' ? 0 : 1];
+  return page.evaluate(
+    async ({ dataUrl, rect }) => {
+      const image = new Image();
+      image.src = dataUrl;
+      await image.decode();
+      const canvas = document.createElement('canvas');
+      canvas.width = image.naturalWidth;
+      canvas.height = image.naturalHeight;
+      const context = canvas.getContext('2d', { willReadFrequently: true });
+      context.drawImage(image, 0, 0);
+      const scale = image.naturalWidth / window.innerWidth;
+      const { data } = context.getImageData(rect.x * scale, rect.y * scale, rect.width * scale, rect.height * scale);
+      let blue = 0;
+      for (let k = 0; k < data.length; k += 4) if (data[k + 2] > data[k] + 50 && data[k + 2] > data[k + 1] + 25) blue++;
+      return blue / (data.length / 4);
+    },
+    { dataUrl: `data:image/png;base64,${png.toString('base64')}`, rect },
+  );
+}
+
+async function clearSession(page) {
+  await page.evaluate(async () => {
+    localStorage.clear();
+    await new Promise((done) => {
+      const request = indexedDB.deleteDatabase('garment-transfer');
+      request.onsuccess = request.onerror = request.onblocked = () => done();
+    });
+  });
+}
+
+/** Drops files (name -> bytes) on `selector` through a synthetic DataTransfer. */
+async function dropFiles(page, selector, files) {
+  const payload = Object.entries(files).map(([name, bytes]) => ({ name, base64: Buffer.from(bytes).toString('base64') }));
+  await page.evaluate(
+    ({ selector, payload }) => {
+      const transfer = new DataTransfer();
+      for (const { name, base64 } of payload) {
+        const binary = atob(base64);
+        const bytes = new Uint8Array(binary.length);
+        for (let k = 0; k < binary.length; k++) bytes[k] = binary.charCodeAt(k);
+        transfer.items.add(new File([bytes], name));
+      }
+      const target = document.querySelector(selector);
+      for (const type of ['dragenter', 'dragover', 'drop']) {
+        target.dispatchEvent(new DragEvent(type, { bubbles: true, cancelable: true, dataTransfer: transfer }));
+      }
+    },
+    { selector, payload },
+  );
+}
+
+const asset = (path) => readFileSync(join(repoDir, 'public', path));
+
+/** Registers the workflow tests; `env` holds `vite` and `browser` once the suite's `before` ran. */
+export function workflowTests(env) {
+  test("shows the preset's markers and loops on both sides on load", async () => {
+    const { page, problems } = await openCow(env);
+    const job = await jobOf(page);
+    const count = job.markers.length;
+    assert.ok(count >= 20, `the preset has only ${count} markers`);
+    assert.equal(await page.locator('[data-testid="labels-source"] .marker-label').count(), count);
+    assert.equal(await page.locator('[data-testid="labels-target"] .marker-label').count(), count);
+    assert.equal(await page.locator('#marker-list li').count(), count);
+    // The loops are measured by the solver: every length is a number, every ratio below 1 (a cow is smaller).
+    await page.waitForFunction(() => [...document.querySelectorAll('#loop-list td[data-ratio]')].every((cell) => /\d/.test(cell.textContent)));
+    const ratios = await page.locator('#loop-list td[data-ratio]').allInnerTexts();
+    assert.equal(ratios.length, job.loops.length);
+    for (const ratio of ratios) assert.ok(Number(ratio) > 0.1 && Number(ratio) < 1, `loop ratio ${ratio}`);
+    // Hovering a marker's row lights it on both sides.
+    await page.locator('#marker-list li[data-marker="0"]').hover();
+    assert.equal(await page.locator('.marker-label.hot[data-marker="0"]').count(), 2);
+    await shoot(page, '01-preset.png');
+    assert.deepEqual(problems, []);
+    await page.close();
+  });
+
+  test('clicks place a marker pair; a drag moves it; undo and redo step one click or drag at a time', async () => {
+    const { page, problems } = await openFox(env);
+    const before = (await jobOf(page)).markers.length;
+    await page.keyboard.press('m');
+    assert.equal(await page.evaluate(() => document.body.dataset.tool), 'marker');
+    const onSource = await viewportPoint(page, 'source', 0, -20);
+    const onTarget = await viewportPoint(page, 'target', 0, 0);
+    await click(page, onSource);
+    assert.equal(await page.locator('[data-testid="labels-source"] .marker-label.pending').count(), 1);
+    await click(page, onTarget);
+    let job = await jobOf(page);
+    assert.equal(job.markers.length, before + 1);
+    const added = job.markers[before];
+    for (const value of [...added.source, ...added.target]) assert.ok(Number.isFinite(value));
+    assert.equal(await page.locator(`[data-testid="labels-target"] .marker-label[data-marker="${before}"]`).count(), 1);
+    const colours = await page
+      .locator(`.marker-label[data-marker="${before}"]`)
+      .evaluateAll((labels) => labels.map((label) => label.style.getPropertyValue('--marker-color')));
+    assert.equal(colours.length, 2);
+    assert.equal(colours[0], colours[1], 'a pair has one colour on both sides');
+
+    // Drag the new target marker: one move, from where it was to where the pointer let go.
+    await page.mouse.move(onTarget.x, onTarget.y);
+    await page.mouse.down();
+    await page.mouse.move(onTarget.x + 15, onTarget.y + 25, { steps: 6 });
+    await page.mouse.up();
+    job = await jobOf(page);
+    const moved = job.markers[before].target;
+    assert.notDeepEqual(moved, added.target, 'the drag did not move the marker');
+    assert.deepEqual(job.markers[before].source, added.source);
+    await shoot(page, '02-markers.png');
+
+    await page.keyboard.press('Control+z');
+    assert.deepEqual((await jobOf(page)).markers[before].target, added.target, 'undo did not put the marker back');
+    await page.keyboard.press('Control+z');
+    assert.equal((await jobOf(page)).markers.length, before, 'undo did not remove the pair');
+    await page.keyboard.press('Control+Shift+z');
+    await page.keyboard.press('Control+Shift+z');
+    assert.deepEqual((await jobOf(page)).markers[before].target, moved);
+
+    // Select it with a click and delete it; the list follows.
+    await click(page, { x: onTarget.x + 15, y: onTarget.y + 25 });
+    await page.keyboard.press('Delete');
+    assert.equal((await jobOf(page)).markers.length, before);
+    assert.equal(await page.locator('#marker-list li').count(), before);
+    assert.deepEqual(problems, []);
+    await clearSession(page);
+    await page.close();
+  });
+
+  test("clicks draw a loop whose length is shown, and it follows a dragged point live", async () => {
+    const { page, problems } = await openFox(env);
+    const loopsBefore = (await jobOf(page)).loops.length;
+    await page.keyboard.press('l');
+    await page.fill('#loop-name', 'belly');
+    const points = [-30, 0, 30].map((dx) => ({ dx, dy: 10 }));
+    for (const { dx, dy } of points) await click(page, await viewportPoint(page, 'source', dx, dy));
+    const job = await jobOf(page);
+    assert.equal(job.loops.length, loopsBefore + 1);
+    const loop = job.loops[loopsBefore];
+    assert.equal(loop.name, 'belly');
+    assert.equal(loop.source.length, 3);
+    const row = page.locator(`#loop-list tr[data-loop="${loopsBefore}"]`);
+    const lengthCell = row.locator('td[data-length="source"]');
+    await page.waitForFunction((cell) => /^\d/.test(cell.textContent), await lengthCell.elementHandle());
+    const length = Number(await lengthCell.innerText());
+    assert.ok(length > 0.5, `the loop's length is ${length}`);
+
+    // Drag the middle point down: the length changes while the button is still held.
+    const middle = await viewportPoint(page, 'source', 0, 10);
+    const was = await lengthCell.innerText();
+    await page.mouse.move(middle.x, middle.y);
+    await page.mouse.down();
+    await page.mouse.move(middle.x, middle.y + 40, { steps: 8 });
+    await page.waitForFunction(
+      ({ cell, was }) => /^\d/.test(cell.textContent) && cell.textContent !== was,
+      { cell: await lengthCell.elementHandle(), was },
+      { timeout: 5000 },
+    );
+    const liveLength = Number(await lengthCell.innerText());
+    await page.mouse.up();
+    assert.notEqual(liveLength, length, 'the length did not change during the drag');
+    const dragged = (await jobOf(page)).loops[loopsBefore].source[1];
+    assert.notDeepEqual(dragged, loop.source[1]);
+
+    // Its partner on the target: then the ratio shows.
+    for (const dx of [-30, 0, 30]) await click(page, await viewportPoint(page, 'target', dx, -30));
+    await page.waitForFunction((cell) => /\d/.test(cell.textContent), await row.locator('td[data-ratio]').elementHandle());
+    assert.equal((await jobOf(page)).loops[loopsBefore].target.length, 3);
+    await shoot(page, '03-loops.png');
+    await page.keyboard.press('Control+z');
+    assert.equal((await jobOf(page)).loops[loopsBefore].target.length, 2, 'one undo removes one click');
+    assert.deepEqual(problems, []);
+    await clearSession(page);
+    await page.close();
+  });
+
+  test('transfer runs in the worker with a bar per stage, can be cancelled, and never blocks the page', async () => {
+    const { page, problems } = await openCow(env);
+    // Cancel a first run mid-way: the session (meshes, markers) stays.
+    await page.click('#transfer');
+    await page.waitForSelector('#stages .stage[data-stage="correspondence"][data-state="running"]', { timeout: 30_000 });
+    await page.click('#cancel');
+    await page.waitForFunction(() => document.body.dataset.transfer === 'cancelled');
+    assert.equal(await page.locator('#side-source').getAttribute('data-state'), 'ready');
+
+    await page.evaluate(() => {
+      window.__longTasks = [];
+      new PerformanceObserver((list) => {
+        for (const entry of list.getEntries()) window.__longTasks.push(Math.round(entry.duration));
+      }).observe({ type: 'longtask' });
+      window.__stagesSeen = new Set();
+      new MutationObserver(() => {
+        for (const row of document.querySelectorAll('#stages .stage[data-state="running"]')) window.__stagesSeen.add(row.dataset.stage);
+      }).observe(document.querySelector('#stages'), { childList: true, subtree: true });
+    });
+    const started = Date.now();
+    await page.click('#transfer');
+    await page.waitForFunction(() => document.body.dataset.transfer !== 'running', null, { timeout: 120_000 });
+    assert.equal(await page.evaluate(() => document.body.dataset.transfer), 'done', await page.locator('#errors').innerText());
+    const elapsed = Date.now() - started;
+    const longTasks = await page.evaluate(() => window.__longTasks);
+    const seen = await page.evaluate(() => [...window.__stagesSeen]);
+    assert.ok(longTasks.every((ms) => ms <= 100), `main-thread tasks over 100 ms during a ${elapsed} ms transfer: ${longTasks.join(', ')} ms`);
+    for (const stage of ['scale', 'correspondence']) assert.ok(seen.includes(stage), `stage ${stage} never showed as running: ${seen}`);
+    assert.equal(await page.locator('#stages .stage[data-state="done"]').count(), await page.locator('#stages .stage').count());
+
+    // The result on the target, checkered; the report's figures beside it.
+    const png = await shoot(page, '04-transfer.png');
+    const share = await checkerShare(page, png, 'target');
+    assert.ok(share > 0.01, `only ${(share * 100).toFixed(2)}% of the target view shows the checker`);
+    const report = await page.locator('[data-testid="report"]').innerText();
+    assert.match(report, /Correspondence/);
+    assert.match(report, /penetration rate/);
+    const glbMagic = await page.evaluate(async () => {
+      const link = document.querySelector('#export-result');
+      const bytes = new Uint8Array(await (await fetch(link.href)).arrayBuffer());
+      return String.fromCharCode(...bytes.subarray(0, 4));
+    });
+    assert.equal(glbMagic, 'glTF');
+    assert.deepEqual(problems, []);
+    await page.close();
+  });
+
+  test('dropping the shirt, the body and the cow fills the three slots; a broken file is named and the app carries on', async () => {
+    const { page } = await openCow(env);
+    await dropFiles(page, '[data-testid="viewport-source"]', {
+      'my_body.obj': asset('assets/human/makehuman_base.obj'),
+      'shirt.obj': asset('assets/garments/shirt.obj'),
+      'my_cow.obj': asset('assets/quadrupeds/spot/spot.obj'),
+    });
+    await page.waitForFunction(() => document.querySelector('[data-slot="target_body"]')?.textContent.includes('my_cow'));
+    await page.waitForFunction(() => document.body.dataset.ready !== 'false', null, { timeout: 60_000 });
+    assert.equal(await page.evaluate(() => document.body.dataset.ready), 'true', await page.locator('#errors').innerText());
+    assert.match(await page.locator('[data-slot="source_body"]').innerText(), /my_body \(dropped\)/);
+    assert.match(await page.locator('[data-slot="garments"]').innerText(), /shirt \(dropped\)/);
+    assert.match(await page.locator('[data-slot="target_body"]').innerText(), /my_cow \(dropped\)/);
+    const job = await jobOf(page);
+    assert.deepEqual([job.source_body.uri, job.garments[0].uri, job.target_body.uri], ['my_body.obj', 'shirt.obj', 'my_cow.obj']);
+    assert.equal(await page.locator('[data-testid="figures-target"] [data-mesh="my_cow"] dd[data-figure="vertices"]').innerText(), '2,930');
+
+    await dropFiles(page, 'main', { 'broken.obj': Buffer.from('v 0 0 0\nf 1 2 3\n') });
+    await page.waitForFunction(() => /broken\.obj/.test(document.querySelector('#errors').textContent));
+    assert.match(await page.locator('#errors').innerText(), /Cannot load: broken\.obj/);
+    assert.equal((await jobOf(page)).target_body.uri, 'my_cow.obj', 'a broken drop changed the job');
+    await shoot(page, '05-drop.png');
+
+    // Still usable: the dropped files transfer (the transfer worker gets them from the page).
+    await page.click('#transfer');
+    await page.waitForFunction(() => document.body.dataset.transfer !== 'running', null, { timeout: 120_000 });
+    assert.equal(await page.evaluate(() => document.body.dataset.transfer), 'done', await page.locator('#errors').innerText());
+    await clearSession(page);
+    await page.close();
+  });
+
+  test('a share link made from an edited state opens the same job in a fresh page, and recomputes the result', async () => {
+    const { page } = await openCow(env);
+    await page.locator('#marker-list li[data-marker="2"] button.remove').click();
+    await page.locator('#loop-list tr[data-loop="0"] input').fill('bust');
+    await page.locator('#loop-list tr[data-loop="0"] input').press('Enter');
+    await page.locator('#loop-list tr[data-loop="1"] select').selectOption('tape');
+    const edited = await jobOf(page);
+    assert.equal(edited.loops[0].name, 'bust');
+    assert.equal(edited.loops[1].measure, 'tape');
+    await page.click('#share');
+    const link = await page.locator('#share-link').inputValue();
+    assert.match(link, /#job=[\w-]+$/);
+    await clearSession(page);
+    await page.close();
+
+    const fresh = await env.browser.context.newPage();
+    await fresh.goto(link);
+    await fresh.waitForFunction(() => document.body.dataset.ready !== 'false', null, { timeout: 120_000 });
+    assert.deepEqual(await jobOf(fresh), edited);
+    await fresh.waitForFunction(() => ['done', 'failed'].includes(document.body.dataset.transfer), null, { timeout: 120_000 });
+    assert.equal(await fresh.evaluate(() => document.body.dataset.transfer), 'done', await fresh.locator('#errors').innerText());
+    const png = await shoot(fresh, '06-share-link.png');
+    writeFileSync(join(repoDir, 'docs/screenshot.png'), png);
+    assert.ok((await checkerShare(fresh, png, 'target')) > 0.01, 'the linked job shows no transferred garment');
+    assert.match(await fresh.locator('[data-testid="report"]').innerText(), /bust/);
+    await clearSession(fresh);
+    await fresh.close();
+  });
+
+  test('exports and imports the job; a reload restores the session; errors stay in the page; ? shows the keys', async () => {
+    const { page } = await openCow(env);
+    page.on('dialog', (dialog) => assert.fail(`a dialog opened: ${dialog.message()}`));
+    await page.locator('#marker-list li[data-marker="0"] button.remove').click();
+    const edited = await jobOf(page);
+    const exported = await page.evaluate(async () => (await fetch(document.querySelector('#export-job').href)).text());
+    assert.deepEqual(JSON.parse(exported), edited);
+
+    // Import a job with no markers: one undo step back to the edited one.
+    const imported = { ...edited, markers: [] };
+    await page.setInputFiles('#open-files', { name: 'mine.job.json', mimeType: 'application/json', buffer: Buffer.from(JSON.stringify(imported)) });
+    await page.waitForFunction(() => document.querySelectorAll('#marker-list li').length === 0);
+    await page.keyboard.press('Control+z');
+    assert.deepEqual(await jobOf(page), edited);
+    await page.setInputFiles('#open-files', { name: 'bad.job.json', mimeType: 'application/json', buffer: Buffer.from('{"version": 1, "colour": 3}') });
+    await page.waitForFunction(() => /bad\.job\.json: unknown key "colour"/.test(document.querySelector('#errors').textContent));
+
+    // Autosave: a reload (the URL no longer names the preset) comes back to the same job.
+    await page.waitForTimeout(400);
+    assert.doesNotMatch(page.url(), /preset=/);
+    await page.reload();
+    await page.waitForFunction(() => document.body.dataset.ready !== 'false', null, { timeout: 120_000 });
+    assert.deepEqual(await jobOf(page), edited);
+
+    await page.keyboard.press('?');
+    assert.equal(await page.locator('#help').isVisible(), true);
+    assert.match(await page.locator('#help').innerText(), /Ctrl\+Z/);
+    await shoot(page, '07-help.png');
+    await page.keyboard.press('Escape');
+    assert.equal(await page.locator('#help').isVisible(), false);
+    await clearSession(page);
+    await page.close();
+  });
+}

@@ -1,0 +1,68 @@
+import { describe, expect, it } from 'vitest';
+import { JobFormatError, emptyJob, jobProblem, parseJob, rebaseJob, serialiseJob } from './job';
+
+const minimal = {
+  version: 1,
+  source_body: { uri: 'assets/human/makehuman_base.obj' },
+  garments: [{ uri: 'assets/garments/shirt.obj', texture: 'checker' }],
+  target_body: { uri: 'assets/quadrupeds/spot/spot.obj' },
+};
+
+describe('parseJob', () => {
+  it('reads a job and fills the optional keys', () => {
+    const job = parseJob(JSON.stringify(minimal), 'a.job.json');
+    expect(job.markers).toEqual([]);
+    expect(job.loops).toEqual([]);
+    expect(job.options).toEqual({});
+    expect(job.garments[0]).toEqual({ uri: 'assets/garments/shirt.obj', texture: 'checker' });
+  });
+
+  it('refuses unknown keys, naming them and the file', () => {
+    expect(() => parseJob(JSON.stringify({ ...minimal, colour: 1 }), 'a.job.json')).toThrow(/a\.job\.json: unknown key "colour"/);
+    expect(() => parseJob('{ nope', 'b.job.json')).toThrow(JobFormatError);
+    expect(() => parseJob(JSON.stringify({ ...minimal, version: 2 }), 'c.json')).toThrow(/version 2/);
+    const badPoint = { ...minimal, markers: [{ source: [0, 0], target: [0, 0, 0] }] };
+    expect(() => parseJob(JSON.stringify(badPoint), 'd.json')).toThrow(/markers\[0\]\.source/);
+  });
+
+  it('round-trips through the file text, keys in SPEC order', () => {
+    const text = JSON.stringify({
+      ...minimal,
+      markers: [{ source: [1, 2, 3], target: [4, 5, 6], name: 'nose' }],
+      loops: [{ name: 'waist', source: [[0, 0, 0]], target: [[1, 1, 1]], measure: 'tape' }],
+    });
+    const job = parseJob(text, 'x');
+    const again = parseJob(serialiseJob(job), 'x');
+    expect(again).toEqual(job);
+    expect(Object.keys(JSON.parse(serialiseJob(job)))).toEqual([
+      'version', 'source_body', 'garments', 'target_body', 'markers', 'loops', 'texture_weights', 'options',
+    ]);
+  });
+});
+
+describe('rebaseJob', () => {
+  it("makes a preset job's URIs relative to the app, leaving URLs and built-in textures", () => {
+    const job = parseJob(
+      JSON.stringify({
+        ...minimal,
+        source_body: { uri: '../assets/human/makehuman_base.obj' },
+        garments: [{ uri: '../assets/garments/shirt.obj', texture: 'checker' }],
+        target_body: { uri: 'https://example.org/cow.glb' },
+      }),
+      'p',
+    );
+    const rebased = rebaseJob(job, 'http://host/app/presets/p.job.json', 'http://host/app/', ['checker']);
+    expect(rebased.source_body.uri).toBe('assets/human/makehuman_base.obj');
+    expect(rebased.garments[0]).toEqual({ uri: 'assets/garments/shirt.obj', texture: 'checker' });
+    expect(rebased.target_body.uri).toBe('https://example.org/cow.glb');
+  });
+});
+
+describe('jobProblem', () => {
+  it('names a loop that is not drawn on both sides', () => {
+    const job = emptyJob({ uri: 'a.obj' }, [{ uri: 'b.obj' }], { uri: 'c.obj' });
+    expect(jobProblem(job)).toBeNull();
+    job.loops.push({ name: 'waist', source: [[0, 0, 0], [1, 0, 0], [0, 1, 0]], target: [] });
+    expect(jobProblem(job)).toMatch(/loop "waist" has 0 point\(s\) on the target/);
+  });
+});

@@ -1,0 +1,124 @@
+// Runs transfers in their own worker, one at a time. A run can be cancelled: its worker is terminated
+// (a solve in wasm cannot be interrupted otherwise) and the next run starts a fresh one. The session
+// worker, which holds the loaded meshes, is not touched, so nothing the user loaded is lost.
+import { SolverInternalError, fromWire } from './errors';
+import type { TransferReply, TransferRequest, TransferWarmUp } from './protocol';
+
+export interface TransferWorkerLike {
+  onmessage: ((event: MessageEvent<TransferReply>) => void) | null;
+  onerror: ((event: ErrorEvent) => void) | null;
+  postMessage(message: TransferRequest | TransferWarmUp, transfer: Transferable[]): void;
+  terminate(): void;
+}
+
+export const defaultTransferWorkerFactory = (): TransferWorkerLike =>
+  new Worker(new URL('./transfer-worker.ts', import.meta.url), { type: 'module', name: 'transfer' }) as unknown as TransferWorkerLike;
+
+export interface TransferResult {
+  glb: Uint8Array;
+  /** The report (SPEC section 4), parsed. */
+  report: Record<string, unknown>;
+  deformedBodyGlb: Uint8Array;
+  totalMs: number;
+}
+
+/** Thrown by a run that was cancelled. */
+export class TransferCancelled extends Error {
+  constructor() {
+    super('the transfer was cancelled');
+    this.name = 'TransferCancelled';
+  }
+}
+
+export class TransferClient {
+  private worker: TransferWorkerLike | null = null;
+  private active: { reject(error: Error): void } | null = null;
+
+  constructor(private readonly createWorker: () => TransferWorkerLike = defaultTransferWorkerFactory) {}
+
+  get running(): boolean {
+    return this.active !== null;
+  }
+
+  /**
+   * Runs `request`; `onProgress` hears each stage line. A run started while another is going cancels
+   * that one first.
+   */
+  run(request: TransferRequest, onProgress: (line: string, atMs: number) => void): Promise<TransferResult> {
+    this.cancel();
+    const worker = (this.worker ??= this.createWorker());
+    return new Promise<TransferResult>((resolve, reject) => {
+      const active = { reject };
+      this.active = active;
+      const finish = () => {
+        if (this.active === active) this.active = null;
+      };
+      worker.onmessage = (event) => {
+        if (this.active !== active) return;
+        const reply = event.data;
+        if (reply.type === 'progress') {
+          onProgress(reply.line, reply.atMs);
+          return;
+        }
+        finish();
+        if (reply.type === 'error') {
+          const error = fromWire(reply.error);
+          if (reply.error.fatal) this.dropWorker();
+          reject(error);
+          return;
+        }
+        let report: Record<string, unknown>;
+        try {
+          report = JSON.parse(reply.report) as Record<string, unknown>;
+        } catch (error) {
+          reject(new SolverInternalError(`the transfer report is not JSON: ${String(error)}`));
+          return;
+        }
+        resolve({ glb: reply.glb, report, deformedBodyGlb: reply.deformedBodyGlb, totalMs: reply.totalMs });
+      };
+      worker.onerror = (event) => {
+        event.preventDefault?.();
+        if (this.active !== active) return;
+        finish();
+        this.dropWorker();
+        reject(new SolverInternalError(`the transfer worker failed: ${event.message || 'unknown error'}`));
+      };
+      // Local files are copied, not transferred: the app keeps them for the next run.
+      worker.postMessage(request, []);
+    });
+  }
+
+  /**
+   * Starts the worker and its wasm now, while the page is idle: starting a worker costs the main
+   * thread a few hundred milliseconds in a software-rendered browser, which must not land mid-run.
+   */
+  warmUp(): void {
+    if (this.worker) return;
+    this.worker = this.createWorker();
+    this.worker.postMessage({ warmUp: true }, []);
+  }
+
+  /** Stops the run in progress, if any (its promise rejects with `TransferCancelled`). */
+  cancel(): boolean {
+    const active = this.active;
+    if (!active) return false;
+    this.active = null;
+    this.dropWorker();
+    active.reject(new TransferCancelled());
+    return true;
+  }
+
+  dispose(): void {
+    this.cancel();
+    this.dropWorker();
+  }
+
+  private dropWorker(): void {
+    this.worker?.terminate();
+    this.worker = null;
+  }
+}
+
+export function isCancelled(error: unknown): boolean {
+  return error instanceof TransferCancelled;
+}

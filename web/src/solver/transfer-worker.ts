@@ -1,0 +1,79 @@
+// The transfer worker: runs one job through the solver's `transfer_job` and posts its progress lines.
+// It holds no state the app needs, so Cancel simply terminates it (the session worker, with the
+// loaded meshes, is another worker and carries on). `transfer_job` asks for files synchronously, so
+// every file the job names is fetched first (meshes, then the side files each one names).
+import { transfer_job } from '../../../solver-wasm/pkg/garment_solver.js';
+import { extensionOf } from './dependencies';
+import type { TransferReply, TransferRequest, TransferWarmUp } from './protocol';
+import { WorkerError, callCore, fetchBytes, fetchSideFiles, initSolver, toWire } from './worker-common';
+
+interface TransferScope {
+  onmessage: ((event: MessageEvent<TransferRequest | TransferWarmUp>) => void) | null;
+  postMessage(message: TransferReply, transfer?: Transferable[]): void;
+}
+
+const scope = self as unknown as TransferScope;
+
+scope.onmessage = (event) => {
+  const message = event.data;
+  if ('warmUp' in message) void initSolver().catch(() => {}); // a failure shows on the first run
+  else void run(message);
+};
+
+async function run(request: TransferRequest): Promise<void> {
+  const started = performance.now();
+  const post = (reply: TransferReply, transfer: Transferable[] = []) => scope.postMessage(reply, transfer);
+  try {
+    post({ type: 'progress', line: 'load: fetching the meshes', atMs: 0 });
+    await initSolver();
+    const files = await jobFiles(request);
+    const output = callCore(
+      () =>
+        transfer_job(
+          request.jobText,
+          request.jobName,
+          (uri: string) => files.get(uri),
+          (line: string) => post({ type: 'progress', line, atMs: performance.now() - started }),
+          false,
+        ),
+      'input',
+      request.jobName,
+    );
+    const glb = output.glb();
+    const deformedBodyGlb = output.deformed_body_glb();
+    const report = output.report();
+    output.free();
+    post({ type: 'done', glb, report, deformedBodyGlb, totalMs: performance.now() - started }, [glb.buffer, deformedBodyGlb.buffer]);
+  } catch (error) {
+    post({ type: 'error', error: toWire(error) });
+  }
+}
+
+/** Every file the job names, by the path `transfer_job` will ask for. */
+async function jobFiles(request: TransferRequest): Promise<Map<string, Uint8Array>> {
+  let job: { source_body?: { uri?: unknown }; target_body?: { uri?: unknown }; garments?: { uri?: unknown }[] };
+  try {
+    job = JSON.parse(request.jobText);
+  } catch {
+    return new Map(); // the solver refuses the text with its own message
+  }
+  const uris = [job.source_body?.uri, job.target_body?.uri, ...(job.garments ?? []).map((g) => g?.uri)].filter(
+    (uri): uri is string => typeof uri === 'string',
+  );
+  const files = new Map<string, Uint8Array>();
+  for (const [name, bytes] of Object.entries(request.localFiles)) files.set(name, bytes);
+  await Promise.all(
+    [...new Set(uris)].map(async (uri) => {
+      if (files.has(uri)) return;
+      if (!['obj', 'glb', 'gltf'].includes(extensionOf(uri))) {
+        throw new WorkerError('input', `${uri}: not a mesh file (.obj, .glb or .gltf)`, uri);
+      }
+      const url = new URL(uri, request.baseUri).href;
+      const bytes = await fetchBytes(url, uri);
+      files.set(uri, bytes);
+      const folder = uri.includes('/') ? uri.slice(0, uri.lastIndexOf('/') + 1) : '';
+      for (const side of await fetchSideFiles(url, uri, bytes)) files.set(folder + side.reference, side.bytes);
+    }),
+  );
+  return files;
+}

@@ -1,0 +1,106 @@
+// The marker tool: click a point on the source, then its partner on the target; the pair is one
+// command. Drag a marker (on either side) to move it: one command per drag. A click on a marker
+// selects it (Delete removes it). Camera orbiting works as usual away from the markers.
+import type { JobSide, Vec3 } from '../job/job';
+import type { ToolHost } from './host';
+import { Tool, type ToolPointer } from './tool';
+
+export class MarkerTool extends Tool {
+  readonly id = 'marker';
+  /** The source point of a pair whose target is not clicked yet. */
+  pending: Vec3 | null = null;
+  selected: number | null = null;
+  private side: JobSide = 'source';
+  private grab: { index: number; from: Vec3; to: Vec3 | null } | null = null;
+
+  constructor(private readonly host: ToolHost) {
+    super();
+  }
+
+  press(side: JobSide, pointer: ToolPointer): void {
+    this.side = side;
+    const handle = this.host.handleAt(side, pointer);
+    if (handle?.kind === 'marker') {
+      const marker = this.host.job.markers[handle.index];
+      if (marker) {
+        this.grab = { index: handle.index, from: marker[side], to: null };
+        this.host.setOrbit(side, false);
+      }
+    } else {
+      this.grab = null;
+    }
+    this.pointerDown(pointer);
+  }
+
+  release(pointer: ToolPointer): void {
+    this.pointerUp(pointer);
+    this.host.setOrbit(this.side, true);
+    this.grab = null;
+  }
+
+  /** Drops the pending half pair and the selection (Escape). */
+  reset(): void {
+    this.cancel();
+    this.host.setOrbit(this.side, true);
+    this.pending = null;
+    this.selected = null;
+    this.host.redraw();
+  }
+
+  deleteSelected(): boolean {
+    const index = this.selected;
+    const marker = index === null ? undefined : this.host.job.markers[index];
+    if (index === null || !marker) return false;
+    this.selected = null;
+    this.host.execute({ type: 'marker.delete', index, marker });
+    return true;
+  }
+
+  protected override onClick(pointer: ToolPointer): void {
+    if (this.grab) {
+      this.selected = this.grab.index;
+      this.host.redraw();
+      return;
+    }
+    const pick = this.host.pickBody(this.side, pointer);
+    if (!pick) return;
+    if (this.side === 'source') {
+      this.pending = pick.position;
+      this.selected = null;
+      this.host.hint(`marker ${this.host.job.markers.length + 1}: now click its partner on the target`);
+      this.host.redraw();
+      return;
+    }
+    if (!this.pending) {
+      this.host.hint('click the marker on the source body first, then its partner here');
+      return;
+    }
+    const index = this.host.job.markers.length;
+    const marker = { source: this.pending, target: pick.position };
+    this.pending = null;
+    this.selected = index;
+    this.host.execute({ type: 'marker.add', index, marker });
+    this.host.hint(`marker ${index + 1} placed`);
+  }
+
+  protected override onDrag(pointer: ToolPointer): void {
+    if (!this.grab) return;
+    const pick = this.host.pickBody(this.side, pointer);
+    if (!pick) return;
+    this.grab.to = pick.position;
+    this.host.previewMarker(this.grab.index, this.side, pick.position);
+  }
+
+  protected override onDragEnd(): void {
+    const grab = this.grab;
+    this.grab = null;
+    if (!grab?.to) return;
+    this.selected = grab.index;
+    this.host.execute({ type: 'marker.move', index: grab.index, side: this.side, from: grab.from, to: grab.to });
+  }
+
+  protected override onDragCancel(): void {
+    this.grab = null;
+    this.host.redraw();
+  }
+}

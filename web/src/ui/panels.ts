@@ -1,0 +1,144 @@
+// The job panel beside the viewports: the file slots, the marker list and the loop table. Each is
+// rebuilt from the app's state when it changes (a few dozen rows at most).
+import type { App } from '../app';
+import { stemOf } from '../app';
+import { markerColor, loopColor } from '../viewport/annotations';
+import { renderReport } from './report';
+import { renderStages } from './progress';
+
+const decimal = new Intl.NumberFormat('en-US', { maximumSignificantDigits: 4 });
+
+export interface PanelDom {
+  slots: HTMLElement;
+  markerList: HTMLElement;
+  markerCount: HTMLElement;
+  loopBody: HTMLElement;
+  stages: HTMLElement;
+  report: HTMLElement;
+}
+
+export function renderSlots(dom: PanelDom, app: App): void {
+  const job = app.job;
+  const rows: [string, string, string[]][] = [
+    ['source body', 'source_body', [job.source_body.uri]],
+    ['garments', 'garments', job.garments.map((garment) => garment.uri)],
+    ['target body', 'target_body', [job.target_body.uri]],
+  ];
+  dom.slots.replaceChildren(
+    ...rows.flatMap(([label, slot, uris]) => {
+      const term = document.createElement('dt');
+      term.textContent = label;
+      const detail = document.createElement('dd');
+      detail.dataset.slot = slot;
+      detail.textContent = uris.map((uri) => stemOf(uri) + (app.files.has(uri) ? ' (dropped)' : '')).join(', ');
+      detail.title = uris.join('\n');
+      return [term, detail];
+    }),
+  );
+}
+
+export function renderMarkers(dom: PanelDom, app: App): void {
+  const job = app.job;
+  dom.markerCount.textContent = `${job.markers.length}`;
+  const selected = app.tool === 'marker' ? app.markerTool.selected : null;
+  dom.markerList.replaceChildren(
+    ...job.markers.map((marker, index) => {
+      const row = document.createElement('li');
+      row.dataset.marker = String(index);
+      if (app.highlight.marker === index || selected === index) row.classList.add('hot');
+      const swatch = document.createElement('span');
+      swatch.className = 'swatch';
+      swatch.style.background = markerColor(index);
+      swatch.textContent = String(index + 1);
+      const name = document.createElement('span');
+      name.className = 'name';
+      name.textContent = marker.name ?? `marker ${index + 1}`;
+      const remove = document.createElement('button');
+      remove.type = 'button';
+      remove.className = 'remove';
+      remove.textContent = '×';
+      remove.title = `Delete marker ${index + 1}`;
+      remove.addEventListener('click', () => app.execute({ type: 'marker.delete', index, marker }));
+      row.addEventListener('pointerenter', () => app.setHighlight({ marker: index }));
+      row.addEventListener('pointerleave', () => app.setHighlight({ marker: null }));
+      row.append(swatch, name, remove);
+      return row;
+    }),
+  );
+}
+
+export function renderLoops(dom: PanelDom, app: App): void {
+  const job = app.job;
+  const lengthText = (index: number, side: 'source' | 'target') => {
+    const measured = app.loopMeasurement(index, side);
+    if (measured.error) return { text: 'error', title: measured.error };
+    if (measured.pending) return { text: '…', title: 'measuring' };
+    if (measured.length === null) return { text: '–', title: `draw at least 2 points on the ${side}` };
+    return { text: decimal.format(measured.length), title: '' };
+  };
+  dom.loopBody.replaceChildren(
+    ...job.loops.map((loop, index) => {
+      const row = document.createElement('tr');
+      row.dataset.loop = String(index);
+      if (app.tool === 'loop' && app.loopTool.active === index) row.classList.add('active');
+      const nameCell = document.createElement('td');
+      const swatch = document.createElement('span');
+      swatch.className = 'swatch small';
+      swatch.style.background = loopColor(index);
+      const name = document.createElement('input');
+      name.value = loop.name;
+      name.size = 7;
+      name.setAttribute('aria-label', `name of loop ${index + 1}`);
+      name.addEventListener('change', () => {
+        const to = name.value.trim();
+        if (to && to !== loop.name) app.execute({ type: 'loop.rename', index, from: loop.name, to });
+      });
+      nameCell.append(swatch, name);
+      const measureCell = document.createElement('td');
+      const measure = document.createElement('select');
+      measure.setAttribute('aria-label', `measure of loop ${index + 1}`);
+      for (const [value, label] of [['geodesic', 'geo'], ['tape', 'tape']]) measure.add(new Option(label, value));
+      measure.value = loop.measure ?? 'geodesic';
+      measure.addEventListener('change', () => {
+        const to = measure.value === 'geodesic' ? undefined : (measure.value as 'tape');
+        app.execute({ type: 'loop.measure', index, from: loop.measure, to });
+      });
+      measureCell.append(measure);
+      const cells = (['source', 'target'] as const).map((side) => {
+        const cell = document.createElement('td');
+        const { text, title } = lengthText(index, side);
+        cell.textContent = text;
+        cell.title = title || `${loop[side].length} points`;
+        cell.dataset.length = side;
+        return cell;
+      });
+      const ratioCell = document.createElement('td');
+      ratioCell.dataset.ratio = '';
+      const source = app.loopMeasurement(index, 'source').length;
+      const target = app.loopMeasurement(index, 'target').length;
+      ratioCell.textContent = source && target ? decimal.format(target / source) : '–';
+      const removeCell = document.createElement('td');
+      const remove = document.createElement('button');
+      remove.type = 'button';
+      remove.className = 'remove';
+      remove.textContent = '×';
+      remove.title = `Delete loop "${loop.name}"`;
+      remove.addEventListener('click', () => app.execute({ type: 'loop.delete', index, loop }));
+      removeCell.append(remove);
+      row.addEventListener('pointerenter', () => app.setHighlight({ loop: index }));
+      row.addEventListener('pointerleave', () => app.setHighlight({ loop: null }));
+      row.addEventListener('click', (event) => {
+        if (event.target instanceof HTMLInputElement || event.target instanceof HTMLSelectElement || event.target === remove) return;
+        app.loopTool.active = index;
+        app.redraw();
+      });
+      row.append(nameCell, measureCell, ...cells, ratioCell, removeCell);
+      return row;
+    }),
+  );
+}
+
+export function renderTransfer(dom: PanelDom, app: App): void {
+  renderStages(dom.stages, app.stages);
+  renderReport(dom.report, app.transferState === 'done' ? (app.lastResult?.report ?? null) : null);
+}

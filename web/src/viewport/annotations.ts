@@ -1,0 +1,165 @@
+// What the tools draw on a side: marker pairs as numbered, coloured dots (the same colour and number on
+// both sides), and loops as their surface polylines with their points as handles. Numbers are HTML
+// labels over the canvas, placed after each frame (so tests and screen readers can find them).
+import {
+  BufferAttribute,
+  BufferGeometry,
+  Color,
+  Group,
+  LineBasicMaterial,
+  LineLoop,
+  Mesh,
+  MeshBasicMaterial,
+  type PerspectiveCamera,
+  SphereGeometry,
+  Vector3,
+} from 'three';
+import type { Vec3 } from '../job/job';
+
+/** The colour of marker `index`: hues a golden angle apart, so neighbours never look alike. */
+export function markerColor(index: number): string {
+  const hue = (index * 137.508 + 20) % 360;
+  return `hsl(${hue.toFixed(1)}, 85%, 58%)`;
+}
+
+export const LOOP_COLORS = ['#ffd23f', '#3fe0d0', '#ff6bd6', '#9dff5c', '#ff9a3f', '#8aa0ff'];
+
+export function loopColor(index: number): string {
+  return LOOP_COLORS[index % LOOP_COLORS.length] as string;
+}
+
+export interface MarkerDot {
+  index: number;
+  position: Vec3;
+  pending?: boolean;
+}
+
+export interface LoopDrawing {
+  index: number;
+  points: Vec3[];
+  /** #Q x 3 polyline from the solver, or null while it is being measured or cannot be. */
+  path: number[] | null;
+}
+
+export interface Highlight {
+  marker: number | null;
+  loop: number | null;
+}
+
+/** A handle under the pointer: which marker, or which point of which loop. */
+export type Handle = { kind: 'marker'; index: number } | { kind: 'loop-point'; index: number; at: number };
+
+export class SideAnnotations {
+  readonly group = new Group();
+  private readonly labels: HTMLElement;
+  private readonly sphere = new SphereGeometry(1, 12, 8);
+  private handles: { object: Mesh; handle: Handle }[] = [];
+  private labelled: { element: HTMLElement; position: Vector3 }[] = [];
+  /** Dot radius in model units (set from the body's size). */
+  radius = 0.05;
+
+  constructor(container: HTMLElement, readonly side: 'source' | 'target') {
+    this.group.name = `${side}-annotations`;
+    this.group.renderOrder = 10;
+    this.labels = document.createElement('div');
+    this.labels.className = 'labels';
+    this.labels.dataset.testid = `labels-${side}`;
+    container.append(this.labels);
+  }
+
+  /** Redraws everything from scratch (a few dozen objects: cheaper to rebuild than to diff). */
+  draw(markers: MarkerDot[], loops: LoopDrawing[], highlight: Highlight, selectedMarker: number | null): void {
+    this.clearObjects();
+    for (const marker of markers) {
+      const hot = highlight.marker === marker.index || selectedMarker === marker.index;
+      const material = new MeshBasicMaterial({ color: new Color(markerColor(marker.index)), depthTest: true });
+      const dot = new Mesh(this.sphere, material);
+      dot.position.set(...marker.position);
+      dot.scale.setScalar(this.radius * (hot ? 1.7 : 1));
+      dot.renderOrder = 11;
+      this.group.add(dot);
+      this.handles.push({ object: dot, handle: { kind: 'marker', index: marker.index } });
+      const label = document.createElement('span');
+      label.className = `marker-label${hot ? ' hot' : ''}${marker.pending ? ' pending' : ''}`;
+      label.textContent = marker.pending ? '?' : String(marker.index + 1);
+      label.style.setProperty('--marker-color', markerColor(marker.index));
+      label.dataset.marker = String(marker.index);
+      label.dataset.side = this.side;
+      this.labels.append(label);
+      this.labelled.push({ element: label, position: new Vector3(...marker.position) });
+    }
+    for (const loop of loops) {
+      const hot = highlight.loop === loop.index;
+      const color = new Color(loopColor(loop.index));
+      if (loop.path && loop.path.length >= 6) {
+        const geometry = new BufferGeometry();
+        geometry.setAttribute('position', new BufferAttribute(Float32Array.from(loop.path), 3));
+        const line = new LineLoop(geometry, new LineBasicMaterial({ color, linewidth: hot ? 3 : 1, depthTest: true }));
+        line.renderOrder = 12;
+        this.group.add(line);
+      }
+      for (const [at, point] of loop.points.entries()) {
+        const dot = new Mesh(this.sphere, new MeshBasicMaterial({ color }));
+        dot.position.set(...point);
+        dot.scale.setScalar(this.radius * (hot ? 0.9 : 0.6));
+        dot.renderOrder = 11;
+        this.group.add(dot);
+        this.handles.push({ object: dot, handle: { kind: 'loop-point', index: loop.index, at } });
+      }
+    }
+  }
+
+  /** The handle a ray meets first, or null. */
+  handleAt(raycaster: import('three').Raycaster): Handle | null {
+    const hits = raycaster.intersectObjects(
+      this.handles.map((entry) => entry.object),
+      false,
+    );
+    const first = hits[0];
+    if (!first) return null;
+    return this.handles.find((entry) => entry.object === first.object)?.handle ?? null;
+  }
+
+  /** Moves one marker dot (while it is dragged) without a redraw. */
+  moveMarker(index: number, position: Vec3): void {
+    const entry = this.handles.find((h) => h.handle.kind === 'marker' && h.handle.index === index);
+    entry?.object.position.set(...position);
+    const label = this.labelled.find((l) => l.element.dataset.marker === String(index));
+    label?.position.set(...position);
+  }
+
+  /** Places the labels over their dots; called after each frame. */
+  placeLabels(camera: PerspectiveCamera, width: number, height: number, occluded?: (point: Vector3) => boolean): void {
+    const projected = new Vector3();
+    for (const { element, position } of this.labelled) {
+      element.classList.toggle('behind', occluded?.(position) ?? false);
+      projected.copy(position).project(camera);
+      const visible = projected.z < 1 && Math.abs(projected.x) <= 1 && Math.abs(projected.y) <= 1;
+      element.hidden = !visible;
+      if (!visible) continue;
+      const x = ((projected.x + 1) / 2) * width;
+      const y = ((1 - projected.y) / 2) * height;
+      element.style.transform = `translate(${x.toFixed(1)}px, ${y.toFixed(1)}px)`;
+    }
+  }
+
+  dispose(): void {
+    this.clearObjects();
+    this.sphere.dispose();
+    this.labels.remove();
+  }
+
+  private clearObjects(): void {
+    for (const child of [...this.group.children]) {
+      child.removeFromParent();
+      if (child instanceof Mesh) (child.material as MeshBasicMaterial).dispose();
+      if (child instanceof LineLoop) {
+        child.geometry.dispose();
+        (child.material as LineBasicMaterial).dispose();
+      }
+    }
+    this.handles = [];
+    this.labelled = [];
+    this.labels.replaceChildren();
+  }
+}
