@@ -208,8 +208,11 @@ export function workflowTests(env) {
 
     // Its partner on the target: then the ratio shows.
     for (const dx of [-30, 0, 30]) await click(page, await viewportPoint(page, 'target', dx, -30));
-    await page.waitForFunction((cell) => /\d/.test(cell.textContent), await row.locator('td[data-ratio]').elementHandle());
     assert.equal((await jobOf(page)).loops[loopsBefore].target.length, 3);
+    const targetCell = row.locator('td[data-length="target"]');
+    await page.waitForFunction((cell) => cell.textContent !== '…' && cell.textContent !== '–', await targetCell.elementHandle());
+    assert.match(await targetCell.innerText(), /^\d/, `the target loop was not measured: ${await targetCell.getAttribute('title')}`);
+    assert.match(await row.locator('td[data-ratio]').innerText(), /^\d/);
     await shoot(page, '03-loops.png');
     await page.keyboard.press('Control+z');
     assert.equal((await jobOf(page)).loops[loopsBefore].target.length, 2, 'one undo removes one click');
@@ -292,6 +295,14 @@ export function workflowTests(env) {
     await page.click('#transfer');
     await page.waitForFunction(() => document.body.dataset.transfer !== 'running', null, { timeout: 120_000 });
     assert.equal(await page.evaluate(() => document.body.dataset.transfer), 'done', await page.locator('#errors').innerText());
+
+    // A reload restores the dropped files too (kept in IndexedDB, never uploaded).
+    await page.waitForTimeout(400);
+    await page.reload();
+    await page.waitForFunction(() => document.body.dataset.ready !== 'false', null, { timeout: 120_000 });
+    assert.equal(await page.evaluate(() => document.body.dataset.ready), 'true', await page.locator('#errors').innerText());
+    assert.match(await page.locator('[data-slot="target_body"]').innerText(), /my_cow \(dropped\)/);
+    assert.deepEqual((await jobOf(page)).target_body, { uri: 'my_cow.obj' });
     await clearSession(page);
     await page.close();
   });

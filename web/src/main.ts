@@ -84,6 +84,10 @@ async function settle(started: number): Promise<void> {
 
 const select = element<HTMLSelectElement>('#preset-select');
 for (const preset of PRESETS) select.add(new Option(preset.label, preset.id));
+// Shown while the job is not a preset's (a link, a saved session, dropped files).
+const customOption = new Option('your job', '');
+customOption.disabled = true;
+select.add(customOption);
 
 async function openPreset(preset: Preset): Promise<void> {
   select.value = preset.id;
@@ -138,6 +142,9 @@ async function start(): Promise<void> {
 
 let saveTimer = 0;
 app.history.subscribe((job, command) => {
+  if (command !== null && (command.type === 'mesh.set' || command.type === 'garments.set' || command.type === 'batch' || command.type === 'job.replace')) {
+    select.value = '';
+  }
   if (command !== null && (location.search || location.hash)) {
     // The URL named a preset or a link; once edited it names neither, so a reload restores the session.
     history.replaceState(null, '', location.pathname);
