@@ -6,13 +6,15 @@
 //! garment does, when one lies near), and solves the linear least squares
 //!
 //! `sum_i (n_i^T (y_i - b_i) - t_i)^2 + lambda1 sum_i ||y_i - yhat_i||^2
-//!  + lambda2 sum_hems sum_{i in H} ||y_i - (yhat_i + (s_i d_src_i - d_trg_i) n_H)||^2
+//!  + lambda2 sum_hems sum_{i in H} ||y_i - (yhat_i + (g_H d_src_i - d_trg_i) n_H)||^2
 //!  + mu sum_edges ||(y_a - y_b) - (yhat_a - yhat_b)||^2`
 //!
 //! with `t_i = max(s_i eps_i, margin)` (the scaled source clearance, never less than `min_clearance`
 //! times the target's diagonal, so a vertex that sat inside the source body is brought out), `yhat` the
 //! shape-transferred garment, and every boundary loop of the garment a hem with its best-fit plane
-//! (`n_H`, distances `d`) on the source garment and on `yhat`. Two changes to the paper, both measured:
+//! (`n_H`, distances `d`) on the source garment and on `yhat`, and `g_H` the opening's growth (its mean
+//! radius on `yhat` over that on the source; the paper has `s_i`, see `fit`). Changes to the paper,
+//! measured:
 //! - the hem term acts along `n_H` only (`lambda2 (n_H^T (y_i - goal_i))^2`): the paper's full 3D pull
 //!   to `goal_i` also holds the opening's in-plane size at the shape-transferred one, fighting the
 //!   clearance term at every opening (nested tubes: a hem fitted to clearance 0.3 stopped at 0.244, the
@@ -63,7 +65,9 @@ pub struct FittingOptions {
     /// `lambda1`, damping toward the shape-transferred garment, relative to the clearance weight 1.
     /// Default 0.05: the clearance reaches ~95% of its target per round, the shape barely drifts.
     pub damping: f64,
-    /// `lambda2`, the hem term. Default 1.
+    /// `lambda2`, the hem term. Default 10: at 1 the clearance rows bend the openings with the body
+    /// (hem_planarity of the shirt on the cow 3.2 / 2.0 / 2.1 / 0.5); at 10 they stay flat (0.7 / 1.4 /
+    /// 1.5 / 0.6; on the female human all <= 1.14) at no cost in clearance.
     pub hem_weight: f64,
     /// `mu`, smoothness of the correction along garment edges. Default 1.
     pub smoothness: f64,
@@ -80,7 +84,7 @@ impl Default for FittingOptions {
         Self {
             iterations: 5,
             damping: 0.05,
-            hem_weight: 1.0,
+            hem_weight: 10.0,
             smoothness: 1.0,
             min_clearance: 1e-3,
             push_out_rounds: 3,
@@ -278,6 +282,8 @@ struct Hem {
     vertices: Vec<u32>,
     /// Per loop vertex, signed distance to the loop's best-fit plane on the source garment.
     source_distances: Vec<f64>,
+    /// Mean distance of the loop's vertices from their centroid on the source garment.
+    source_radius: f64,
 }
 
 /// The fitted garment.
@@ -335,7 +341,12 @@ impl Fitting {
         for cycle in topology.boundary_loops.iter().filter(|c| c.len() >= 3) {
             let points: Vec<DVec3> = cycle.iter().map(|&v| source_positions[v as usize]).collect();
             let (centroid, normal) = best_fit_plane(&points);
-            hems.push(Hem { vertices: cycle.clone(), source_distances: points.iter().map(|p| (*p - centroid).dot(normal)).collect() });
+            let source_radius = points.iter().map(|p| p.distance(centroid)).sum::<f64>() / points.len() as f64;
+            hems.push(Hem {
+                vertices: cycle.clone(),
+                source_distances: points.iter().map(|p| (*p - centroid).dot(normal)).collect(),
+                source_radius,
+            });
             for &v in cycle {
                 hem_weights[v as usize] = options.hem_weight;
             }
@@ -420,24 +431,20 @@ impl Fitting {
     /// Fits `transferred` (#Vg, `yhat`) onto `surface`.
     /// - `clearances` (#Vg): `s_i eps_i`, the target clearance of each vertex (the scale field at its
     ///   closest source-body point times its signed source clearance);
-    /// - `scale` (#Vg): `s_i`, which scales the hems' source plane distances.
     ///
     /// # Errors
     /// `Error::Input` when the sizes differ or an input is not finite; solver errors.
-    pub fn fit(&mut self, transferred: &[DVec3], clearances: &[f64], scale: &[f64], surface: &CollisionSurface) -> Result<FittedGarment> {
+    pub fn fit(&mut self, transferred: &[DVec3], clearances: &[f64], surface: &CollisionSurface) -> Result<FittedGarment> {
         let n = self.vertex_count;
-        if transferred.len() != n || clearances.len() != n || scale.len() != n {
+        if transferred.len() != n || clearances.len() != n {
             return Err(Error::input(format!(
-                "fitting: {} positions, {} clearances, {} scales for a garment of {n} vertices",
+                "fitting: {} positions and {} clearances for a garment of {n} vertices",
                 transferred.len(),
-                clearances.len(),
-                scale.len()
+                clearances.len()
             )));
         }
-        for (what, values) in [("clearance", clearances), ("scale", scale)] {
-            if let Some(v) = values.iter().position(|x| !x.is_finite()) {
-                return Err(Error::input(format!("fitting: garment vertex {v} has {what} {}", values[v])));
-            }
+        if let Some(v) = clearances.iter().position(|x| !x.is_finite()) {
+            return Err(Error::input(format!("fitting: garment vertex {v} has clearance {}", clearances[v])));
         }
         if let Some(v) = transferred.iter().position(|p| !p.is_finite()) {
             return Err(Error::input(format!("fitting: transferred vertex {v} is {:?}", transferred[v])));
@@ -459,10 +466,16 @@ impl Fitting {
         for hem in &self.hems {
             let points: Vec<DVec3> = hem.vertices.iter().map(|&v| transferred[v as usize]).collect();
             let (centroid, normal) = best_fit_plane(&points);
+            // The opening's own growth (its radius now over its radius on the source), not the body's
+            // scale s_i: an opening that the shape transfer widened or narrowed more than s says stays
+            // as flat as it was for its size, which is what hem_planarity measures (on the cow the
+            // collar came out 3.2x less flat with s_i).
+            let radius = points.iter().map(|p| p.distance(centroid)).sum::<f64>() / points.len() as f64;
+            let growth = if hem.source_radius > 0.0 { radius / hem.source_radius } else { 1.0 };
             for (k, &v) in hem.vertices.iter().enumerate() {
                 let v = v as usize;
                 let target_distance = (points[k] - centroid).dot(normal);
-                let goal = points[k] + normal * (scale[v] * hem.source_distances[k] - target_distance);
+                let goal = points[k] + normal * (growth * hem.source_distances[k] - target_distance);
                 hem_rows.push((v, normal, normal.dot(goal)));
                 let pull = normal * (self.hem_weights[v] * normal.dot(goal));
                 for c in 0..3 {

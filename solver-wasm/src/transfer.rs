@@ -84,7 +84,7 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
         let inner: Vec<(&[DVec3], &[[u32; 3]])> = fitted.iter().zip(garments).map(|(p, g)| (p.as_slice(), g.triangles.as_slice())).collect();
         let surface = CollisionSurface::with_layers((&target.positions, &target.triangles), &inner)?;
         let mut fitting = Fitting::new(&garment.positions, &garment.triangles, &FittingOptions::default())?;
-        let result = fitting.fit(&transferred.positions, &clearances, &s, &surface)?;
+        let result = fitting.fit(&transferred.positions, &clearances, &surface)?;
         lap("fitting", &mut timings);
 
         let figures = garment_metrics(

@@ -59,7 +59,7 @@ fn run(source_body: &Mesh, garment: &Mesh, deformed: &[DVec3], s: &[f64], option
     let target = with_positions(source_body, deformed.to_vec());
     let surface = CollisionSurface::new(&target.positions, &target.triangles).expect("surface");
     let mut fitting = Fitting::new(&garment.positions, &garment.triangles, &FittingOptions::default()).expect("fitting");
-    let fitted = fitting.fit(&transferred, &clearances, &scale, &surface).expect("fit");
+    let fitted = fitting.fit(&transferred, &clearances, &surface).expect("fit");
     let input = MetricsInput {
         result: &fitted.positions,
         source: &garment.positions,
@@ -158,7 +158,9 @@ fn same_body_gives_the_shirt_back_with_penetrations_pushed_out() {
     println!("worst outside vertex {worst}: eps {:.3e} D, moved {:.3e} D, nearest inside vertex {nearest_inside:.3e} D away, hem? {}",
         r.source_signed[worst] / d, moved[worst], garment_solver::topology::Topology::new(&shirt).boundary_loops.iter().any(|l| l.contains(&(worst as u32))));
     assert!(!inside.is_empty() && inside.len() * 20 < shirt.vertex_count(), "{} inside", inside.len());
-    assert!(moved_outside < 1e-3, "outside vertices moved by {moved_outside:e} D");
+    // 1.5e-3 D (about 3 mm on this body): with the hem weight at 10 the openings' planes follow the
+    // pushed-out vertices a little and carry their neighbours (7.5e-4 D at hem weight 1, 1.008e-3 at 10).
+    assert!(moved_outside < 1.5e-3, "outside vertices moved by {moved_outside:e} D");
     assert!(moved_max < deepest / d + 2e-3, "max move {moved_max:e} D");
     assert_eq!(r.metrics.penetration_rate, 0.0);
     assert!(r.metrics.max_penetration < 1e-6, "{:?}", r.metrics);
@@ -182,7 +184,8 @@ fn scaled_body_and_scale_field_scale_the_shirt() {
     let fit_error = outside.iter().map(|&i| r.fitted.positions[i].distance(expected[i])).fold(0.0, f64::max) / d;
     println!("scaled by 1.3: transfer {transfer_error:.2e} D, fitted (outside vertices) {fit_error:.2e} D; {:?}", r.metrics);
     assert!(transfer_error < 1e-6, "{transfer_error:e}");
-    assert!(fit_error < 1e-3, "{fit_error:e}");
+    assert!(fit_error < 1.5e-3, "{fit_error:e}"); // see the same-body case above
+
     assert_eq!(r.metrics.penetration_rate, 0.0);
     assert!(r.metrics.hem_planarity.iter().all(|h| (h - 1.0).abs() < 0.1), "{:?}", r.metrics.hem_planarity);
     assert!((r.metrics.edge_stretch - 1.0).abs() < 0.05, "{:?}", r.metrics);
@@ -268,11 +271,10 @@ fn outer_garment_stays_outside_the_inner_one() {
     // Inner garment, with a generous scale field (clearance 0.1 -> 0.3).
     let inner_binding = BodyBinding::new(&inner, &inner_triangles, &source_body, &bvh).unwrap();
     let inner_hat = ShapeTransfer::new(&inner, &inner_triangles, &options).unwrap().transfer(&inner_binding, &deformed).unwrap().positions;
-    let inner_scale = vec![3.0; inner.len()];
     let inner_clearance: Vec<f64> = inner_binding.signed_distances.iter().map(|e| 3.0 * e).collect();
     let target_body = CollisionSurface::new(&deformed, &body_triangles).unwrap();
     let mut fitting = Fitting::new(&inner, &inner_triangles, &FittingOptions::default()).unwrap();
-    let inner_fit = fitting.fit(&inner_hat, &inner_clearance, &inner_scale, &target_body).unwrap().positions;
+    let inner_fit = fitting.fit(&inner_hat, &inner_clearance, &target_body).unwrap().positions;
 
     // Outer garment, s = 1, clearances measured to the source body and inner garment.
     let outer_binding = BodyBinding::new(&outer, &outer_triangles, &source_body, &bvh).unwrap();
@@ -284,10 +286,9 @@ fn outer_garment_stays_outside_the_inner_one() {
             assert!((e - 0.1).abs() < 1e-9, "outer source clearance {e} at {p}");
         }
     }
-    let ones = vec![1.0; outer.len()];
     let target_layers = CollisionSurface::with_layers((&deformed, &body_triangles), &[(&inner_fit, &inner_triangles)]).unwrap();
     let mut fitting = Fitting::new(&outer, &outer_triangles, &FittingOptions::default()).unwrap();
-    let outer_fit = fitting.fit(&outer_hat, &outer_clearance, &ones, &target_layers).unwrap().positions;
+    let outer_fit = fitting.fit(&outer_hat, &outer_clearance, &target_layers).unwrap().positions;
 
     let radius = |p: &DVec3| (p.x * p.x + p.z * p.z).sqrt();
     let inner_max = inner_fit.iter().map(radius).fold(0.0, f64::max);
@@ -297,7 +298,7 @@ fn outer_garment_stays_outside_the_inner_one() {
     let outer_mid = outer_fit.iter().filter(|p| p.y > 2.5 && p.y < 3.5).map(radius).fold(f64::INFINITY, f64::min);
     // Fitted against the body alone, the outer garment would end inside the inner one.
     let body_only: Vec<f64> = outer_binding.signed_distances.clone();
-    let alone = Fitting::new(&outer, &outer_triangles, &FittingOptions::default()).unwrap().fit(&outer_hat, &body_only, &ones, &target_body).unwrap();
+    let alone = Fitting::new(&outer, &outer_triangles, &FittingOptions::default()).unwrap().fit(&outer_hat, &body_only, &target_body).unwrap();
     let alone_min = alone.positions.iter().filter(|p| p.y > 2.0 && p.y < 4.0).map(radius).fold(f64::INFINITY, f64::min);
     println!("layers: inner radius {inner_min:.4}..{inner_max:.4}, outer min {outer_min:.4}, mid {outer_mid:.4} (body only: {alone_min:.4})");
     assert!(alone_min < inner_min, "the case must need the layering");
@@ -331,7 +332,7 @@ fn rotating_scaling_and_moving_every_input_does_the_same_to_the_output() {
 fn options_have_documented_defaults() {
     let fitting: FittingOptions = serde_json::from_str("{}").unwrap();
     assert_eq!(fitting, FittingOptions::default());
-    assert_eq!((fitting.iterations, fitting.damping, fitting.hem_weight, fitting.smoothness), (5, 0.05, 1.0, 1.0));
+    assert_eq!((fitting.iterations, fitting.damping, fitting.hem_weight, fitting.smoothness), (5, 0.05, 10.0, 1.0));
     assert_eq!((fitting.min_clearance, fitting.push_out_rounds, fitting.push_out_weight), (1e-3, 3, 100.0));
     let transfer: ShapeTransferOptions = serde_json::from_str("{}").unwrap();
     assert_eq!(transfer, ShapeTransferOptions::default());
@@ -359,7 +360,7 @@ fn timings_on_the_base_body() {
     let clearances: Vec<f64> = scale.iter().zip(&eps).map(|(s, e)| s * e).collect();
     let surface = CollisionSurface::new(&deformed, &body.triangles).unwrap();
     let mut fitting = Fitting::new(&shirt.positions, &shirt.triangles, &FittingOptions::default()).unwrap();
-    let fitted = fitting.fit(&transferred, &clearances, &scale, &surface).unwrap();
+    let fitted = fitting.fit(&transferred, &clearances, &surface).unwrap();
     let end = clock();
     println!(
         "timings (shirt {} vertices on a {}-vertex body): shape transfer {:.1} ms (with BVH and binding), fitting {:.1} ms \
