@@ -98,6 +98,30 @@ async function dropFiles(page, selector, files) {
 
 const asset = (path) => readFileSync(join(repoDir, 'public', path));
 
+/** A closed tetrahedron as `NAME.gltf` with its buffer in `NAME.bin`. */
+function tetrahedronGltf(name) {
+  const positions = new Float32Array([0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1]);
+  const indices = new Uint16Array([0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3]);
+  const bin = Buffer.concat([Buffer.from(positions.buffer), Buffer.from(indices.buffer)]);
+  const gltf = {
+    asset: { version: '2.0' },
+    buffers: [{ uri: `${name}.bin`, byteLength: bin.length }],
+    bufferViews: [
+      { buffer: 0, byteOffset: 0, byteLength: 48, target: 34962 },
+      { buffer: 0, byteOffset: 48, byteLength: 24, target: 34963 },
+    ],
+    accessors: [
+      { bufferView: 0, componentType: 5126, count: 4, type: 'VEC3', min: [0, 0, 0], max: [1, 1, 1] },
+      { bufferView: 1, componentType: 5123, count: 12, type: 'SCALAR' },
+    ],
+    meshes: [{ primitives: [{ attributes: { POSITION: 0 }, indices: 1 }] }],
+    nodes: [{ mesh: 0 }],
+    scenes: [{ nodes: [0] }],
+    scene: 0,
+  };
+  return { [`${name}.gltf`]: Buffer.from(JSON.stringify(gltf)), [`${name}.bin`]: bin };
+}
+
 /** Registers the workflow tests; `env` holds `vite` and `browser` once the suite's `before` ran. */
 export function workflowTests(env) {
   test("shows the preset's markers and loops on both sides on load", async () => {
@@ -303,6 +327,13 @@ export function workflowTests(env) {
     assert.equal(await page.evaluate(() => document.body.dataset.ready), 'true', await page.locator('#errors').innerText());
     assert.match(await page.locator('[data-slot="target_body"]').innerText(), /my_cow \(dropped\)/);
     assert.deepEqual((await jobOf(page)).target_body, { uri: 'my_cow.obj' });
+
+    // A .gltf finds its .bin among the files dropped with it; dropped on the target, it goes there.
+    await dropFiles(page, '[data-testid="viewport-target"]', tetrahedronGltf('tetra'));
+    await page.waitForFunction(() => document.querySelector('[data-slot="target_body"]')?.textContent.includes('tetra'));
+    await page.waitForFunction(() => document.body.dataset.ready !== 'false', null, { timeout: 60_000 });
+    assert.equal(await page.locator('[data-testid="figures-target"] dd[data-figure="vertices"]').innerText(), '4');
+    assert.equal(await page.locator('[data-testid="figures-target"] dd[data-figure="closed"]').innerText(), 'yes');
     await clearSession(page);
     await page.close();
   });

@@ -3,11 +3,11 @@ import { advanceStages, plannedStages, stageOfLine } from './progress';
 
 describe('transfer progress', () => {
   it("reads the solver's progress lines", () => {
-    expect(stageOfLine('scale: measuring loops')).toBe('scale');
-    expect(stageOfLine("correspondence: deforming the source body into the target's shape")).toBe('correspondence');
-    expect(stageOfLine('garment 2 of 3 (pants): fitting')).toBe('garment 2 fitting');
+    expect(stageOfLine('scale: measuring loops')).toEqual({ key: 'scale', label: 'scale' });
+    expect(stageOfLine("correspondence: deforming the source body into the target's shape")).toMatchObject({ key: 'correspondence' });
+    expect(stageOfLine('garment 2 of 3 (pants): fitting')).toEqual({ key: 'garment 2 fitting', label: 'pants: fitting' });
     expect(stageOfLine('done')).toBe('done');
-    expect(stageOfLine('something new')).toBeNull();
+    expect(stageOfLine('something without a stage')).toBeNull();
   });
 
   it('runs one stage at a time and times each one', () => {
@@ -18,9 +18,16 @@ describe('transfer progress', () => {
     stages = advanceStages(stages, 'correspondence: deforming', 300);
     expect(stages.map((s) => s.state)).toEqual(['done', 'done', 'running', 'pending', 'pending']);
     expect(stages[1]?.durationMs).toBe(180);
-    stages = advanceStages(stages, 'unknown line', 310);
+    stages = advanceStages(stages, 'no stage here', 310);
+    expect(stages).toHaveLength(5);
+    stages = advanceStages(stages, 'garment 1 of 1 (shirt): shape transfer', 3900);
+    stages = advanceStages(stages, 'garment 1 of 1 (shirt): fitting', 3950);
+    // a stage the plan does not know is shown where it happens
+    stages = advanceStages(stages, 'garment 1 of 1 (shirt): texture', 3980);
+    expect(stages.map((s) => s.key).at(-1)).toBe('garment 1 texture');
+    expect(stages.at(-1)?.state).toBe('running');
     stages = advanceStages(stages, 'done', 4000);
     expect(stages.every((s) => s.state === 'done')).toBe(true);
-    expect(stages[2]?.durationMs).toBe(3700);
+    expect(stages[2]?.durationMs).toBe(3600);
   });
 });

@@ -25,29 +25,41 @@ export function plannedStages(garmentNames: string[]): StageProgress[] {
   ];
 }
 
-/** The stage key of a progress line, or 'done', or null for a line this page does not know. */
-export function stageOfLine(line: string): string | null {
+/** The stage a progress line starts (key and label), 'done', or null for a line that is not one. */
+export function stageOfLine(line: string): { key: string; label: string } | 'done' | null {
   if (line === 'done') return 'done';
-  const garment = /^garment (\d+) of \d+ \(.*\): (shape transfer|fitting)/.exec(line);
-  if (garment) return `garment ${garment[1]} ${garment[2]}`;
-  const head = /^(load|scale|correspondence)\b/.exec(line);
-  return head ? (head[1] as string) : null;
+  const garment = /^garment (\d+) of \d+ \((.*)\): ([a-z][a-z ]*[a-z])/.exec(line);
+  if (garment) return { key: `garment ${garment[1]} ${garment[3]}`, label: `${garment[2]}: ${garment[3]}` };
+  const head = /^([a-z][a-z_ ]*?):/.exec(line);
+  return head ? { key: head[1] as string, label: (head[1] as string).replace(/_/g, ' ') } : null;
 }
 
-/** The stages after the line `line` arrived at `atMs` (a new array; unknown lines change nothing). */
+/**
+ * The stages after the line `line` arrived at `atMs` (a new array). A stage the plan does not have
+ * (a newer solver's) is inserted after the last one started; lines that name no stage change nothing.
+ */
 export function advanceStages(stages: StageProgress[], line: string, atMs: number): StageProgress[] {
-  const key = stageOfLine(line);
-  if (key === null) return stages;
-  const at = key === 'done' ? stages.length : stages.findIndex((stage) => stage.key === key);
-  if (at < 0) return stages;
-  return stages.map((stage, k) => {
-    if (k < at) {
-      if (stage.state === 'done') return stage;
-      const startedMs = stage.startedMs ?? atMs;
-      return { ...stage, state: 'done', startedMs, durationMs: atMs - startedMs };
+  const stage = stageOfLine(line);
+  if (stage === null) return stages;
+  let list = stages;
+  let at: number;
+  if (stage === 'done') at = list.length;
+  else {
+    at = list.findIndex((entry) => entry.key === stage.key);
+    if (at < 0) {
+      const lastStarted = list.reduce((last, entry, k) => (entry.state !== 'pending' ? k : last), -1);
+      at = lastStarted + 1;
+      list = [...list.slice(0, at), { key: stage.key, label: stage.label, state: 'pending', startedMs: null, durationMs: null }, ...list.slice(at)];
     }
-    if (k === at) return stage.state === 'pending' ? { ...stage, state: 'running', startedMs: atMs } : stage;
-    return stage;
+  }
+  return list.map((entry, k) => {
+    if (k < at) {
+      if (entry.state === 'done') return entry;
+      const startedMs = entry.startedMs ?? atMs;
+      return { ...entry, state: 'done', startedMs, durationMs: atMs - startedMs };
+    }
+    if (k === at) return entry.state === 'pending' ? { ...entry, state: 'running', startedMs: atMs } : entry;
+    return entry;
   });
 }
 
