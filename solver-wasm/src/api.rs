@@ -197,6 +197,23 @@ pub fn run_scale_benchmark(body_obj: &[u8], preset_json: &str, runs: u32) -> Res
     serde_json::to_string(&timings).map_err(|e| JsError::new(&e.to_string()))
 }
 
+/// Times the texture stage on a job's first garment (`texture_bench::texture_benchmark`): the
+/// whole stage and the re-solve after one more dab, medians of `runs`, as JSON.
+#[wasm_bindgen]
+pub fn run_texture_benchmark(job_text: &str, job_name: &str, resolve: &Function, runs: u32) -> Result<String, JsError> {
+    let fetch = |uri: &str| -> Option<Vec<u8>> { resolve.call1(&JsValue::NULL, &JsValue::from_str(uri)).ok()?.dyn_ref::<Uint8Array>().map(Uint8Array::to_vec) };
+    let job = crate::job::Job::parse(job_text, job_name).map_err(to_js)?;
+    let load = |uri: &str| -> Result<Mesh, Error> {
+        let bytes = fetch(uri).ok_or_else(|| Error::input(format!("{job_name}: the file '{uri}' is missing")))?;
+        let folder = uri.rfind('/').map(|i| &uri[..=i]).unwrap_or("");
+        read_mesh(uri, &bytes, &|side: &str| fetch(&format!("{folder}{side}")))
+    };
+    let (source, target) = (load(&job.source_body.uri).map_err(to_js)?, load(&job.target_body.uri).map_err(to_js)?);
+    let garments: Vec<Mesh> = job.garments.iter().map(|g| load(&g.uri)).collect::<Result<_, _>>().map_err(to_js)?;
+    let report = crate::texture_bench::texture_benchmark(&job, &source, &target, &garments, runs as usize, &now_ms).map_err(to_js)?;
+    Ok(report.to_string())
+}
+
 /// What `transfer_job` returns: the result `.glb`, the report, and the deformed source body.
 #[wasm_bindgen]
 pub struct TransferOutput {
@@ -246,16 +263,17 @@ pub fn transfer_job(job_text: &str, job_name: &str, resolve: &Function, progress
         }
     };
     let result = crate::transfer::run_transfer(&job, &source, &target, &garments, &now_ms, &mut report_progress).map_err(to_js)?;
-    let mut items: Vec<ExportItem> = garments
-        .iter()
-        .zip(&result.garments)
-        .map(|(g, positions)| ExportItem {
-            name: g.name.clone(),
-            buffers: g.render_buffers_with(positions, &g.uvs),
-            texture: g.texture.clone(),
-            material_name: g.material_name.clone(),
-        })
-        .collect();
+    let mut items: Vec<ExportItem> = Vec::with_capacity(garments.len() + 1);
+    for (k, (g, positions)) in garments.iter().zip(&result.garments).enumerate() {
+        // texture stage: the new UVs, and the job's texture (built-in, data URI or file) or the garment's own
+        let uvs = result.garment_uvs.get(k).filter(|uvs| !uvs.is_empty()).unwrap_or(&g.uvs);
+        let dab = job.texture_weights.iter().find(|d| d.garment == k);
+        let texture = match job.garments[k].texture.as_deref() {
+            Some(reference) => Some(crate::procedural_texture::garment_texture(reference, g, dab, &fetch).map_err(to_js)?),
+            None => g.texture.clone(),
+        };
+        items.push(ExportItem { name: g.name.clone(), buffers: g.render_buffers_with(positions, uvs), texture, material_name: g.material_name.clone() });
+    }
     if with_body {
         items.push(ExportItem { name: "target_body".into(), buffers: target.render_buffers(), texture: target.texture.clone(), material_name: target.material_name.clone() });
     }

@@ -11,6 +11,7 @@ use crate::correspondence::CorrespondenceOptions;
 use crate::error::{Error, Result};
 use crate::geodesic::LoopMeasure;
 use crate::scale_field::ScaleEnergy;
+use crate::texture::TextureOptions;
 
 /// A mesh reference: a path relative to the job file, a URL, or a data URI.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -67,6 +68,9 @@ pub struct JobOptions {
     /// How the loop ratios spread (default harmonic).
     pub scale_energy: ScaleEnergy,
     pub correspondence: CorrespondenceOptions,
+    /// The texture stage: `mode` (`keep_world_size` | `scale_with_garment`, default keep), `iterations`
+    /// (default 200), `tolerance` (default 1e-5), `damping` (default 0.01); see `texture.rs`.
+    pub texture: TextureOptions,
 }
 
 /// A whole job.

@@ -10,6 +10,8 @@
 //! - `inspect`: a mesh's figures, as `garment-transfer inspect` prints them.
 //! - `sparse`, `pcg`, `preconditioner`: triplet assembly, preconditioned conjugate gradient.
 //! - `laplacian`, `deformation_gradient`: the operators the stages assemble.
+//! - `texture`, `texture_metrics`, `procedural_texture`: the texture stage (eq. 4), its SPEC figures,
+//!   the built-in textures.
 //! - `api`: the only file with `#[wasm_bindgen]` (compiled for wasm32 only).
 
 pub mod error;
@@ -46,3 +48,7 @@ pub mod job;
 pub mod scale_stage;
 pub mod transfer;
 pub mod bench_stages;
+pub mod texture;
+pub mod texture_metrics;
+pub mod procedural_texture;
+pub mod texture_bench;

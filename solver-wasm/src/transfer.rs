@@ -2,7 +2,7 @@
 //! (inner first) shape transfer and fitting against the body and the garments under it, and the
 //! report of SPEC section 4. Used alike by the command line and the browser's Worker.
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 use serde_json::{json, Value};
 
 use crate::correspondence::{correspondence, Correspondence, Marker};
@@ -13,6 +13,8 @@ use crate::job::{point, Job};
 use crate::mesh::Mesh;
 use crate::scale_stage::{scale_solver, scale_stage, PreparedBody, ScaleStage};
 use crate::shape_transfer::{BodyBinding, ShapeTransfer, ShapeTransferOptions};
+use crate::texture::{vertex_weights, TextureSolver};
+use crate::texture_metrics::{texture_figures, TextureInput};
 
 /// A marker farther than this share of its body's diagonal from the surface is off the mesh.
 pub const MARKER_SNAP_RELATIVE: f64 = 0.05;
@@ -25,6 +27,9 @@ pub const GARMENT_DISTANCE_RELATIVE: f64 = 0.1;
 pub struct TransferResult {
     /// Per garment (job order), #Vg transferred positions.
     pub garments: Vec<Vec<DVec3>>,
+    /// Per garment (job order), #Wg UV wedges re-solved by the texture stage (empty for a garment
+    /// without UVs).
+    pub garment_uvs: Vec<Vec<DVec2>>,
     /// #Vb source body vertices in the target's shape.
     pub deformed_body: Vec<DVec3>,
     /// SPEC section 4.
@@ -65,6 +70,7 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
     let mut metrics = Vec::with_capacity(garments.len());
     let mut under_garments = vec![false; source.triangle_count()];
     let mut iterations = json!({});
+    let mut garment_uvs: Vec<Vec<DVec2>> = Vec::with_capacity(garments.len());
     for (k, garment) in garments.iter().enumerate() {
         progress(&format!("garment {} of {} ({}): shape transfer", k + 1, garments.len(), garment.name));
         check_garment_on_body(garment, &source_body)?;
@@ -106,12 +112,61 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
         metrics.push(entry);
         iterations[format!("shape_transfer_{k}")] = json!(transferred.iterations);
         iterations[format!("fitting_{k}")] = json!(result.pcg_iterations);
+
+        // texture stage (eq. 4)
+        let dabs: Vec<(usize, &crate::job::WeightDab)> = job.texture_weights.iter().enumerate().filter(|(_, d)| d.garment == k).collect();
+        let wants_texture = job.garments.get(k).is_some_and(|g| g.texture.is_some()) || !dabs.is_empty() || garment.texture.is_some();
+        if garment.has_uvs() {
+            progress(&format!("garment {} of {} ({}): texture", k + 1, garments.len(), garment.name));
+            let weights = vertex_weights(&garment.positions, &garment.name, &dabs)?;
+            let mut texture = TextureSolver::new(garment, &result.positions, &weights, &job.options.texture)?;
+            let solution = texture.solve(None)?;
+            let weighted = texture.heavy_triangles().iter().any(|&h| h).then(|| texture.heavy_triangles().to_vec());
+            let base = TextureInput {
+                source_positions: &garment.positions,
+                source_uvs: &garment.uvs,
+                positions: &result.positions,
+                uvs: &garment.uvs,
+                triangles: &garment.triangles,
+                triangle_uvs: &garment.triangle_uvs,
+                weighted: weighted.as_deref(),
+            };
+            let (before, after) = (texture_figures(&TextureInput { uvs: &garment.uvs, ..base })?, texture_figures(&TextureInput { uvs: &solution.uvs, ..base })?);
+            let entry = metrics.last_mut().ok_or_else(|| Error::internal("metrics entry missing"))?;
+            entry["texture_anisotropy"] = json!(after.texture_anisotropy);
+            entry["texture_anisotropy_weighted"] = json!(after.texture_anisotropy_weighted);
+            entry["texture_scale_spread"] = json!(after.texture_scale_spread);
+            entry["uv_flips"] = json!(after.uv_flips);
+            entry["texture_before"] = serde_json::to_value(&before).map_err(|e| Error::internal(e.to_string()))?;
+            entry["texture_after"] = serde_json::to_value(&after).map_err(|e| Error::internal(e.to_string()))?;
+            entry["texture_solve"] = json!({
+                "mode": job.options.texture.mode,
+                "iterations": solution.iterations,
+                "final_change": solution.final_change,
+                "tolerance": job.options.texture.tolerance,
+                "converged": solution.converged,
+                "stiffened_triangles": solution.stiffened,
+                "step_backs": solution.step_backs,
+                "sigma": solution.sigma,
+                "growth": texture.growth(),
+            });
+            iterations[format!("texture_{k}")] = json!(solution.iterations);
+            garment_uvs.push(solution.uvs);
+        } else if wants_texture {
+            return Err(Error::input(format!(
+                "{}: the garment has no texture coordinates (UVs), but the job gives it a texture or texture weights: give it UVs (unwrap it) in a modelling tool, or drop its texture and weights from the job",
+                garment.name
+            )));
+        } else {
+            garment_uvs.push(Vec::new());
+        }
+        lap("texture", &mut timings);
         fitted.push(result.positions);
     }
 
     let report = report(&scale, &body, &under_garments, timings, now_ms() - start, iterations, metrics);
     progress("done");
-    Ok(TransferResult { garments: fitted, deformed_body: body.positions, report })
+    Ok(TransferResult { garments: fitted, garment_uvs, deformed_body: body.positions, report })
 }
 
 fn snap_markers(job: &Job, source: &PreparedBody, target: &PreparedBody) -> Result<Vec<Marker>> {
