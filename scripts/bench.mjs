@@ -132,3 +132,20 @@ if (only !== 'native') {
 }
 
 process.exitCode = failed ? 1 : 0;
+
+// 4. texture stage (eq. 4) on the shirt moved onto the cow, Node (wasm): the whole stage and the
+//    re-solve after one more brush dab (warm start); the paper's figure is 248 ms.
+if (only !== 'native') {
+  const solver = createRequire(import.meta.url)(path.join(ROOT, 'solver-wasm', 'pkg-node', 'garment_solver.js'));
+  const folder = path.dirname(presetFile);
+  const resolve = (uri) => { try { return new Uint8Array(fs.readFileSync(path.resolve(folder, uri))); } catch { return undefined; } };
+  if (solver.run_texture_benchmark) {
+    const t = JSON.parse(solver.run_texture_benchmark(fs.readFileSync(presetFile, 'utf8'), 'shirt-human-to-cow.job.json', resolve, runs));
+    console.log(`== texture stage, ${t.garment} on the cow (${t.triangles.toLocaleString('en-US')} triangles, ${t.wedges} UV wedges), Node (wasm), median of ${t.runs} ==`);
+    console.log(`  whole stage ${ms(t.stage_ms)} ms (${t.stage_iterations} iterations; paper: 248 ms, ${(248 / t.stage_ms).toFixed(1)}x); one more dab: re-solve ${ms(t.resolve_ms)} ms (${t.resolve_iterations} iterations, warm start)\n`);
+  } else {
+    console.error('bench: the Node build has no run_texture_benchmark: rebuild it with `node scripts/setup.mjs --all`');
+    failed = true;
+  }
+  process.exitCode = failed ? 1 : 0;
+}
