@@ -45,7 +45,7 @@ export class Viewport {
     options: ViewportOptions = {},
   ) {
     this.renderer = new WebGLRenderer({ antialias: !isSoftwareGl() });
-    this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
+    this.renderer.setPixelRatio(isSoftwareGl() ? SOFTWARE_GL_PIXEL_RATIO : Math.min(window.devicePixelRatio, 2));
     this.renderer.domElement.setAttribute('role', 'img');
     this.renderer.domElement.setAttribute('aria-label', container.dataset.label ?? '3D view');
     container.append(this.renderer.domElement);
@@ -235,6 +235,13 @@ function gpuDone(gl: WebGLRenderingContext | WebGL2RenderingContext): Promise<vo
     setTimeout(poll, 8);
   });
 }
+
+/**
+ * A software GL draws at this share of the CSS resolution: the cow with the transferred shirt took
+ * 33-46 ms a frame at 1 and 14-21 ms at 0.75 on SwiftShader (2 busy cores), and a frame's whole draw
+ * time lands on the main thread there; at 1 about one transfer in four had a 100+ ms task.
+ */
+export const SOFTWARE_GL_PIXEL_RATIO = 0.75;
 
 let softwareGl: boolean | null = null;
 
