@@ -327,6 +327,11 @@ export class App implements ToolHost {
     this.sendLiveMeasure(position);
   }
 
+  endPreview(): void {
+    this.live = null;
+    this.redraw();
+  }
+
   redraw(): void {
     for (const side of SIDES) this.drawSide(side);
     this.emit();
@@ -433,10 +438,16 @@ export class App implements ToolHost {
       measure === 'geodesic'
         ? (prime ?? Promise.resolve()).then(() => this.solver.moveLoopPoint(body.solverId, live.at, position))
         : this.solver.measureLoop(body.solverId, loop.name, points, measure);
+    // A reply that comes after the drag ended is dropped: the loop as committed is measured anew.
+    const current = () => this.liveRequest === state && this.live !== null;
     request
       .then(
-        (result) => this.measured.set(slot, { key, result, error: null }),
-        (error: unknown) => this.measured.set(slot, { key, result: null, error: error instanceof Error ? error.message : String(error) }),
+        (result) => {
+          if (current()) this.measured.set(slot, { key, result, error: null });
+        },
+        (error: unknown) => {
+          if (current()) this.measured.set(slot, { key, result: null, error: error instanceof Error ? error.message : String(error) });
+        },
       )
       .finally(() => {
         if (this.liveRequest !== state) return;

@@ -23,4 +23,6 @@ export interface ToolHost {
   previewMarker(index: number, side: JobSide, position: Vec3): void;
   /** Shows loop `index`'s point `at` on `side` at `position` while it is dragged, re-measuring live. */
   previewLoopPoint(index: number, side: JobSide, at: number, position: Vec3): void;
+  /** Drops what the previews showed (a drag was cancelled): the job is drawn as it is. */
+  endPreview(): void;
 }

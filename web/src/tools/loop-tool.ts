@@ -90,7 +90,7 @@ export class LoopTool extends Tool {
 
   protected override onDragCancel(): void {
     this.grab = null;
-    this.host.redraw();
+    this.host.endPreview();
   }
 }
 

@@ -29,6 +29,7 @@ class FakeHost implements ToolHost {
     this.orbit = enabled;
   }
   redraw(): void {}
+  endPreview(): void {}
   hint(): void {}
   previewMarker(_index: number, _side: JobSide, position: Vec3): void {
     this.previews.push(position);

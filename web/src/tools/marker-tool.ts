@@ -101,6 +101,6 @@ export class MarkerTool extends Tool {
 
   protected override onDragCancel(): void {
     this.grab = null;
-    this.host.redraw();
+    this.host.endPreview();
   }
 }
