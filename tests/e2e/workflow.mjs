@@ -334,8 +334,27 @@ export function workflowTests(env) {
     await page.waitForFunction(() => document.body.dataset.ready !== 'false', null, { timeout: 60_000 });
     assert.equal(await page.locator('[data-testid="figures-target"] dd[data-figure="vertices"]').innerText(), '4');
     assert.equal(await page.locator('[data-testid="figures-target"] dd[data-figure="closed"]').innerText(), 'yes');
+
+    // A link to a job with dropped files, opened elsewhere, asks for exactly those files; dropped, they load.
+    await page.click('#share');
+    const link = await page.locator('#share-link').inputValue();
+    const linkedJob = await jobOf(page);
     await clearSession(page);
     await page.close();
+    const elsewhere = await env.browser.context.newPage();
+    await elsewhere.goto(link);
+    await elsewhere.waitForFunction(() => document.body.dataset.ready !== 'false', null, { timeout: 60_000 });
+    assert.equal(await elsewhere.evaluate(() => document.body.dataset.ready), 'error');
+    assert.match(await elsewhere.locator('#errors').innerText(), /names files from the computer it was made on: my_body\.obj, shirt\.obj, tetra\.gltf\./);
+    await dropFiles(elsewhere, 'main', {
+      ...tetrahedronGltf('tetra'),
+      'my_body.obj': asset('assets/human/makehuman_base.obj'),
+      'shirt.obj': asset('assets/garments/shirt.obj'),
+    });
+    await elsewhere.waitForFunction(() => document.body.dataset.ready === 'true', null, { timeout: 60_000 });
+    assert.deepEqual(await jobOf(elsewhere), linkedJob, 'dropping the asked-for files changed the job');
+    await clearSession(elsewhere);
+    await elsewhere.close();
   });
 
   test('a share link made from an edited state opens the same job in a fresh page, and recomputes the result', async () => {

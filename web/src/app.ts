@@ -169,6 +169,22 @@ export class App implements ToolHost {
     await Promise.all(SIDES.map((side) => this.sideLoads[side]));
   }
 
+  /** The job's mesh URIs that are bare file names the page does not hold (a link from another computer). */
+  missingLocalFiles(): string[] {
+    const job = this.job;
+    const uris = [job.source_body.uri, ...job.garments.map((garment) => garment.uri), job.target_body.uri];
+    return [...new Set(uris)].filter((uri) => !uri.includes('/') && !/^[a-z][a-z0-9+.-]*:/i.test(uri) && !this.files.has(uri));
+  }
+
+  /** Reloads the sides that use any of `names` (files just dropped that the job already named). */
+  async reloadFiles(names: string[]): Promise<void> {
+    for (const side of SIDES) {
+      const uses = this.sideContentOf(side).assets.some((asset) => names.includes(asset.ref.uri));
+      if (uses) this.loadedKey[side] = null;
+    }
+    await this.loadMeshes();
+  }
+
   setTool(tool: ToolId): void {
     if (this.tool === tool) return;
     this.markerTool.reset();

@@ -73,6 +73,10 @@ async function show(job: Job, label: string): Promise<void> {
 async function settle(started: number): Promise<void> {
   await app.loadMeshes();
   if (!state.ready) {
+    const missing = app.missingLocalFiles();
+    if (missing.length > 0) {
+      errors.show(new Error(`This job names files from the computer it was made on: ${missing.join(', ')}. Drop them on the page to load them.`));
+    }
     status.textContent = 'Loading failed';
     document.body.dataset.ready = 'error';
     return;
@@ -182,6 +186,21 @@ async function takeFiles(files: File[], droppedOn: 'source' | 'target' | null): 
     } catch (error) {
       errors.show(error);
     }
+  }
+  // Files the job already names (a link or a saved session asked for them) fill their places.
+  const named = new Set([app.job.source_body.uri, app.job.target_body.uri, ...app.job.garments.map((garment) => garment.uri)]);
+  const asked = plan.meshes.filter((mesh) => named.has(mesh.name) && !app.files.has(mesh.name)).map((mesh) => mesh.name);
+  if (asked.length > 0) {
+    for (const name of asked) {
+      app.files.set(name, bytesOf.get(name) as Uint8Array);
+      void saveFile(name, bytesOf.get(name) as Uint8Array).catch(() => {});
+    }
+    plan.meshes = plan.meshes.filter((mesh) => !asked.includes(mesh.name));
+    const started = performance.now();
+    document.body.dataset.ready = 'false';
+    errors.clear();
+    await app.reloadFiles(asked);
+    await settle(started);
   }
   const commands: Command[] = [];
   const garments: GarmentRef[] = [];
