@@ -22,7 +22,7 @@ export default defineConfig({
   },
   worker: { format: 'es' },
   // Pre-bundled up front, so the dev server never finds them mid-load and reloads the page.
-  optimizeDeps: { include: ['three', 'three/addons/controls/OrbitControls.js'] },
+  optimizeDeps: { include: ['three', 'three/addons/controls/OrbitControls.js', 'three-mesh-bvh', 'fflate'] },
   server: {
     fs: { allow: [webDir, `${repoDir}solver-wasm/pkg`, `${repoDir}node_modules`, `${repoDir}public`] },
   },

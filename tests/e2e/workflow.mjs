@@ -207,9 +207,12 @@ export function workflowTests(env) {
     const loop = job.loops[loopsBefore];
     assert.equal(loop.name, 'belly');
     assert.equal(loop.source.length, 3);
-    const row = page.locator(`#loop-list tr[data-loop="${loopsBefore}"]`);
+    // The table is rebuilt on each change: wait on selectors, not on element handles.
+    const rowSelector = `#loop-list tr[data-loop="${loopsBefore}"]`;
+    const row = page.locator(rowSelector);
     const lengthCell = row.locator('td[data-length="source"]');
-    await page.waitForFunction((cell) => /^\d/.test(cell.textContent), await lengthCell.elementHandle());
+    const sourceSelector = `${rowSelector} td[data-length="source"]`;
+    await page.waitForFunction(({ selector }) => /^\d/.test(document.querySelector(selector)?.textContent ?? ''), { selector: sourceSelector });
     const length = Number(await lengthCell.innerText());
     assert.ok(length > 0.5, `the loop's length is ${length}`);
 
@@ -220,8 +223,11 @@ export function workflowTests(env) {
     await page.mouse.down();
     await page.mouse.move(middle.x, middle.y + 40, { steps: 8 });
     await page.waitForFunction(
-      ({ cell, was }) => /^\d/.test(cell.textContent) && cell.textContent !== was,
-      { cell: await lengthCell.elementHandle(), was },
+      ({ selector, was }) => {
+        const text = document.querySelector(selector)?.textContent ?? '';
+        return /^\d/.test(text) && text !== was;
+      },
+      { selector: sourceSelector, was },
       { timeout: 5000 },
     );
     const liveLength = Number(await lengthCell.innerText());
@@ -234,7 +240,10 @@ export function workflowTests(env) {
     for (const dx of [-30, 0, 30]) await click(page, await viewportPoint(page, 'target', dx, -30));
     assert.equal((await jobOf(page)).loops[loopsBefore].target.length, 3);
     const targetCell = row.locator('td[data-length="target"]');
-    await page.waitForFunction((cell) => cell.textContent !== '…' && cell.textContent !== '–', await targetCell.elementHandle());
+    await page.waitForFunction(
+      ({ selector }) => !['…', '–', ''].includes(document.querySelector(selector)?.textContent ?? ''),
+      { selector: `${rowSelector} td[data-length="target"]` },
+    );
     assert.match(await targetCell.innerText(), /^\d/, `the target loop was not measured: ${await targetCell.getAttribute('title')}`);
     assert.match(await row.locator('td[data-ratio]').innerText(), /^\d/);
     await shoot(page, '03-loops.png');
