@@ -65,9 +65,8 @@ fn reordering_the_garment_gives_the_same_result() {
     let reordered = Mesh {
         positions: order.iter().map(|&old| garment.positions[old]).collect(),
         triangles: garment.triangles.iter().rev().map(|t| [new_index[t[1] as usize], new_index[t[2] as usize], new_index[t[0] as usize]]).collect(),
-        uvs: Vec::new(),
-        uv_vertex: Vec::new(),
-        triangle_uvs: Vec::new(),
+        uv_vertex: garment.uv_vertex.iter().map(|&v| new_index[v as usize]).collect(),
+        triangle_uvs: garment.triangle_uvs.iter().rev().map(|w| [w[1], w[2], w[0]]).collect(),
         ..garment.clone()
     };
     let result = transfer(&job, &source, &target, &reordered);
