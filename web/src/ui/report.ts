@@ -89,6 +89,17 @@ export function reportSections(report: Record<string, unknown>): ReportSection[]
       const v = format(garment[key]);
       return v === null ? [] : [[label, v]];
     });
+    // The texture stage reports the figures with the old UVs (before) and the re-solved ones (after).
+    const before = obj(garment.texture_before);
+    const after = obj(garment.texture_after);
+    for (const [key, label] of [
+      ['texture_anisotropy', 'anisotropy, old UVs → new'],
+      ['texture_scale_spread', 'scale spread, old UVs → new'],
+    ] as const) {
+      const was = num(before[key]);
+      const now = num(after[key]);
+      if (was !== null && now !== null) rows.push([label, `${decimal.format(was)} → ${decimal.format(now)}`]);
+    }
     const hems = garment.hem_planarity;
     if (Array.isArray(hems)) {
       const value = format(hems);
