@@ -526,6 +526,11 @@ impl TextureSolver {
             for (w, uv) in next.iter_mut().enumerate() {
                 *uv = previous[w] + (proposed[w] - previous[w]) * blend;
             }
+            // All the way back: `previous` itself may fail the crushed-area test (a garment crumpled
+            // in 3D), and looping on would never end.
+            if blend == 0.0 {
+                break;
+            }
         }
         halvings
     }
