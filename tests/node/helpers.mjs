@@ -14,10 +14,14 @@ export function solver() {
   return createRequire(import.meta.url)(path.join(ROOT, 'solver-wasm', 'pkg-node', 'garment_solver.js'));
 }
 
-/** Runs the command line; returns { status, stdout, stderr }. */
+/** A command line run that takes longer than this is a hang: it fails the test instead of CI. */
+const CLI_TIMEOUT_MS = 5 * 60 * 1000;
+
+/** Runs the command line; returns { status, stdout, stderr } (status null after a timeout). */
 export function cli(...args) {
-  const result = spawnSync(process.execPath, [path.join(ROOT, 'bin', 'garment-transfer.mjs'), ...args], { encoding: 'utf8' });
-  return { status: result.status, stdout: result.stdout, stderr: result.stderr };
+  const result = spawnSync(process.execPath, [path.join(ROOT, 'bin', 'garment-transfer.mjs'), ...args], { encoding: 'utf8', timeout: CLI_TIMEOUT_MS });
+  const stderr = result.error?.code === 'ETIMEDOUT' ? `${result.stderr}\ntimed out after ${CLI_TIMEOUT_MS / 1000} s` : result.stderr;
+  return { status: result.status, stdout: result.stdout, stderr };
 }
 
 export const readBytes = (file) => new Uint8Array(fs.readFileSync(file));
