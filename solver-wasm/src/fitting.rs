@@ -65,9 +65,10 @@ pub struct FittingOptions {
     /// `lambda1`, damping toward the shape-transferred garment, relative to the clearance weight 1.
     /// Default 0.05: the clearance reaches ~95% of its target per round, the shape barely drifts.
     pub damping: f64,
-    /// `lambda2`, the hem term. Default 10: at 1 the clearance rows bend the openings with the body
-    /// (hem_planarity of the shirt on the cow 3.2 / 2.0 / 2.1 / 0.5); at 10 they stay flat (0.7 / 1.4 /
-    /// 1.5 / 0.6; on the female human all <= 1.14) at no cost in clearance.
+    /// `lambda2`, the hem term. Default 1. At 10 the openings stay flatter (the shirt on the cow:
+    /// hem_planarity 0.7 / 1.4 / 1.5 / 0.6 instead of 3.2 / 2.0 / 2.1 / 0.5), but the layered preset's
+    /// outer shirt then ends with 26 vertices inside the pants, so it stays at 1 until the push-out
+    /// handles the layers under a stiff hem.
     pub hem_weight: f64,
     /// `mu`, smoothness of the correction along garment edges. Default 1.
     pub smoothness: f64,
@@ -84,7 +85,7 @@ impl Default for FittingOptions {
         Self {
             iterations: 5,
             damping: 0.05,
-            hem_weight: 10.0,
+            hem_weight: 1.0,
             smoothness: 1.0,
             min_clearance: 1e-3,
             push_out_rounds: 3,
