@@ -32,6 +32,10 @@ pub struct TransferResult {
     pub garment_uvs: Vec<Vec<DVec2>>,
     /// #Vb source body vertices in the target's shape.
     pub deformed_body: Vec<DVec3>,
+    /// Per source-body triangle: flipped or collapsed against the target (SPEC section 5).
+    pub deformed_body_flipped: Vec<bool>,
+    /// Per source-body triangle: nearest to a garment vertex (the `flipped_under_garments` region).
+    pub under_garments: Vec<bool>,
     /// SPEC section 4.
     pub report: Value,
 }
@@ -166,7 +170,7 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
 
     let report = report(&scale, &body, &under_garments, timings, now_ms() - start, iterations, metrics);
     progress("done");
-    Ok(TransferResult { garments: fitted, garment_uvs, deformed_body: body.positions, report })
+    Ok(TransferResult { garments: fitted, garment_uvs, deformed_body: body.positions, deformed_body_flipped: body.flipped, under_garments, report })
 }
 
 fn snap_markers(job: &Job, source: &PreparedBody, target: &PreparedBody) -> Result<Vec<Marker>> {

@@ -1,0 +1,64 @@
+//! Development runner: a job file natively (what `garment-transfer transfer` does in wasm), printing
+//! the report's correspondence and garment figures and writing the deformed body and the garments
+//! as OBJ into OUT_DIR (for looking at while tuning).
+//!
+//!     cargo run --release --example run_job -- public/presets/shirt-human-to-cow.job.json /tmp/out
+use garment_solver::import::read_mesh;
+use garment_solver::job::Job;
+use garment_solver::mesh::Mesh;
+use garment_solver::transfer::run_transfer;
+use glam::DVec3;
+use std::path::Path;
+
+fn write_obj(path: &Path, positions: &[DVec3], triangles: &[[u32; 3]]) {
+    let mut obj = String::new();
+    for p in positions {
+        obj.push_str(&format!("v {} {} {}\n", p.x, p.y, p.z));
+    }
+    for t in triangles {
+        obj.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
+    }
+    std::fs::write(path, obj).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if args.len() < 3 {
+        eprintln!("usage: run_job JOB.json OUT_DIR");
+        std::process::exit(2);
+    }
+    let job_path = Path::new(&args[1]);
+    let out = Path::new(&args[2]);
+    std::fs::create_dir_all(out).expect("out dir");
+    let folder = job_path.parent().unwrap_or(Path::new("."));
+    let text = std::fs::read_to_string(job_path).expect("job");
+    let job = Job::parse(&text, &args[1]).unwrap_or_else(|e| panic!("{e}"));
+    let load = |uri: &str| -> Mesh {
+        let path = folder.join(uri);
+        let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let side = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+        read_mesh(uri, &bytes, &|name: &str| std::fs::read(side.join(name)).ok()).unwrap_or_else(|e| panic!("{e}"))
+    };
+    let (source, target) = (load(&job.source_body.uri), load(&job.target_body.uri));
+    let garments: Vec<Mesh> = job.garments.iter().map(|g| load(&g.uri)).collect();
+    let clock = std::time::Instant::now();
+    let now = || clock.elapsed().as_secs_f64() * 1e3;
+    let result = run_transfer(&job, &source, &target, &garments, &now, &mut |line| eprintln!("{line}")).unwrap_or_else(|e| panic!("{e}"));
+    let report = &result.report;
+    println!("timings {}", report["timings_ms"]);
+    println!("correspondence {}", report["correspondence"]);
+    for m in report["metrics"].as_array().into_iter().flatten() {
+        let mut m = m.clone();
+        if let Some(o) = m.as_object_mut() {
+            o.remove("texture");
+        }
+        println!("metrics {m}");
+    }
+    write_obj(&out.join("deformed_body.obj"), &result.deformed_body, &source.triangles);
+    for (g, p) in garments.iter().zip(&result.garments) {
+        write_obj(&out.join(format!("{}.obj", g.name)), p, &g.triangles);
+    }
+    let flags: Vec<u8> = result.deformed_body_flipped.iter().zip(&result.under_garments).map(|(&f, &u)| f as u8 + 2 * u as u8).collect();
+    std::fs::write(out.join("triangle_flags.bin"), flags).expect("flags");
+    std::fs::write(out.join("report.json"), serde_json::to_string_pretty(report).unwrap()).expect("report");
+}
