@@ -2,17 +2,20 @@
 // solver's meshes, the tools' drawings and the transfer's result in step with it. Loading a side asks
 // the solver worker for each mesh, builds its view, and frames the camera on the result; a change of
 // the job's meshes reloads only the side it touches.
-import { type Texture, Vector3 } from 'three';
+import { DoubleSide, type Texture, Vector3 } from 'three';
 import type { Command } from './job/commands';
 import { JobHistory } from './job/history';
-import { type Job, type JobSide, type Vec3, jobProblem, serialiseJob } from './job/job';
+import { type Job, type JobSide, type Vec3, type WeightDab, jobProblem, serialiseJob } from './job/job';
 import { LocalFiles } from './files';
 import { type AssetRef, PRESETS, type SideContent, resolveUri, textureChoice } from './presets';
 import type { SolverClient } from './solver/client';
 import { FetchError, SolverInternalError } from './solver/errors';
-import type { LoadedMesh, LoopMeasurement } from './solver/protocol';
+import type { LoadedMesh, LoopMeasurement, RenderBuffers } from './solver/protocol';
+import { readAttribute, withTexcoords } from './solver/glb';
+import { NoTextureEditor, type TextureSolve, TextureEdits } from './solver/texture-edits';
 import { TransferClient, type TransferResult, isCancelled } from './solver/transfer-client';
 import { type AppState, SIDES, type SideId } from './state';
+import { BrushTool, vertexWeights } from './tools/brush-tool';
 import { LoopTool } from './tools/loop-tool';
 import { MarkerTool } from './tools/marker-tool';
 import type { ToolHost } from './tools/host';
@@ -22,9 +25,11 @@ import { renderFigures } from './ui/figures';
 import { type StageProgress, advanceStages, plannedStages } from './ui/progress';
 import { type Handle, type Highlight, type LoopDrawing, type MarkerDot, SideAnnotations } from './viewport/annotations';
 import { checkerTexture } from './viewport/checker';
+import { anisotropyRamp, heatColour, resultToSourceCorners, triangleAnisotropy } from './viewport/heat-map';
 import { MeshView } from './viewport/mesh-view';
-import { type SurfacePick, isOccluded, pickSurface, preparePicking, rayThrough } from './viewport/picking';
-import { decodeTexture } from './viewport/texture';
+import { type SurfacePick, isOccluded, pickSurface, preparePicking, rayThrough, verticesInside } from './viewport/picking';
+import { isProcedural, logoPlacement, proceduralPixels } from './viewport/procedural';
+import { decodeTexture, pixelsTexture } from './viewport/texture';
 import { DEFAULT_VIEW_DIRECTION, type Viewport } from './viewport/viewport';
 
 export interface SideDom {
@@ -43,7 +48,34 @@ export interface AppParts {
   transfer?: TransferClient;
 }
 
-export type ToolId = 'orbit' | 'marker' | 'loop';
+export type ToolId = 'orbit' | 'marker' | 'loop' | 'brush';
+
+/** What the views show beside the plain result: the toggles of the View panel. */
+export interface DisplayOptions {
+  /** The result with its re-solved UVs ("after") or the source UVs carried along ("before"). */
+  uvs: 'after' | 'before';
+  /** A heat map on the result: texture anisotropy per triangle, or garment vertices inside the body. */
+  heat: 'none' | 'distortion' | 'penetration';
+  /** The transfer's scale field as a heat map on the source body. */
+  scaleField: boolean;
+}
+
+/** The transferred first garment as drawn, with what the toggles and the brush need. */
+interface ShownResult {
+  view: MeshView;
+  buffers: RenderBuffers;
+  /** The source garment's render buffers, and result render vertex -> source render vertex. */
+  source: RenderBuffers | null;
+  corners: Uint32Array | null;
+  afterUvs: Float32Array;
+  beforeUvs: Float32Array | null;
+  /** Result render vertex -> vertex of the glb's first primitive (the texture editor's order), or null. */
+  glbOrder: Uint32Array | null;
+  /** Computed when first shown. */
+  anisotropy: { after?: Float32Array; before?: Float32Array };
+  inside?: Uint8Array;
+  scaleValues: number[] | null;
+}
 
 type SideAsset = SideContent['assets'][number];
 
@@ -62,7 +94,11 @@ export class App implements ToolHost {
   readonly files = new LocalFiles();
   readonly markerTool: MarkerTool;
   readonly loopTool: LoopTool;
+  readonly brushTool: BrushTool;
   tool: ToolId = 'orbit';
+  display: DisplayOptions = { uvs: 'after', heat: 'none', scaleField: false };
+  /** One line per shown heat map: what its colours span (for the View panel). */
+  legend: string[] = [];
   highlight: Highlight = { marker: null, loop: null };
   stages: StageProgress[] = [];
   transferState: 'idle' | 'running' | 'done' | 'failed' | 'cancelled' = 'idle';
@@ -74,12 +110,18 @@ export class App implements ToolHost {
   private readonly state: AppState;
   private readonly solver: SolverClient;
   private readonly transferClient: TransferClient;
+  private readonly textureEdits = new TextureEdits();
+  /** Live re-solves during a stroke: one in flight, the latest dabs waiting; off when solves are slow. */
+  private liveTexture: { busy: boolean; queued: WeightDab[] | null; lastMs: number; seq: number; applied: number } = { busy: false, queued: null, lastMs: 0, seq: 0, applied: 0 };
   private readonly annotations: Record<SideId, SideAnnotations>;
   private readonly loadedKey: Record<SideId, string | null> = { source: null, target: null };
   private readonly sideLoads: Record<SideId, Promise<void>> = { source: Promise.resolve(), target: Promise.resolve() };
   private readonly measured = new Map<string, MeasuredLoop>();
   private resultView: MeshView | null = null;
   private resultSolverId: number | null = null;
+  private shown: ShownResult | null = null;
+  /** The dabs a stroke in progress would leave (drawn as a tint), or null. */
+  private brushPreview: WeightDab[] | null = null;
   private live: { index: number; side: JobSide; at: number; position: Vec3 } | null = null;
   private liveRequest: { busy: boolean; queued: Vec3 | null; primed: boolean } = { busy: false, queued: null, primed: false };
   private transferRun = 0;
@@ -89,10 +131,11 @@ export class App implements ToolHost {
   constructor(private readonly parts: AppParts, job: Job) {
     this.state = parts.state;
     this.solver = parts.solver;
-    this.transferClient = parts.transfer ?? new TransferClient();
+    this.transferClient = parts.transfer ?? new TransferClient(this.textureEdits.createWorker);
     this.history = new JobHistory(job);
     this.markerTool = new MarkerTool(this);
     this.loopTool = new LoopTool(this);
+    this.brushTool = new BrushTool(this);
     this.annotations = {
       source: new SideAnnotations(parts.viewports.source.container, 'source'),
       target: new SideAnnotations(parts.viewports.target.container, 'target'),
@@ -122,6 +165,7 @@ export class App implements ToolHost {
       }
       this.resultView = null;
       this.resultSolverId = null;
+      this.shown = null;
       this.measured.clear();
     };
   }
@@ -169,17 +213,23 @@ export class App implements ToolHost {
     await Promise.all(SIDES.map((side) => this.sideLoads[side]));
   }
 
-  /** The job's mesh URIs that are bare file names the page does not hold (a link from another computer). */
-  missingLocalFiles(): string[] {
+  /** The job's mesh and texture URIs that are bare file names (dropped files), in job order. */
+  localFilesNamed(): string[] {
     const job = this.job;
-    const uris = [job.source_body.uri, ...job.garments.map((garment) => garment.uri), job.target_body.uri];
-    return [...new Set(uris)].filter((uri) => !uri.includes('/') && !/^[a-z][a-z0-9+.-]*:/i.test(uri) && !this.files.has(uri));
+    const textures = job.garments.map((garment) => garment.texture ?? '').filter((texture) => texture && !isProcedural(texture));
+    const uris = [job.source_body.uri, ...job.garments.map((garment) => garment.uri), job.target_body.uri, ...textures];
+    return [...new Set(uris)].filter((uri) => !uri.includes('/') && !/^[a-z][a-z0-9+.-]*:/i.test(uri));
+  }
+
+  /** The dropped files the job names that the page does not hold (a link from another computer). */
+  missingLocalFiles(): string[] {
+    return this.localFilesNamed().filter((uri) => !this.files.has(uri));
   }
 
   /** Reloads the sides that use any of `names` (files just dropped that the job already named). */
   async reloadFiles(names: string[]): Promise<void> {
     for (const side of SIDES) {
-      const uses = this.sideContentOf(side).assets.some((asset) => names.includes(asset.ref.uri));
+      const uses = this.sideContentOf(side).assets.some((asset) => names.includes(asset.ref.uri) || names.includes(asset.ref.texture ?? ''));
       if (uses) this.loadedKey[side] = null;
     }
     await this.loadMeshes();
@@ -189,9 +239,12 @@ export class App implements ToolHost {
     if (this.tool === tool) return;
     this.markerTool.reset();
     this.loopTool.finish();
+    this.brushTool.reset();
     this.tool = tool;
-    // Picking is on the body: while a tool is on, the source garments are see-through.
-    for (const view of this.parts.viewports.source.contents) if (view.role === 'garment') view.setGhosted(tool !== 'orbit');
+    // Picking is on the body: while a marker or loop is placed, the source garments are see-through.
+    for (const view of this.parts.viewports.source.contents) if (view.role === 'garment') view.setGhosted(ghostsGarments(tool));
+    if (tool === 'brush') this.hint(this.shown?.corners ? 'Brush: paint on the transferred garment (target); the UVs re-solve when a stroke ends' : 'Brush: run Transfer first; the brush paints the transferred garment');
+    this.applyTint();
     this.redraw();
   }
 
@@ -280,26 +333,57 @@ export class App implements ToolHost {
   }
 
   private async showResult(job: Job, result: TransferResult): Promise<void> {
-    await this.sideLoads.target;
+    await Promise.all([this.sideLoads.source, this.sideLoads.target]);
+    // The glb is parsed in the session worker; here only its buffers are wrapped (no copy).
     const loaded = await this.solver.loadMesh('result.glb', result.glb.slice());
     const garment = job.garments[0] ?? { uri: 'result.glb' };
-    const ref = { uri: garment.uri, texture: garment.texture };
-    const choice = textureChoice(ref, { hasEmbeddedTexture: loaded.texture !== null, hasUvs: loaded.info.has_uvs });
-    const shared = choice.kind === 'builtin' ? this.resultChecker : null;
-    let texture: Texture | null = shared;
-    if (!shared) {
-      try {
-        texture = await this.textureFor(ref, loaded);
-      } catch (error) {
-        this.parts.errors.show(error);
-      }
+    const source = this.sourceGarmentBuffers();
+    let corners: Uint32Array | null = null;
+    try {
+      corners = source ? resultToSourceCorners(loaded.buffers, source) : null;
+    } catch {
+      corners = null; // a layered result holds every garment: brush and toggles need the first alone
     }
-    const view = new MeshView(loaded, 'garment', texture, shared === null);
+    const texture = await this.resultTexture(garment, loaded, source, job);
+    const view = new MeshView(loaded, 'garment', texture, texture !== this.resultChecker);
     view.object.name = 'result';
     this.clearResult();
     this.resultView = view;
     this.resultSolverId = loaded.id;
+    const scale = (result.report.scale ?? {}) as { values?: unknown };
+    this.shown = {
+      view,
+      buffers: loaded.buffers,
+      source,
+      corners,
+      afterUvs: loaded.buffers.uvs,
+      beforeUvs: source && corners && source.uvs.length > 0 ? gatherUvs(source.uvs, corners) : null,
+      glbOrder: corners ? glbOrderOf(result.glb, loaded.buffers) : null,
+      anisotropy: {},
+      scaleValues: Array.isArray(scale.values) ? (scale.values as number[]) : null,
+    };
+    this.applyDisplay();
     await this.parts.viewports.target.addPrepared(view);
+  }
+
+  /** The result's texture: the app's own built-in (as on the source), else the one the glb carries. */
+  private async resultTexture(garment: Job['garments'][number], loaded: LoadedMesh, source: RenderBuffers | null, job: Job): Promise<Texture | null> {
+    if (!loaded.info.has_uvs) return null;
+    if (garment.texture === 'checker' && this.resultChecker) return this.resultChecker;
+    if (isProcedural(garment.texture)) return this.proceduralTexture(garment.texture, source, job);
+    try {
+      return await this.textureFor({ uri: garment.uri, texture: garment.texture }, loaded);
+    } catch (error) {
+      this.parts.errors.show(error);
+      return null;
+    }
+  }
+
+  private proceduralTexture(name: 'checker' | 'stripes' | 'logo', garment: RenderBuffers | null, job: Job): Texture {
+    if (name === 'checker') return checkerTexture();
+    const dab = job.texture_weights.find((d) => d.garment === 0);
+    const placement = name === 'logo' && garment && garment.uvs.length > 0 ? logoPlacement(garment, dab) : null;
+    return pixelsTexture(proceduralPixels(name, placement), name);
   }
 
   private clearResult(): void {
@@ -307,6 +391,208 @@ export class App implements ToolHost {
     if (this.resultSolverId !== null) void this.solver.freeMesh(this.resultSolverId).catch(() => {});
     this.resultView = null;
     this.resultSolverId = null;
+    this.shown = null;
+  }
+
+  /** The first source garment's render buffers, read back from its drawn geometry. */
+  private sourceGarmentBuffers(): RenderBuffers | null {
+    const view = this.parts.viewports.source.contents.find((v) => v.role === 'garment');
+    if (!view) return null;
+    const geometry = view.object.geometry;
+    const uv = geometry.getAttribute('uv');
+    return {
+      positions: geometry.getAttribute('position').array as Float32Array,
+      normals: geometry.getAttribute('normal').array as Float32Array,
+      uvs: uv ? (uv.array as Float32Array) : new Float32Array(0),
+      indices: geometry.getIndex()?.array as Uint32Array,
+      renderToVertex: view.renderToVertex,
+    };
+  }
+
+  // ---- display toggles and the brush ----------------------------------------------------------
+
+  get hasResult(): boolean {
+    return this.shown !== null;
+  }
+
+  setDisplay(change: Partial<DisplayOptions>): void {
+    this.display = { ...this.display, ...change };
+    this.applyDisplay();
+    this.emit();
+  }
+
+  /** Puts the toggles on the views: the result's UVs and heat map, the scale field on the source. */
+  private applyDisplay(): void {
+    const legend: string[] = [];
+    const shown = this.shown;
+    const { uvs, heat, scaleField } = this.display;
+    if (shown) {
+      const before = uvs === 'before' && shown.beforeUvs !== null;
+      shown.view.setUvs(before ? (shown.beforeUvs as Float32Array) : shown.afterUvs);
+      let colours: Float32Array | null = null;
+      let per: 'triangle' | 'vertex' = 'triangle';
+      if (heat === 'distortion' && shown.source && shown.corners) {
+        const key = before ? 'before' : 'after';
+        const values = (shown.anisotropy[key] ??= triangleAnisotropy(shown.buffers, shown.source, shown.corners, before ? (shown.beforeUvs as Float32Array) : shown.afterUvs));
+        colours = new Float32Array(values.length * 3);
+        let sum = 0;
+        let worst = 1;
+        for (const [t, value] of values.entries()) {
+          colours.set(heatColour(anisotropyRamp(value)), 3 * t);
+          sum += value;
+          worst = Math.max(worst, value);
+        }
+        legend.push(`distortion (${key}): anisotropy mean ${(sum / Math.max(1, values.length)).toFixed(3)}, max ${worst.toFixed(2)}; blue 1 … red ≥ 2`);
+      } else if (heat === 'penetration') {
+        const body = this.bodyView('target');
+        if (body) {
+          shown.inside ??= verticesInside(shown.buffers.positions, body.object, 0.001 * body.info.diagonal);
+          colours = new Float32Array(shown.inside.length * 3);
+          let count = 0;
+          for (const [k, flag] of shown.inside.entries()) {
+            colours.set(flag ? [0.9, 0.08, 0.08] : [0.72, 0.74, 0.78], 3 * k);
+            count += flag;
+          }
+          per = 'vertex';
+          legend.push(`penetration: ${count} of ${shown.inside.length} garment render vertices inside the body (red)`);
+        }
+      }
+      shown.view.setHeatMap(colours, per);
+    }
+    const body = this.bodyView('source');
+    if (body) {
+      const values = scaleField ? shown?.scaleValues : null;
+      if (values && values.length > 0) {
+        let [low, high] = [Infinity, -Infinity];
+        for (const v of values) [low, high] = [Math.min(low, v), Math.max(high, v)];
+        const span = Math.log(high / low) || 1;
+        const colours = new Float32Array(body.renderToVertex.length * 3);
+        for (const [r, vertex] of body.renderToVertex.entries()) colours.set(heatColour(Math.log((values[vertex] ?? low) / low) / span), 3 * r);
+        body.setHeatMap(colours, 'vertex');
+        legend.push(`scale field on the source body: ${low.toPrecision(3)} (blue) … ${high.toPrecision(3)} (red)`);
+      } else {
+        body.setHeatMap(null, 'vertex');
+        if (scaleField) legend.push('scale field: run Transfer first (the scale stage computes it)');
+      }
+    }
+    if (heat !== 'none' && !shown) legend.push(`${heat}: run Transfer first`);
+    else if (heat === 'distortion' && !shown?.corners) legend.push('distortion: shown for a single garment only');
+    this.legend = legend;
+    this.applyTint();
+    for (const side of SIDES) this.parts.viewports[side].requestRender();
+  }
+
+  /** While the brush is on, the result is tinted by its weights (1 = untinted). */
+  private applyTint(): void {
+    const shown = this.shown;
+    if (!shown) return;
+    if (this.tool !== 'brush' || !shown.source || !shown.corners) {
+      shown.view.setTint(null);
+      return;
+    }
+    const positions = gatherPositions(shown.source.positions, shown.corners);
+    const weights = vertexWeights(positions, this.brushPreview ?? this.job.texture_weights, this.brushTool.garment);
+    const tint = new Float32Array(weights.length * 3);
+    for (const [k, w] of weights.entries()) {
+      const t = Math.min(1, (w - 1) / 20);
+      tint.set([1, 1 - 0.45 * t, 1 - 0.8 * t], 3 * k);
+    }
+    shown.view.setTint(tint);
+    this.parts.viewports.target.requestRender();
+  }
+
+  pickGarment(pointer: ToolPointer): Vec3 | null {
+    const shown = this.shown;
+    if (!shown?.source || !shown.corners) return null;
+    const pick = pickSurface(shown.view.object, this.rayAt('target', pointer), DoubleSide);
+    if (!pick) return null;
+    const point = [0, 0, 0];
+    for (let c = 0; c < 3; c++) {
+      const corner = shown.corners[shown.buffers.indices[3 * pick.face + c] as number] as number;
+      const weight = pick.barycentric[c] as number;
+      for (let axis = 0; axis < 3; axis++) point[axis] = (point[axis] as number) + weight * (shown.source.positions[3 * corner + axis] as number);
+    }
+    return point as Vec3;
+  }
+
+  garmentDiagonal(): number | null {
+    return this.parts.viewports.source.contents.find((view) => view.role === 'garment')?.info.diagonal ?? null;
+  }
+
+  previewWeights(dabs: WeightDab[] | null): void {
+    this.brushPreview = dabs;
+    this.applyTint();
+    if (dabs) this.solveLive(dabs);
+  }
+
+  /** The texture weights changed: the logo follows its dab, and the UVs are solved again. */
+  private onWeightsChange(): void {
+    const garment = this.job.garments[0];
+    if (garment?.texture === 'logo') {
+      const sourceView = this.parts.viewports.source.contents.find((view) => view.role === 'garment');
+      const buffers = this.sourceGarmentBuffers();
+      if (sourceView && buffers) sourceView.setTexture(this.proceduralTexture('logo', buffers, this.job));
+      if (this.shown) this.shown.view.setTexture(this.proceduralTexture('logo', buffers, this.job));
+      this.parts.viewports.source.requestRender();
+      this.parts.viewports.target.requestRender();
+    }
+    if (!this.shown && !this.transferring) return;
+    // The logo's image moves with the first dab: only a new transfer re-bakes the export's texture.
+    if (garment?.texture === 'logo' || !this.textureEdits.available || this.transferring) {
+      void this.transfer();
+      return;
+    }
+    void this.solveTexture(this.job.texture_weights, true);
+  }
+
+  /**
+   * Re-solves the UVs with `dabs` in the transfer worker's texture editor and shows them. `final`:
+   * the stroke is committed, so the download and the report follow too. Falls back to a whole
+   * transfer when the editor is gone.
+   */
+  private async solveTexture(dabs: WeightDab[], final: boolean): Promise<void> {
+    const live = this.liveTexture;
+    const seq = ++live.seq;
+    const started = performance.now();
+    let solved: TextureSolve;
+    try {
+      solved = await this.textureEdits.solve(dabs);
+    } catch (error) {
+      if (!final) return;
+      if (error instanceof NoTextureEditor) void this.transfer();
+      else this.parts.errors.show(error);
+      return;
+    }
+    live.lastMs = performance.now() - started;
+    const shown = this.shown;
+    if (seq < live.applied || !shown?.glbOrder || !this.lastResult) return;
+    live.applied = seq;
+    shown.afterUvs = gatherUvs(solved.uvs, shown.glbOrder);
+    shown.anisotropy = {};
+    this.applyDisplay();
+    if (final) {
+      this.lastResult = { ...this.lastResult, glb: withTexcoords(this.lastResult.glb, solved.uvs), report: withTextureFigures(this.lastResult.report, solved.figures) };
+      this.statusLine = `UVs re-solved in ${Math.round(live.lastMs)} ms (${String(solved.figures.iterations ?? '?')} iterations)`;
+    }
+    document.body.dataset.texture = final ? 'solved' : 'live';
+    this.emit();
+  }
+
+  /** During a stroke: re-solve live while solves are quick (under 150 ms), one at a time. */
+  private solveLive(dabs: WeightDab[]): void {
+    const live = this.liveTexture;
+    if (!this.textureEdits.available || live.lastMs > 150 || this.job.garments[0]?.texture === 'logo') return;
+    if (live.busy) {
+      live.queued = dabs;
+      return;
+    }
+    live.busy = true;
+    void this.solveTexture(dabs, false).finally(() => {
+      live.busy = false;
+      const next = live.queued;
+      live.queued = null;
+      if (next && this.brushTool.stroking) this.solveLive(next);
+    });
   }
 
   // ---- tool host ------------------------------------------------------------------------------
@@ -360,6 +646,12 @@ export class App implements ToolHost {
       c.type === 'mesh.set' || c.type === 'garments.set' || c.type === 'job.replace' || (c.type === 'batch' && c.commands.some(meshesChange));
     if (command === null || meshesChange(command)) void this.loadMeshes();
     if (command && (command.type === 'loop.point.move' || command.type === 'job.replace')) this.live = null;
+    const weightsChange = (c: Command): boolean => c.type === 'weights.set' || (c.type === 'batch' && c.commands.some(weightsChange));
+    if (command && weightsChange(command)) this.onWeightsChange();
+    // A new print for the garment: the result is made again with it (the export carries the texture).
+    if (command?.type === 'garments.set' && this.shown && command.from.length === command.to.length && command.from.every((g, k) => g.uri === command.to[k]?.uri)) {
+      void this.loadMeshes().then(() => this.transfer());
+    }
     if (this.markerTool.selected !== null && this.markerTool.selected >= this.job.markers.length) this.markerTool.selected = null;
     if (this.loopTool.active !== null && this.loopTool.active >= this.job.loops.length) this.loopTool.active = null;
     this.measureLoops();
@@ -501,7 +793,7 @@ export class App implements ToolHost {
       return { x: event.clientX - box.left, y: event.clientY - box.top };
     };
     let pressing = false;
-    const activeTool = () => (this.tool === 'marker' ? this.markerTool : this.tool === 'loop' ? this.loopTool : null);
+    const activeTool = () => (this.tool === 'marker' ? this.markerTool : this.tool === 'loop' ? this.loopTool : this.tool === 'brush' ? this.brushTool : null);
     // Capture phase: the tool sees the press before OrbitControls, so grabbing a handle can stop
     // the camera from orbiting.
     container.addEventListener(
@@ -581,7 +873,7 @@ export class App implements ToolHost {
     for (const [index, { loaded: mesh, view: meshView }] of loaded.entries()) {
       const asset = assets[index] as SideAsset;
       this.state.addAsset(side, generation, { role: asset.role, uri: asset.ref.uri, solverId: mesh.id, info: mesh.info });
-      if (asset.role === 'garment') meshView.setGhosted(this.tool !== 'orbit');
+      if (asset.role === 'garment') meshView.setGhosted(ghostsGarments(this.tool));
       viewport.add(meshView);
     }
     const body = viewport.contents.find((meshView) => meshView.role === 'body');
@@ -621,8 +913,11 @@ export class App implements ToolHost {
     switch (choice.kind) {
       case 'none':
         return null;
-      case 'builtin':
-        return checkerTexture();
+      case 'builtin': {
+        const garment = this.job.garments.findIndex((g) => g.uri === ref.uri);
+        const dab = this.job.texture_weights.find((d) => d.garment === garment);
+        return choice.name === 'logo' ? pixelsTexture(proceduralPixels('logo', logoPlacement(loaded.buffers, dab)), 'logo') : this.proceduralTexture(choice.name, null, this.job);
+      }
       case 'embedded': {
         const image = loaded.texture as NonNullable<LoadedMesh['texture']>;
         return decodeTexture(new Blob([image.bytes as BlobPart], { type: image.mime }), loaded.info.name);
@@ -663,6 +958,76 @@ function viewOf(loaded: LoadedMesh, asset: SideAsset, texture: Texture | null): 
     }
     throw error;
   }
+}
+
+/**
+ * #R result render vertex -> vertex of the glb's first primitive. The session re-imports the glb, so
+ * its render vertices are matched to the primitive's by position and UV (the identity when the import
+ * kept the order, which is checked first). Null when some render vertex has no match.
+ */
+function glbOrderOf(glb: Uint8Array, buffers: RenderBuffers): Uint32Array | null {
+  let positions: Float32Array;
+  let uvs: Float32Array;
+  try {
+    positions = readAttribute(glb, 'POSITION');
+    uvs = readAttribute(glb, 'TEXCOORD_0');
+  } catch {
+    return null;
+  }
+  const count = buffers.positions.length / 3;
+  const order = new Uint32Array(count);
+  const same = uvs.length === buffers.uvs.length && buffers.uvs.every((u, k) => Math.abs(u - (uvs[k] as number)) < 1e-6);
+  if (same) return order.map((_, k) => k);
+  const key = (p: Float32Array, t: Float32Array, k: number) =>
+    `${(p[3 * k] as number).toFixed(5)},${(p[3 * k + 1] as number).toFixed(5)},${(p[3 * k + 2] as number).toFixed(5)},${(t[2 * k] as number).toFixed(5)},${(t[2 * k + 1] as number).toFixed(5)}`;
+  const byKey = new Map<string, number>();
+  for (let k = 0; k < uvs.length / 2; k++) byKey.set(key(positions, uvs, k), k);
+  for (let k = 0; k < count; k++) {
+    const found = byKey.get(key(buffers.positions, buffers.uvs, k));
+    if (found === undefined) return null;
+    order[k] = found;
+  }
+  return order;
+}
+
+/** The report with the first garment's texture figures replaced by a texture editor's re-solve. */
+function withTextureFigures(report: Record<string, unknown>, figures: Record<string, unknown>): Record<string, unknown> {
+  const metrics = Array.isArray(report.metrics) ? [...(report.metrics as Record<string, unknown>[])] : [];
+  const first = metrics[0];
+  const after = figures.after as Record<string, unknown> | undefined;
+  if (!first || !after) return report;
+  metrics[0] = {
+    ...first,
+    texture_anisotropy: after.texture_anisotropy,
+    texture_anisotropy_weighted: after.texture_anisotropy_weighted,
+    texture_scale_spread: after.texture_scale_spread,
+    uv_flips: after.uv_flips,
+    texture_before: figures.before,
+    texture_after: after,
+  };
+  return { ...report, metrics };
+}
+
+/** Marker and loop picks are on the body: the source garments are see-through while they are placed. */
+function ghostsGarments(tool: ToolId): boolean {
+  return tool === 'marker' || tool === 'loop';
+}
+
+/** #R x 2 UVs of a result, taken from the source's render vertices through `corners`. */
+function gatherUvs(sourceUvs: Float32Array, corners: Uint32Array): Float32Array {
+  const out = new Float32Array(corners.length * 2);
+  for (const [r, s] of corners.entries()) {
+    out[2 * r] = sourceUvs[2 * s] as number;
+    out[2 * r + 1] = sourceUvs[2 * s + 1] as number;
+  }
+  return out;
+}
+
+/** #R x 3 source positions of a result's render vertices, through `corners`. */
+function gatherPositions(sourcePositions: Float32Array, corners: Uint32Array): Float32Array {
+  const out = new Float32Array(corners.length * 3);
+  for (const [r, s] of corners.entries()) out.set(sourcePositions.subarray(3 * s, 3 * s + 3), 3 * r);
+  return out;
 }
 
 function contentKey(content: SideContent): string {

@@ -8,7 +8,7 @@ import { assignDrop, type Slot } from './files';
 import type { Command } from './job/commands';
 import { type GarmentRef, type Job, JobFormatError, emptyJob, parseJob, rebaseJob, serialiseJob } from './job/job';
 import { BUILTIN_TEXTURES, PRESETS, type Preset, presetById, resolveUri } from './presets';
-import { decodeJobHash, shareUrl } from './share';
+import { type FileHashes, decodeShareHash, sha256Hex, shareUrl } from './share';
 import { SolverClient } from './solver/client';
 import { AppState, SIDES, type SideId } from './state';
 import { LOOP_NAMES } from './tools/loop-tool';
@@ -70,12 +70,17 @@ async function show(job: Job, label: string): Promise<void> {
   await settle(started);
 }
 
+/** The dropped files a share link named, by name and SHA-256: a file dropped for one must match. */
+let linkedHashes: FileHashes = {};
+
 async function settle(started: number): Promise<void> {
   await app.loadMeshes();
   if (!state.ready) {
     const missing = app.missingLocalFiles();
     if (missing.length > 0) {
-      errors.show(new Error(`This job names files from the computer it was made on: ${missing.join(', ')}. Drop them on the page to load them.`));
+      const checked = missing.filter((name) => linkedHashes[name]);
+      const note = checked.length > 0 ? ` The link checks their content (SHA-256): ${checked.map((name) => `${name} ${(linkedHashes[name] as string).slice(0, 12)}…`).join(', ')}.` : '';
+      errors.show(new Error(`This job names files from the computer it was made on: ${missing.join(', ')}. Drop them on the page to load them.${note}`));
     }
     status.textContent = 'Loading failed';
     document.body.dataset.ready = 'error';
@@ -115,7 +120,9 @@ async function start(): Promise<void> {
   const params = new URLSearchParams(location.search);
   let linked: Job | null = null;
   try {
-    linked = decodeJobHash(location.hash);
+    const shared = decodeShareHash(location.hash);
+    linked = shared?.job ?? null;
+    linkedHashes = shared?.files ?? {};
   } catch (error) {
     errors.show(error);
   }
@@ -175,6 +182,27 @@ async function takeFiles(files: File[], droppedOn: 'source' | 'target' | null): 
   }
   const bytesOf = new Map<string, Uint8Array>();
   await Promise.all(files.map(async (file) => bytesOf.set(file.name, new Uint8Array(await file.arrayBuffer()))));
+  // Files the job already names (a link or a saved session asked for them) fill their places; a
+  // link names them by content too, so a different file of the same name is refused.
+  const missing = new Set(app.missingLocalFiles());
+  const refusals: Error[] = [];
+  for (const name of [...bytesOf.keys()].filter((n) => missing.has(n))) {
+    const expected = linkedHashes[name];
+    if (!expected) continue;
+    let actual: string;
+    try {
+      actual = await sha256Hex(bytesOf.get(name) as Uint8Array);
+    } catch {
+      continue; // no WebCrypto here: the name has to do
+    }
+    if (actual !== expected) {
+      missing.delete(name);
+      bytesOf.delete(name);
+      refusals.push(new Error(`Cannot use ${name}: it is not the file the link names (its SHA-256 is ${actual.slice(0, 12)}…, the link's ${expected.slice(0, 12)}…). Drop the original ${name}.`));
+    }
+  }
+  plan.meshes = plan.meshes.filter((mesh) => bytesOf.has(mesh.name));
+  plan.sideFiles = plan.sideFiles.filter((name) => bytesOf.has(name));
   for (const name of plan.sideFiles) {
     app.files.set(name, bytesOf.get(name) as Uint8Array);
     void saveFile(name, bytesOf.get(name) as Uint8Array).catch(() => {});
@@ -187,9 +215,7 @@ async function takeFiles(files: File[], droppedOn: 'source' | 'target' | null): 
       errors.show(error);
     }
   }
-  // Files the job already names (a link or a saved session asked for them) fill their places.
-  const named = new Set([app.job.source_body.uri, app.job.target_body.uri, ...app.job.garments.map((garment) => garment.uri)]);
-  const asked = plan.meshes.filter((mesh) => named.has(mesh.name) && !app.files.has(mesh.name)).map((mesh) => mesh.name);
+  const asked = [...bytesOf.keys()].filter((name) => missing.has(name));
   if (asked.length > 0) {
     for (const name of asked) {
       app.files.set(name, bytesOf.get(name) as Uint8Array);
@@ -202,6 +228,7 @@ async function takeFiles(files: File[], droppedOn: 'source' | 'target' | null): 
     await app.reloadFiles(asked);
     await settle(started);
   }
+  for (const refusal of refusals) errors.show(refusal);
   const commands: Command[] = [];
   const garments: GarmentRef[] = [];
   status.textContent = `Reading ${plan.meshes.map((mesh) => mesh.name).join(', ')}…`;
@@ -303,8 +330,23 @@ function refreshDownloads(): void {
 
 const shareBox = element<HTMLElement>('#share-box');
 const shareLink = element<HTMLInputElement>('#share-link');
-function share(): void {
-  const url = shareUrl(location.href, app.job);
+/** SHA-256 of each dropped file the job names (none where the page has no WebCrypto). */
+async function localFileHashes(): Promise<FileHashes> {
+  const hashes: FileHashes = {};
+  for (const name of app.localFilesNamed()) {
+    const bytes = app.files.get(name);
+    if (!bytes) continue;
+    try {
+      hashes[name] = await sha256Hex(bytes);
+    } catch {
+      return {};
+    }
+  }
+  return hashes;
+}
+
+async function share(): Promise<void> {
+  const url = shareUrl(location.href, app.job, await localFileHashes());
   shareLink.value = url;
   shareBox.hidden = false;
   shareLink.select();
@@ -313,7 +355,7 @@ function share(): void {
     () => {},
   );
 }
-element('#share').addEventListener('click', share);
+element('#share').addEventListener('click', () => void share());
 element('#share-close').addEventListener('click', () => (shareBox.hidden = true));
 
 // ---- toolbar ---------------------------------------------------------------------------------
@@ -338,6 +380,84 @@ element('#loop-finish').addEventListener('click', () => {
   app.loopTool.finish();
 });
 
+// ---- texture, brush and view toggles --------------------------------------------------------
+
+const textureSelect = element<HTMLSelectElement>('#texture-select');
+const imageOption = new Option('your image', 'image');
+textureSelect.add(imageOption);
+function setGarmentTexture(texture: string): void {
+  const garments = app.job.garments;
+  const first = garments[0];
+  if (!first || first.texture === texture) return;
+  app.execute({ type: 'garments.set', from: garments, to: [{ ...first, texture }, ...garments.slice(1)] });
+}
+textureSelect.addEventListener('change', () => {
+  if (textureSelect.value === 'image') textureFile.click();
+  else setGarmentTexture(textureSelect.value);
+});
+const textureFile = element<HTMLInputElement>('#texture-file');
+textureFile.addEventListener('change', () => {
+  const file = textureFile.files?.[0];
+  textureFile.value = '';
+  if (!file) return;
+  void file.arrayBuffer().then((buffer) => {
+    const bytes = new Uint8Array(buffer);
+    const png = bytes[0] === 0x89 && bytes[1] === 0x50;
+    const jpeg = bytes[0] === 0xff && bytes[1] === 0xd8;
+    if (!png && !jpeg) {
+      errors.show(new Error(`Cannot use ${file.name} as the garment's texture: it is not a PNG or JPEG image`));
+      reflect();
+      return;
+    }
+    app.files.set(file.name, bytes);
+    void saveFile(file.name, bytes).catch(() => {});
+    setGarmentTexture(file.name);
+  });
+});
+const brushRadius = element<HTMLInputElement>('#brush-radius');
+const brushStrength = element<HTMLInputElement>('#brush-strength');
+const readBrush = () => {
+  app.brushTool.settings.radiusShare = Number(brushRadius.value);
+  app.brushTool.settings.strength = Number(brushStrength.value);
+  element('#brush-radius-value').textContent = `${(Number(brushRadius.value) * 100).toFixed(1)}% of the garment`;
+  element('#brush-strength-value').textContent = `+${brushStrength.value}`;
+};
+brushRadius.addEventListener('input', readBrush);
+brushStrength.addEventListener('input', readBrush);
+readBrush();
+for (const radio of document.querySelectorAll<HTMLInputElement>('input[name="brush-mode"]')) {
+  radio.addEventListener('change', () => {
+    app.brushTool.settings.mode = radio.value as 'paint' | 'erase' | 'logo';
+    app.setTool('brush');
+  });
+}
+element('#brush-button').addEventListener('click', () => app.setTool('brush'));
+element('#weights-clear').addEventListener('click', () => {
+  if (app.job.texture_weights.length > 0) app.execute({ type: 'weights.set', label: 'clear the weights', from: app.job.texture_weights, to: [] });
+});
+const showBefore = element<HTMLInputElement>('#show-before');
+showBefore.addEventListener('change', () => app.setDisplay({ uvs: showBefore.checked ? 'before' : 'after' }));
+for (const radio of document.querySelectorAll<HTMLInputElement>('input[name="heat"]')) {
+  radio.addEventListener('change', () => app.setDisplay({ heat: radio.value as 'none' | 'distortion' | 'penetration' }));
+}
+const showScale = element<HTMLInputElement>('#show-scale');
+showScale.addEventListener('change', () => app.setDisplay({ scaleField: showScale.checked }));
+const legend = element<HTMLElement>('#legend');
+const dabCount = element<HTMLElement>('#dab-count');
+
+function reflectTexturePanel(): void {
+  const texture = app.job.garments[0]?.texture ?? 'checker';
+  const builtin = ['checker', 'stripes', 'logo'].includes(texture);
+  imageOption.textContent = builtin ? 'your image…' : `image: ${texture.length > 24 ? `${texture.slice(0, 24)}…` : texture}`;
+  textureSelect.value = builtin ? texture : 'image';
+  const dabs = app.job.texture_weights.length;
+  dabCount.textContent = dabs === 0 ? 'no weights' : `${dabs} weight dab${dabs === 1 ? '' : 's'}`;
+  const lines = app.legend;
+  if (legend.childElementCount !== lines.length || [...legend.children].some((item, k) => item.textContent !== lines[k])) {
+    legend.replaceChildren(...lines.map((line) => Object.assign(document.createElement('li'), { textContent: line })));
+  }
+}
+
 let lastStatus = '';
 function reflect(): void {
   document.body.dataset.tool = app.tool;
@@ -356,6 +476,7 @@ function reflect(): void {
   renderMarkers(panel, app);
   renderLoops(panel, app);
   renderTransfer(panel, app);
+  reflectTexturePanel();
   refreshDownloads();
 }
 app.subscribe(reflect);
@@ -375,6 +496,7 @@ const shortcuts: Shortcut[] = [
   shortcut('V', 'orbit the cameras (no tool)', keys.plain('v'), () => app.setTool('orbit')),
   shortcut('M', 'marker tool: click the source, then the target', keys.plain('m'), () => app.setTool('marker')),
   shortcut('L', 'loop tool: click round a body part', keys.plain('l'), () => app.setTool('loop')),
+  shortcut('B', 'brush: paint texture weights on the transferred garment', keys.plain('b'), () => app.setTool('brush')),
   shortcut('N', 'end the loop: the next click starts a new one', keys.plain('n'), () => {
     app.setTool('loop');
     app.loopTool.finish();
@@ -391,12 +513,13 @@ const shortcuts: Shortcut[] = [
     else {
       app.markerTool.reset();
       app.loopTool.finish();
+      app.brushTool.reset();
     }
   }),
   shortcut('F', 'frame both cameras on their models', keys.plain('f'), () => {
     for (const side of SIDES) viewports[side].frame();
   }),
-  shortcut('S', 'share: put the job in a link', keys.plain('s'), share),
+  shortcut('S', 'share: put the job in a link', keys.plain('s'), () => void share()),
   shortcut('?', 'show or hide this help', (e) => e.key === '?', toggleHelp),
 ];
 installShortcuts(shortcuts);

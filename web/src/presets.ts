@@ -20,7 +20,7 @@ export interface Preset {
   target: { body: AssetRef; view?: ViewDirection };
 }
 
-export const BUILTIN_TEXTURES = ['checker'] as const;
+export const BUILTIN_TEXTURES = ['checker', 'stripes', 'logo'] as const;
 export type BuiltinTexture = (typeof BUILTIN_TEXTURES)[number];
 
 const VIEW_DIRECTION: ViewDirection = [-0.55, 0.3, -1];

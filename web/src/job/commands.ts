@@ -1,7 +1,7 @@
 // Every edit of the job is a command: plain data (so it serialises, as the three.js editor's commands
 // do) that `applyCommand` runs forwards or backwards on an immutable job. One command per click or
 // stroke: a drag that moves a marker is one `marker.move` from where it started to where it ended.
-import type { GarmentRef, Job, JobSide, LoopMeasure, LoopPair, MarkerPair, MeshRef, Vec3 } from './job';
+import type { GarmentRef, Job, JobSide, LoopMeasure, LoopPair, MarkerPair, MeshRef, Vec3, WeightDab } from './job';
 
 export type MeshSlot = 'source_body' | 'target_body';
 
@@ -19,6 +19,8 @@ export type Command =
   | { type: 'mesh.set'; slot: MeshSlot; from: MeshRef; to: MeshRef }
   | { type: 'garments.set'; from: GarmentRef[]; to: GarmentRef[] }
   | { type: 'job.replace'; from: Job; to: Job }
+  /** The texture-weight dabs after a brush stroke (paint, erase, or moving the logo): one per stroke. */
+  | { type: 'weights.set'; label: string; from: WeightDab[]; to: WeightDab[] }
   /** Several commands as one undo step (a drop of several files). */
   | { type: 'batch'; label: string; commands: Command[] };
 
@@ -51,6 +53,8 @@ export function describeCommand(command: Command): string {
       return 'set the garments';
     case 'job.replace':
       return 'open a job';
+    case 'weights.set':
+      return command.label;
     case 'batch':
       return command.label;
   }
@@ -80,6 +84,7 @@ export function inverse(command: Command): Command {
     case 'mesh.set':
     case 'garments.set':
     case 'job.replace':
+    case 'weights.set':
       return { ...command, from: command.to, to: command.from } as Command;
   }
 }
@@ -153,6 +158,8 @@ export function applyCommand(job: Job, command: Command): Job {
       return { ...job, garments: command.to.map((garment) => ({ ...garment })) };
     case 'job.replace':
       return structuredClone(command.to);
+    case 'weights.set':
+      return { ...job, texture_weights: structuredClone(command.to) };
     case 'batch':
       return command.commands.reduce(applyCommand, job);
   }

@@ -105,6 +105,20 @@ export interface TransferWarmUp {
   warmUp: true;
 }
 
+/**
+ * Re-solves the UVs of the first garment of the worker's last transfer with new dabs (its texture
+ * editor, kept from that transfer): `dabsJson` is the job's whole `texture_weights` list.
+ */
+export interface TextureEditRequest {
+  textureEdit: true;
+  id: number;
+  dabsJson: string;
+}
+
+export type TextureEditReply =
+  | { type: 'texture'; id: number; ok: true; uvs: Float32Array; figures: string }
+  | { type: 'texture'; id: number; ok: false; error: WireError };
+
 export type TransferReply =
   | { type: 'progress'; line: string; atMs: number }
   | { type: 'done'; glb: Uint8Array; report: string; deformedBodyGlb: Uint8Array; totalMs: number }

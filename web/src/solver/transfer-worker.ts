@@ -2,23 +2,47 @@
 // It holds no state the app needs, so Cancel simply terminates it (the session worker, with the
 // loaded meshes, is another worker and carries on). `transfer_job` asks for files synchronously, so
 // every file the job names is fetched first (meshes, then the side files each one names).
-import { transfer_job } from '../../../solver-wasm/pkg/garment_solver.js';
+//
+// After a transfer the worker keeps the first garment's `TextureEditor` (the only state it holds):
+// a brush stroke re-solves the UVs there, warm-started, without running the transfer again. A
+// cancelled (terminated) worker loses it, and the app then runs the whole transfer instead.
+import { type TextureEditor, transfer_job } from '../../../solver-wasm/pkg/garment_solver.js';
 import { extensionOf } from './dependencies';
-import type { TransferReply, TransferRequest, TransferWarmUp } from './protocol';
+import type { TextureEditReply, TextureEditRequest, TransferReply, TransferRequest, TransferWarmUp } from './protocol';
 import { WorkerError, callCore, fetchBytes, fetchSideFiles, initSolver, toWire } from './worker-common';
 
 interface TransferScope {
-  onmessage: ((event: MessageEvent<TransferRequest | TransferWarmUp>) => void) | null;
-  postMessage(message: TransferReply, transfer?: Transferable[]): void;
+  onmessage: ((event: MessageEvent<TransferRequest | TransferWarmUp | TextureEditRequest>) => void) | null;
+  postMessage(message: TransferReply | TextureEditReply, transfer?: Transferable[]): void;
 }
 
 const scope = self as unknown as TransferScope;
+let editor: TextureEditor | null = null;
 
 scope.onmessage = (event) => {
   const message = event.data;
   if ('warmUp' in message) void initSolver().catch(() => {}); // a failure shows on the first run
+  else if ('textureEdit' in message) editTexture(message);
   else void run(message);
 };
+
+function editTexture(request: TextureEditRequest): void {
+  const current = editor;
+  if (!current) {
+    scope.postMessage({ type: 'texture', id: request.id, ok: false, error: { kind: 'internal', message: 'no texture editor: run the transfer first' } });
+    return;
+  }
+  try {
+    const figures = callCore(() => {
+      current.set_dabs(request.dabsJson);
+      return current.solve();
+    }, 'input');
+    const uvs = new Float32Array(current.uvs());
+    scope.postMessage({ type: 'texture', id: request.id, ok: true, uvs, figures }, [uvs.buffer]);
+  } catch (error) {
+    scope.postMessage({ type: 'texture', id: request.id, ok: false, error: toWire(error) });
+  }
+}
 
 async function run(request: TransferRequest): Promise<void> {
   const started = performance.now();
@@ -42,6 +66,13 @@ async function run(request: TransferRequest): Promise<void> {
     const glb = output.glb();
     const deformedBodyGlb = output.deformed_body_glb();
     const report = output.report();
+    editor?.free();
+    editor = null;
+    try {
+      editor = output.texture_editor(0);
+    } catch {
+      // a first garment without UVs has no texture to edit; strokes then run the whole transfer
+    }
     output.free();
     post({ type: 'done', glb, report, deformedBodyGlb, totalMs: performance.now() - started }, [glb.buffer, deformedBodyGlb.buffer]);
   } catch (error) {

@@ -1,7 +1,7 @@
 // The procedural checker shown on garments with UVs: it makes stretch and UV seams visible. The pixels
 // come from a pure function (unit-tested); a canvas turns them into a texture.
-import { CanvasTexture, RepeatWrapping, SRGBColorSpace } from 'three';
-import { textureAnisotropy } from './viewport';
+import type { CanvasTexture } from 'three';
+import { pixelsTexture } from './texture';
 
 export type Rgb = readonly [number, number, number];
 
@@ -54,18 +54,5 @@ export function checkerPixels(options: CheckerOptions = DEFAULT_CHECKER): Uint8C
 
 /** The checker as a repeating sRGB texture, drawn into a canvas. */
 export function checkerTexture(options: CheckerOptions = DEFAULT_CHECKER): CanvasTexture {
-  const canvas = document.createElement('canvas');
-  canvas.width = options.size;
-  canvas.height = options.size;
-  const context = canvas.getContext('2d');
-  if (!context) throw new Error('no 2D canvas context for the checker texture');
-  context.putImageData(new ImageData(checkerPixels(options), options.size, options.size), 0, 0);
-  const texture = new CanvasTexture(canvas);
-  texture.flipY = false; // row 0 at v = 0, as the solver's UVs want it
-  texture.colorSpace = SRGBColorSpace;
-  texture.wrapS = RepeatWrapping;
-  texture.wrapT = RepeatWrapping;
-  texture.anisotropy = textureAnisotropy();
-  texture.name = 'checker';
-  return texture;
+  return pixelsTexture(checkerPixels(options), 'checker');
 }

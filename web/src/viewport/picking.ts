@@ -3,8 +3,8 @@
 // for three.js's plain per-triangle raycast, which matters while a point is dragged). The pick is a
 // surface point: render triangle k is solver triangle k, and the barycentric coordinates come from
 // the hit on that triangle.
-import { FrontSide, type Camera, type Mesh, Raycaster, Triangle, Vector2, Vector3 } from 'three';
-import { MeshBVH } from 'three-mesh-bvh';
+import { FrontSide, type Camera, type Mesh, Raycaster, type Side, Triangle, Vector2, Vector3 } from 'three';
+import { type HitPointInfo, MeshBVH } from 'three-mesh-bvh';
 
 export interface SurfacePick {
   /** The (render = solver) triangle hit. */
@@ -38,9 +38,9 @@ export function rayThrough(camera: Camera, x: number, y: number, width: number, 
   return raycaster;
 }
 
-/** The first front-facing hit of `raycaster` on `mesh`, or null. */
-export function pickSurface(mesh: Mesh, raycaster: Raycaster): SurfacePick | null {
-  const hit = treeOf(mesh).raycastFirst(raycaster.ray, FrontSide);
+/** The first hit of `raycaster` on `mesh` (front faces only, unless `side` says otherwise), or null. */
+export function pickSurface(mesh: Mesh, raycaster: Raycaster, side: Side = FrontSide): SurfacePick | null {
+  const hit = treeOf(mesh).raycastFirst(raycaster.ray, side);
   if (!hit || hit.faceIndex === undefined || hit.faceIndex === null) return null;
   return surfacePoint(mesh, hit.faceIndex, hit.point);
 }
@@ -71,4 +71,33 @@ export function isOccluded(mesh: Mesh, eye: Vector3, point: Vector3, tolerance: 
   const ray = new Raycaster(eye, direction.divideScalar(distance)).ray;
   const hit = treeOf(mesh).raycastFirst(ray, FrontSide);
   return hit !== null && hit !== undefined && hit.distance < distance - tolerance;
+}
+
+/**
+ * #R flags (1 = inside) for garment render vertices `positions` (#R x 3) that lie inside `body` by more
+ * than `depth`: the signed distance to the body's closest triangle (negative behind its outward
+ * face) is below `-depth` (SPEC section 5's penetration test, with `depth` = 0.001 D).
+ */
+export function verticesInside(positions: Float32Array, body: Mesh, depth: number): Uint8Array {
+  const tree = treeOf(body);
+  const index = body.geometry.getIndex();
+  const corners = body.geometry.getAttribute('position');
+  if (!index) throw new RangeError('the body has no index');
+  const count = positions.length / 3;
+  const inside = new Uint8Array(count);
+  const point = new Vector3();
+  const triangle = new Triangle();
+  const normal = new Vector3();
+  const hit: HitPointInfo = { point: new Vector3(), distance: 0, faceIndex: 0 };
+  for (let k = 0; k < count; k++) {
+    point.set(positions[3 * k] as number, positions[3 * k + 1] as number, positions[3 * k + 2] as number);
+    const found = tree.closestPointToPoint(point, hit);
+    if (!found) continue;
+    const face = found.faceIndex;
+    triangle.setFromAttributeAndIndices(corners, index.getX(3 * face), index.getX(3 * face + 1), index.getX(3 * face + 2));
+    triangle.getNormal(normal);
+    const signed = point.clone().sub(found.point).dot(normal);
+    if (signed < 0 && found.distance > depth) inside[k] = 1;
+  }
+  return inside;
 }

@@ -1,0 +1,57 @@
+import { describe, expect, it } from 'vitest';
+import { readAttribute, withTexcoords } from './glb';
+
+/** A one-triangle glb with POSITION and TEXCOORD_0. */
+function triangleGlb(): Uint8Array {
+  const positions = new Float32Array([0, 0, 0, 1, 0, 0, 0, 1, 0]);
+  const uvs = new Float32Array([0, 0, 1, 0, 0, 1]);
+  const bin = new Uint8Array(positions.byteLength + uvs.byteLength);
+  bin.set(new Uint8Array(positions.buffer), 0);
+  bin.set(new Uint8Array(uvs.buffer), positions.byteLength);
+  const json = {
+    asset: { version: '2.0' },
+    buffers: [{ byteLength: bin.length }],
+    bufferViews: [
+      { buffer: 0, byteOffset: 0, byteLength: 36 },
+      { buffer: 0, byteOffset: 36, byteLength: 24 },
+    ],
+    accessors: [
+      { bufferView: 0, componentType: 5126, count: 3, type: 'VEC3' },
+      { bufferView: 1, componentType: 5126, count: 3, type: 'VEC2' },
+    ],
+    meshes: [{ primitives: [{ attributes: { POSITION: 0, TEXCOORD_0: 1 } }] }],
+  };
+  let text = JSON.stringify(json);
+  while (text.length % 4) text += ' ';
+  const jsonBytes = new TextEncoder().encode(text);
+  const total = 12 + 8 + jsonBytes.length + 8 + bin.length;
+  const glb = new Uint8Array(total);
+  const view = new DataView(glb.buffer);
+  view.setUint32(0, 0x46546c67, true);
+  view.setUint32(4, 2, true);
+  view.setUint32(8, total, true);
+  view.setUint32(12, jsonBytes.length, true);
+  view.setUint32(16, 0x4e4f534a, true);
+  glb.set(jsonBytes, 20);
+  view.setUint32(20 + jsonBytes.length, bin.length, true);
+  view.setUint32(24 + jsonBytes.length, 0x004e4942, true);
+  glb.set(bin, 28 + jsonBytes.length);
+  return glb;
+}
+
+describe('glb attributes', () => {
+  it('reads the first primitive and rewrites its TEXCOORD_0 in a copy', () => {
+    const glb = triangleGlb();
+    expect([...readAttribute(glb, 'POSITION')]).toEqual([0, 0, 0, 1, 0, 0, 0, 1, 0]);
+    const patched = withTexcoords(glb, new Float32Array([0.5, 0.5, 0.25, 0, 1, 1]));
+    expect([...readAttribute(patched, 'TEXCOORD_0')]).toEqual([0.5, 0.5, 0.25, 0, 1, 1]);
+    expect([...readAttribute(glb, 'TEXCOORD_0')]).toEqual([0, 0, 1, 0, 0, 1]);
+    expect([...readAttribute(patched, 'POSITION')]).toEqual([0, 0, 0, 1, 0, 0, 0, 1, 0]);
+  });
+
+  it('says what is wrong with a glb it cannot patch', () => {
+    expect(() => readAttribute(new Uint8Array(24), 'POSITION')).toThrow(/no "glTF" magic/);
+    expect(() => readAttribute(triangleGlb(), 'NORMAL')).toThrow(/no NORMAL/);
+    expect(() => withTexcoords(triangleGlb(), new Float32Array(4))).toThrow(/2 UVs for the glb's 3/);
+  });
+});

@@ -1,0 +1,111 @@
+// Brush strokes re-solve the UVs in the transfer worker, on the `TextureEditor` its last transfer
+// kept (see transfer-worker.ts). The transfer client owns that worker and knows only transfers, so
+// the app hands it this module's factory: each worker it makes is wrapped, the wrapper passes the
+// transfer's messages through untouched and answers the texture edits itself. When the worker that
+// holds the editor is gone (a cancelled run terminates it), an edit fails with `NoTextureEditor` and
+// the app runs the whole transfer instead.
+import type { WeightDab } from '../job/job';
+import { fromWire } from './errors';
+import type { TextureEditReply, TextureEditRequest, TransferReply, TransferRequest, TransferWarmUp } from './protocol';
+import type { TransferWorkerLike } from './transfer-client';
+
+export interface TextureSolve {
+  /** #R x 2 UVs in the render-vertex order of the exported glb's first primitive. */
+  uvs: Float32Array;
+  /** The editor's figures (`before`, `after`, `iterations`, `ms`, ...), parsed. */
+  figures: Record<string, unknown>;
+}
+
+export class NoTextureEditor extends Error {
+  constructor(reason: string) {
+    super(reason);
+    this.name = 'NoTextureEditor';
+  }
+}
+
+type Pending = { resolve(result: TextureSolve): void; reject(error: Error): void };
+
+class EditableTransferWorker implements TransferWorkerLike {
+  onmessage: ((event: MessageEvent<TransferReply>) => void) | null = null;
+  onerror: ((event: ErrorEvent) => void) | null = null;
+  /** A transfer finished here, so the worker holds an editor. */
+  hasEditor = false;
+  terminated = false;
+  private readonly worker: Worker;
+  private readonly pending = new Map<number, Pending>();
+  private nextId = 1;
+
+  constructor() {
+    this.worker = new Worker(new URL('./transfer-worker.ts', import.meta.url), { type: 'module', name: 'transfer' });
+    this.worker.onmessage = (event: MessageEvent<TransferReply | TextureEditReply>) => {
+      const reply = event.data;
+      if (reply.type !== 'texture') {
+        if (reply.type === 'done') this.hasEditor = true;
+        if (reply.type === 'error') this.hasEditor = false;
+        this.onmessage?.(event as MessageEvent<TransferReply>);
+        return;
+      }
+      const waiting = this.pending.get(reply.id);
+      this.pending.delete(reply.id);
+      if (!waiting) return;
+      if (reply.ok) {
+        try {
+          waiting.resolve({ uvs: reply.uvs, figures: JSON.parse(reply.figures) as Record<string, unknown> });
+        } catch (error) {
+          waiting.reject(new Error(`the texture editor's figures are not JSON: ${String(error)}`));
+        }
+      } else {
+        waiting.reject(fromWire(reply.error));
+      }
+    };
+    this.worker.onerror = (event) => this.onerror?.(event);
+  }
+
+  postMessage(message: TransferRequest | TransferWarmUp, transfer: Transferable[]): void {
+    if (!('warmUp' in message)) this.hasEditor = false; // a new run replaces the editor
+    this.worker.postMessage(message, transfer);
+  }
+
+  solve(dabs: readonly WeightDab[]): Promise<TextureSolve> {
+    const id = this.nextId++;
+    const request: TextureEditRequest = { textureEdit: true, id, dabsJson: JSON.stringify(dabs) };
+    return new Promise((resolve, reject) => {
+      this.pending.set(id, { resolve, reject });
+      this.worker.postMessage(request);
+    });
+  }
+
+  terminate(): void {
+    this.terminated = true;
+    this.worker.terminate();
+    for (const waiting of this.pending.values()) waiting.reject(new NoTextureEditor('the transfer worker was stopped'));
+    this.pending.clear();
+  }
+}
+
+export class TextureEdits {
+  private current: EditableTransferWorker | null = null;
+
+  /** The transfer client's worker factory. */
+  readonly createWorker = (): TransferWorkerLike => {
+    const worker = new EditableTransferWorker();
+    this.current = worker;
+    return worker;
+  };
+
+  /** True when the worker of the last finished transfer is still there with its editor. */
+  get available(): boolean {
+    return this.current !== null && !this.current.terminated && this.current.hasEditor;
+  }
+
+  /**
+   * Re-solves the first garment's UVs with `dabs` (the job's whole `texture_weights`).
+   * @throws NoTextureEditor when no finished transfer's worker is left; the solver's typed errors
+   * for a refused dab.
+   */
+  solve(dabs: readonly WeightDab[]): Promise<TextureSolve> {
+    const worker = this.current;
+    if (!worker || worker.terminated || !worker.hasEditor) return Promise.reject(new NoTextureEditor('no finished transfer to edit'));
+    return worker.solve(dabs);
+  }
+}
