@@ -9,6 +9,8 @@
 //      re-solve after one loop point moves (natively and in Node); the paper's figure is 10 s.
 //   3. the whole transfer of the shirt onto the cow (Node, wasm), stage medians from the reports;
 //      the paper's figure for transformation is 0.441 s.
+//   5. startup of the browser app (scripts/bench-startup.mjs): navigation -> interactive demo on
+//      localhost in headless Chromium, and the wasm, JS and CSS sizes gzipped.
 //
 //   node scripts/bench.mjs [--runs N] [--only native|wasm]
 
@@ -149,3 +151,17 @@ if (only !== 'native') {
   }
   process.exitCode = failed ? 1 : 0;
 }
+
+// ==== 5. startup of the browser app (APP helper; issue 6) ==========================================
+// Navigation -> interactive demo for the built site on localhost, cold profile each run, and the
+// gzip sizes; `node scripts/bench-startup.mjs` runs this section alone.
+if (only !== 'native') {
+  const { benchStartup, printStartup } = await import('./bench-startup.mjs');
+  try {
+    printStartup(await benchStartup(Math.min(runs, 3)));
+  } catch (error) {
+    console.error(`bench: the startup benchmark failed: ${error.message}`);
+    process.exitCode = 1;
+  }
+}
+// ==== end startup =================================================================================

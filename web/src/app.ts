@@ -112,7 +112,7 @@ export class App implements ToolHost {
   private readonly transferClient: TransferClient;
   private readonly textureEdits = new TextureEdits();
   /** Live re-solves during a stroke: one in flight, the latest dabs waiting; off when solves are slow. */
-  private liveTexture: { busy: boolean; queued: WeightDab[] | null; lastMs: number; seq: number; applied: number } = { busy: false, queued: null, lastMs: 0, seq: 0, applied: 0 };
+  private liveTexture = { busy: false, queued: null as WeightDab[] | null, lastMs: 0, solves: 0, seq: 0, applied: 0 };
   private readonly annotations: Record<SideId, SideAnnotations>;
   private readonly loadedKey: Record<SideId, string | null> = { source: null, target: null };
   private readonly sideLoads: Record<SideId, Promise<void>> = { source: Promise.resolve(), target: Promise.resolve() };
@@ -211,6 +211,15 @@ export class App implements ToolHost {
       this.sideLoads[side] = this.loadSide(side, content);
     }
     await Promise.all(SIDES.map((side) => this.sideLoads[side]));
+  }
+
+  /**
+   * Starts the transfer worker and its wasm ahead of the first run. Called once the page is drawn:
+   * started during the load, its wasm compile competed with the mesh imports for the CPU (first
+   * render ~2.1 s -> see scripts/bench-startup.mjs for the figures after).
+   */
+  warmUpTransfer(): void {
+    this.transferClient.warmUp();
   }
 
   /** The job's mesh and texture URIs that are bare file names (dropped files), in job order. */
@@ -362,6 +371,7 @@ export class App implements ToolHost {
       anisotropy: {},
       scaleValues: Array.isArray(scale.values) ? (scale.values as number[]) : null,
     };
+    this.liveTexture.solves = 0;
     this.applyDisplay();
     await this.parts.viewports.target.addPrepared(view);
   }
@@ -429,6 +439,17 @@ export class App implements ToolHost {
     if (shown) {
       const before = uvs === 'before' && shown.beforeUvs !== null;
       shown.view.setUvs(before ? (shown.beforeUvs as Float32Array) : shown.afterUvs);
+      // The texture stage keeps the print's world size, so on a smaller character the re-solved UVs
+      // cover a fraction of the chart and a checker shows two or three big blotches. The preview's
+      // checker is drawn denser by the UV charts' size ratio (after against before), so the result
+      // shows as many cells as the source and its distortion reads at a glance; the export keeps the
+      // world size. Prints that sit somewhere (the logo, an image) are drawn as exported.
+      const texture = shown.view.currentTexture;
+      if (texture && texture === this.resultChecker) {
+        const density = !before && shown.beforeUvs ? Math.sqrt(uvArea(shown.beforeUvs, shown.buffers.indices) / Math.max(1e-12, uvArea(shown.afterUvs, shown.buffers.indices))) : 1;
+        texture.repeat.set(density, density);
+        if (Math.abs(density - 1) > 0.05) legend.push(`checker drawn ${density.toFixed(2)}× denser than the export's world-size print (same cell count as on the source)`);
+      }
       let colours: Float32Array | null = null;
       let per: 'triangle' | 'vertex' = 'triangle';
       if (heat === 'distortion' && shown.source && shown.corners) {
@@ -450,7 +471,7 @@ export class App implements ToolHost {
           colours = new Float32Array(shown.inside.length * 3);
           let count = 0;
           for (const [k, flag] of shown.inside.entries()) {
-            colours.set(flag ? [0.9, 0.08, 0.08] : [0.72, 0.74, 0.78], 3 * k);
+            colours.set(flag ? [0.9, 0.08, 0.08] : [0.3, 0.42, 0.6], 3 * k);
             count += flag;
           }
           per = 'vertex';
@@ -564,6 +585,7 @@ export class App implements ToolHost {
       return;
     }
     live.lastMs = performance.now() - started;
+    live.solves++;
     const shown = this.shown;
     if (seq < live.applied || !shown?.glbOrder || !this.lastResult) return;
     live.applied = seq;
@@ -578,10 +600,13 @@ export class App implements ToolHost {
     this.emit();
   }
 
-  /** During a stroke: re-solve live while solves are quick (under 150 ms), one at a time. */
+  /** During a stroke: re-solve live while solves are quick, one at a time. */
   private solveLive(dabs: WeightDab[]): void {
     const live = this.liveTexture;
-    if (!this.textureEdits.available || live.lastMs > 150 || this.job.garments[0]?.texture === 'logo') return;
+    // Warm re-solves take 130-250 ms in the worker here (the first after a transfer ~0.5-0.9 s, as it
+    // refactors): live while they stay under 300 ms, at most one in flight.
+    const quick = live.solves < 2 || live.lastMs <= 300; // the first solve after a transfer refactors
+    if (!this.textureEdits.available || !quick || this.job.garments[0]?.texture === 'logo') return;
     if (live.busy) {
       live.queued = dabs;
       return;
@@ -858,6 +883,7 @@ export class App implements ToolHost {
     const viewport = this.parts.viewports[side];
     // All meshes of a side load at once (the worker queues them); the side shows when all are in.
     const settled = await Promise.allSettled(assets.map((asset) => this.loadAsset(asset)));
+    if (performance.getEntriesByName(`app:${side}-meshes`).length === 0) performance.mark(`app:${side}-meshes`);
     const failure = settled.find((result): result is PromiseRejectedResult => result.status === 'rejected');
     const loaded = settled.flatMap((result) => (result.status === 'fulfilled' ? [result.value] : []));
     if (failure || !this.state.isCurrent(side, generation)) {
@@ -886,7 +912,6 @@ export class App implements ToolHost {
       this.resultChecker = checkerTexture();
       viewport.prewarm(MeshView.materialFor('garment', this.resultChecker));
     }
-    this.transferClient.warmUp();
     this.state.finishLoad(side, generation);
     this.measureLoops();
     this.drawSide(side);
@@ -1021,6 +1046,17 @@ function gatherUvs(sourceUvs: Float32Array, corners: Uint32Array): Float32Array 
     out[2 * r + 1] = sourceUvs[2 * s + 1] as number;
   }
   return out;
+}
+
+/** The total UV area of the triangles `indices` with UVs `uvs` (#R x 2). */
+function uvArea(uvs: Float32Array, indices: Uint32Array): number {
+  let area = 0;
+  for (let t = 0; t + 2 < indices.length; t += 3) {
+    const [a, b, c] = [indices[t] as number, indices[t + 1] as number, indices[t + 2] as number];
+    const [ax, ay] = [uvs[2 * a] as number, uvs[2 * a + 1] as number];
+    area += Math.abs(((uvs[2 * b] as number) - ax) * ((uvs[2 * c + 1] as number) - ay) - ((uvs[2 * c] as number) - ax) * ((uvs[2 * b + 1] as number) - ay)) / 2;
+  }
+  return area;
 }
 
 /** #R x 3 source positions of a result's render vertices, through `corners`. */

@@ -17,6 +17,8 @@ import { type PanelDom, renderLoops, renderMarkers, renderSlots, renderTransfer 
 import { type Shortcut, installShortcuts, keys, renderHelp, shortcut } from './ui/shortcuts';
 import { Viewport } from './viewport/viewport';
 
+performance.mark('app:script'); // the startup benchmark (scripts/bench-startup.mjs) reads these marks
+
 function element<T extends HTMLElement>(selector: string): T {
   const found = document.querySelector<T>(selector);
   if (!found) throw new Error(`the page has no ${selector}`);
@@ -88,7 +90,9 @@ async function settle(started: number): Promise<void> {
   }
   await Promise.all(SIDES.map((side) => viewports[side].nextFrame()));
   status.textContent = `Loaded in ${Math.round(performance.now() - started)} ms`;
+  if (performance.getEntriesByName('app:ready').length === 0) performance.mark('app:ready');
   document.body.dataset.ready = 'true';
+  app.warmUpTransfer();
 }
 
 const select = element<HTMLSelectElement>('#preset-select');
