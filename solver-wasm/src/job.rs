@@ -71,6 +71,89 @@ pub struct JobOptions {
     /// The texture stage: `mode` (`keep_world_size` | `scale_with_garment`, default keep), `iterations`
     /// (default 200), `tolerance` (default 1e-5), `damping` (default 0.01); see `texture.rs`.
     pub texture: TextureOptions,
+    /// Where the big linear solves run: `auto` (default: the GPU where an adapter exists and the
+    /// system is above the measured crossover, else the CPU), `cpu`, or `gpu` (the GPU wherever one
+    /// is usable; the CPU, with the reason in the report, where not). See `gpu::backend`.
+    pub backend: SolverBackend,
+}
+
+/// The `backend` job option.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SolverBackend {
+    #[default]
+    Auto,
+    Cpu,
+    Gpu,
+}
+
+/// Where a job's solves ran and why (the report's `solver.backend` and `solver.why`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BackendDecision {
+    /// `cpu-pcg` or `gpu-pcg`.
+    pub backend: String,
+    pub requested: SolverBackend,
+    pub why: String,
+    /// The GPU adapter found, if any.
+    pub adapter: Option<String>,
+}
+
+impl SolverBackend {
+    /// Decides the backend for a job whose largest system has `largest_unknowns` unknowns; while the
+    /// guard lives, a GPU choice routes the stages' solves to the GPU. Builds without the `gpu`
+    /// feature (the default and the wasm builds) always run the CPU and say why.
+    pub fn decide(self, largest_unknowns: usize) -> (BackendDecision, BackendGuard) {
+        #[cfg(all(feature = "gpu", not(target_arch = "wasm32")))]
+        {
+            use crate::gpu::backend::{decide, RouteGuard, HARDWARE_CROSSOVER_UNKNOWNS};
+            let (decision, context) = decide(self, largest_unknowns, &crate::gpu::GpuOptions::default());
+            let min = if self == SolverBackend::Gpu { 0 } else { HARDWARE_CROSSOVER_UNKNOWNS };
+            (decision, BackendGuard { route: context.map(|c| RouteGuard::install(c, min)) })
+        }
+        #[cfg(not(all(feature = "gpu", not(target_arch = "wasm32"))))]
+        {
+            let _ = largest_unknowns;
+            let why = match self {
+                SolverBackend::Cpu => "the job asks for the CPU (options.backend = cpu)",
+                SolverBackend::Auto => "auto: this build has no GPU path (the browser and Node packages run the pipeline synchronously in wasm, where WebGPU cannot be waited on; native builds need the gpu feature)",
+                SolverBackend::Gpu => "the job asks for the GPU, but this build has no GPU path (the browser and Node packages run the pipeline synchronously in wasm, where WebGPU cannot be waited on; native builds need the gpu feature); the CPU ran",
+            };
+            (BackendDecision { backend: "cpu-pcg".into(), requested: self, why: why.into(), adapter: None }, BackendGuard {})
+        }
+    }
+}
+
+/// Keeps a job's GPU route installed (gpu feature, native); a no-op otherwise.
+pub struct BackendGuard {
+    #[cfg(all(feature = "gpu", not(target_arch = "wasm32")))]
+    route: Option<crate::gpu::backend::RouteGuard>,
+}
+
+impl BackendGuard {
+    /// The report's `solver` fields `backend`, `why`, `requested`, `adapter` and `solves` (each
+    /// routed solve and where it ran). A GPU choice under which no solve ran on the GPU reports
+    /// `cpu-pcg` with the reasons.
+    pub fn finish(self, decision: &BackendDecision) -> serde_json::Value {
+        #[cfg(all(feature = "gpu", not(target_arch = "wasm32")))]
+        let solves = self.route.as_ref().map(|r| r.take_log()).unwrap_or_default();
+        #[cfg(not(all(feature = "gpu", not(target_arch = "wasm32"))))]
+        let solves: Vec<serde_json::Value> = Vec::new();
+        #[cfg_attr(not(all(feature = "gpu", not(target_arch = "wasm32"))), allow(unused_mut))]
+        let (mut backend, mut why) = (decision.backend.clone(), decision.why.clone());
+        #[cfg(all(feature = "gpu", not(target_arch = "wasm32")))]
+        if backend == "gpu-pcg" && !solves.iter().any(|s| s.ran_on == "gpu") {
+            backend = "cpu-pcg".into();
+            let notes: Vec<String> = solves.iter().filter_map(|s| s.note.clone().map(|n| format!("{}: {n}", s.system))).collect();
+            why = format!("{why}; but no solve ran on the GPU ({})", if notes.is_empty() { "no routed solve".into() } else { notes.join("; ") });
+        }
+        serde_json::json!({
+            "backend": backend,
+            "why": why,
+            "requested": decision.requested,
+            "adapter": decision.adapter,
+            "solves": solves,
+        })
+    }
 }
 
 /// A whole job.

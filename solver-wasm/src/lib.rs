@@ -52,3 +52,5 @@ pub mod texture;
 pub mod texture_metrics;
 pub mod procedural_texture;
 pub mod texture_bench;
+#[cfg(feature = "gpu")]
+pub mod gpu;

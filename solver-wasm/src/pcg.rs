@@ -342,6 +342,11 @@ impl SpdSolver {
         &self.options
     }
 
+    /// The name used in error messages.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
     /// Number of unknowns.
     pub fn size(&self) -> usize {
         self.matrix.nrows()
@@ -352,6 +357,11 @@ impl SpdSolver {
     /// # Errors
     /// As `pcg`.
     pub fn solve(&self, rhs: &[f64], warm_start: Option<&[f64]>) -> Result<Solution> {
+        // the gpu feature's route (gpu::backend), when a job installed one; None: the CPU solves
+        #[cfg(all(feature = "gpu", not(target_arch = "wasm32")))]
+        if let Some(solved) = crate::gpu::backend::routed_solve(self, &[rhs], warm_start.map(|w| vec![w]).as_deref()) {
+            return solved.and_then(|s| s.into_iter().next().ok_or_else(|| Error::internal("GPU solve returned no solution")));
+        }
         pcg(&self.matrix, &self.preconditioner, rhs, warm_start, &self.options, &self.name)
     }
 
@@ -363,6 +373,10 @@ impl SpdSolver {
     pub fn solve_many(&self, rhs: &[Vec<f64>], warm_start: Option<&[Vec<f64>]>) -> Result<Vec<Solution>> {
         let rhs: Vec<&[f64]> = rhs.iter().map(Vec::as_slice).collect();
         let warm: Option<Vec<&[f64]>> = warm_start.map(|w| w.iter().map(Vec::as_slice).collect());
+        #[cfg(all(feature = "gpu", not(target_arch = "wasm32")))]
+        if let Some(solved) = crate::gpu::backend::routed_solve(self, &rhs, warm.as_deref()) {
+            return solved;
+        }
         pcg_many(&self.matrix, &self.preconditioner, &rhs, warm.as_deref(), &self.options, &self.name)
     }
 

@@ -56,6 +56,8 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
             last = now;
         }
     };
+    // the largest system is the correspondence's (#V + #F of the source body)
+    let (backend, backend_guard) = job.options.backend.decide(source.vertex_count() + source.triangle_count());
     let source_body = PreparedBody::new(source);
     let target_body = PreparedBody::new(target);
     timings.insert("load".into(), json!(0.0));
@@ -168,7 +170,8 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
         fitted.push(result.positions);
     }
 
-    let report = report(&scale, &body, &under_garments, timings, now_ms() - start, iterations, metrics);
+    let solver = backend_guard.finish(&backend);
+    let report = report(&scale, &body, &under_garments, timings, now_ms() - start, iterations, metrics, solver);
     progress("done");
     Ok(TransferResult { garments: fitted, garment_uvs, deformed_body: body.positions, deformed_body_flipped: body.flipped, under_garments, report })
 }
@@ -214,23 +217,22 @@ fn check_garment_on_body(garment: &Mesh, body: &PreparedBody) -> Result<()> {
     Ok(())
 }
 
-fn report(scale: &ScaleStage, body: &Correspondence, under_garments: &[bool], mut timings: serde_json::Map<String, Value>, total_ms: f64, iterations: Value, metrics: Vec<Value>) -> Value {
+#[allow(clippy::too_many_arguments)]
+fn report(scale: &ScaleStage, body: &Correspondence, under_garments: &[bool], mut timings: serde_json::Map<String, Value>, total_ms: f64, iterations: Value, metrics: Vec<Value>, mut solver: Value) -> Value {
     let under: Vec<bool> = body.flipped.iter().zip(under_garments).filter(|(_, &u)| u).map(|(&f, _)| f).collect();
     let flipped_under = under.iter().filter(|&&f| f).count() as f64 / under.len().max(1) as f64;
     for stage in ["load", "scale", "correspondence", "shape_transfer", "fitting", "texture"] {
         timings.entry(stage.to_owned()).or_insert(json!(0.0));
     }
     timings.insert("total".into(), json!(total_ms));
+    // solver: backend, why, requested, adapter, solves (BackendGuard::finish) and the counts
+    solver["iterations"] = iterations;
+    solver["residuals"] = json!({});
+    solver["correspondence_steps"] = json!(body.steps);
     let f = &body.figures;
     json!({
         "timings_ms": timings,
-        "solver": {
-            "backend": "cpu-pcg",
-            "why": "the GPU path is not built yet; sparse Cholesky-preconditioned CG on the CPU",
-            "iterations": iterations,
-            "residuals": {},
-            "correspondence_steps": body.steps,
-        },
+        "solver": solver,
         "loops": scale.loops,
         "scale": {
             "min": scale.field.min,
