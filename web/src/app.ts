@@ -103,6 +103,8 @@ export class App implements ToolHost {
   stages: StageProgress[] = [];
   transferState: 'idle' | 'running' | 'done' | 'failed' | 'cancelled' = 'idle';
   lastResult: TransferResult | null = null;
+  /** The last result's garments with the target body (SPEC 3's `--with-body`), or null. */
+  lastResultWithBody: Uint8Array | null = null;
   /** What the status bar says (set by the tools' hints and the transfer). */
   statusLine = '';
   readonly listeners = new Set<AppListener>();
@@ -322,6 +324,7 @@ export class App implements ToolHost {
     }
     this.stages = advanceStages(this.stages, 'done', result.totalMs);
     this.lastResult = result;
+    this.lastResultWithBody = this.textureEdits.lastGlbWithBody;
     this.transferState = 'done';
     this.statusLine = `Transferred in ${Math.round(result.totalMs)} ms`;
     await this.parts.viewports.target.nextFrame();
@@ -423,6 +426,11 @@ export class App implements ToolHost {
 
   get hasResult(): boolean {
     return this.shown !== null;
+  }
+
+  /** The result's UVs as drawn now (#R x 2), or null without a result. */
+  get resultUvs(): Float32Array | null {
+    return this.shown ? (this.shown.view.object.geometry.getAttribute('uv')?.array as Float32Array | undefined) ?? null : null;
   }
 
   setDisplay(change: Partial<DisplayOptions>): void {
@@ -594,6 +602,7 @@ export class App implements ToolHost {
     this.applyDisplay();
     if (final) {
       this.lastResult = { ...this.lastResult, glb: withTexcoords(this.lastResult.glb, solved.uvs), report: withTextureFigures(this.lastResult.report, solved.figures) };
+      if (this.lastResultWithBody) this.lastResultWithBody = withTexcoords(this.lastResultWithBody, solved.uvs);
       this.statusLine = `UVs re-solved in ${Math.round(live.lastMs)} ms (${String(solved.figures.iterations ?? '?')} iterations)`;
     }
     document.body.dataset.texture = final ? 'solved' : 'live';

@@ -309,6 +309,8 @@ openInput.addEventListener('change', () => {
 
 const exportJob = element<HTMLAnchorElement>('#export-job');
 const exportResult = element<HTMLAnchorElement>('#export-result');
+const withBody = element<HTMLInputElement>('#export-with-body');
+withBody.addEventListener('change', () => refreshDownloads());
 let jobUrl = '';
 let resultUrl = '';
 let linkedResult: unknown = null;
@@ -323,13 +325,15 @@ function refreshDownloads(): void {
     exportJob.href = jobUrl;
   }
   const result = app.transferState === 'done' ? app.lastResult : null;
-  if (result === linkedResult) return;
-  linkedResult = result;
+  const bytes = result ? (withBody.checked ? app.lastResultWithBody : result.glb) : null;
+  if (bytes === linkedResult) return;
+  linkedResult = bytes;
   if (resultUrl) URL.revokeObjectURL(resultUrl);
-  resultUrl = result ? URL.createObjectURL(new Blob([result.glb as BlobPart], { type: 'model/gltf-binary' })) : '';
+  resultUrl = bytes ? URL.createObjectURL(new Blob([bytes as BlobPart], { type: 'model/gltf-binary' })) : '';
+  exportResult.download = withBody.checked ? 'transferred-with-body.glb' : 'transferred.glb';
   if (resultUrl) exportResult.href = resultUrl;
   else exportResult.removeAttribute('href');
-  exportResult.setAttribute('aria-disabled', String(!result));
+  exportResult.setAttribute('aria-disabled', String(!bytes));
 }
 
 const shareBox = element<HTMLElement>('#share-box');
@@ -535,7 +539,7 @@ void start();
 declare global {
   interface Window {
     /** For the end-to-end tests and the console: the app and its job as JSON. */
-    garmentApp?: { app: App; jobJson(): string };
+    garmentApp?: { app: App; jobJson(): string; resultUvs(): number[] | null };
   }
 }
-window.garmentApp = { app, jobJson: () => serialiseJob(app.job) };
+window.garmentApp = { app, jobJson: () => serialiseJob(app.job), resultUvs: () => (app.resultUvs ? [...app.resultUvs] : null) };

@@ -1,5 +1,5 @@
 import { describe, expect, it } from 'vitest';
-import { readAttribute, withTexcoords } from './glb';
+import { readAttribute, withTexcoords, withoutNode } from './glb';
 
 /** A one-triangle glb with POSITION and TEXCOORD_0. */
 function triangleGlb(): Uint8Array {
@@ -20,6 +20,9 @@ function triangleGlb(): Uint8Array {
       { bufferView: 1, componentType: 5126, count: 3, type: 'VEC2' },
     ],
     meshes: [{ primitives: [{ attributes: { POSITION: 0, TEXCOORD_0: 1 } }] }],
+    nodes: [{ name: 'shirt', mesh: 0 }, { name: 'target_body', mesh: 0 }],
+    scenes: [{ nodes: [0, 1] }],
+    scene: 0,
   };
   let text = JSON.stringify(json);
   while (text.length % 4) text += ' ';
@@ -47,6 +50,18 @@ describe('glb attributes', () => {
     expect([...readAttribute(patched, 'TEXCOORD_0')]).toEqual([0.5, 0.5, 0.25, 0, 1, 1]);
     expect([...readAttribute(glb, 'TEXCOORD_0')]).toEqual([0, 0, 1, 0, 0, 1]);
     expect([...readAttribute(patched, 'POSITION')]).toEqual([0, 0, 0, 1, 0, 0, 0, 1, 0]);
+  });
+
+  it('takes a node out of the scene, keeping the rest byte for byte', () => {
+    const glb = triangleGlb();
+    const garments = withoutNode(glb, 'target_body');
+    const view = new DataView(garments.buffer);
+    expect(view.getUint32(8, true)).toBe(garments.length);
+    const json = JSON.parse(new TextDecoder().decode(garments.subarray(20, 20 + view.getUint32(12, true))));
+    expect(json.scenes).toEqual([{ nodes: [0] }]);
+    expect(json.nodes[1].name).toBe('target_body');
+    expect([...readAttribute(garments, 'TEXCOORD_0')]).toEqual([...readAttribute(glb, 'TEXCOORD_0')]);
+    expect(() => withoutNode(garments, 'target_body')).toThrow(/no node named target_body/);
   });
 
   it('says what is wrong with a glb it cannot patch', () => {

@@ -121,7 +121,8 @@ export type TextureEditReply =
 
 export type TransferReply =
   | { type: 'progress'; line: string; atMs: number }
-  | { type: 'done'; glb: Uint8Array; report: string; deformedBodyGlb: Uint8Array; totalMs: number }
+  /** `glb`: the garments; `glbWithBody`: the same with the target body as a last node (the download's option). */
+  | { type: 'done'; glb: Uint8Array; glbWithBody?: Uint8Array; report: string; deformedBodyGlb: Uint8Array; totalMs: number }
   | { type: 'error'; error: WireError };
 
 export type ResultOf<R extends Request> = R['op'] extends 'load'

@@ -1,9 +1,10 @@
-// Brush strokes re-solve the UVs in the transfer worker, on the `TextureEditor` its last transfer
+// What the transfer client does not know of its worker. Brush strokes re-solve the UVs in the transfer worker, on the `TextureEditor` its last transfer
 // kept (see transfer-worker.ts). The transfer client owns that worker and knows only transfers, so
 // the app hands it this module's factory: each worker it makes is wrapped, the wrapper passes the
 // transfer's messages through untouched and answers the texture edits itself. When the worker that
 // holds the editor is gone (a cancelled run terminates it), an edit fails with `NoTextureEditor` and
-// the app runs the whole transfer instead.
+// the app runs the whole transfer instead. The wrapper also keeps the with-body export of the last
+// transfer, which the client does not pass on.
 import type { WeightDab } from '../job/job';
 import { fromWire } from './errors';
 import type { TextureEditReply, TextureEditRequest, TransferReply, TransferRequest, TransferWarmUp } from './protocol';
@@ -31,6 +32,8 @@ class EditableTransferWorker implements TransferWorkerLike {
   /** A transfer finished here, so the worker holds an editor. */
   hasEditor = false;
   terminated = false;
+  /** The last transfer's garments with the target body (the client passes on only the garments). */
+  glbWithBody: Uint8Array | null = null;
   private readonly worker: Worker;
   private readonly pending = new Map<number, Pending>();
   private nextId = 1;
@@ -40,7 +43,10 @@ class EditableTransferWorker implements TransferWorkerLike {
     this.worker.onmessage = (event: MessageEvent<TransferReply | TextureEditReply>) => {
       const reply = event.data;
       if (reply.type !== 'texture') {
-        if (reply.type === 'done') this.hasEditor = true;
+        if (reply.type === 'done') {
+          this.hasEditor = true;
+          this.glbWithBody = reply.glbWithBody ?? null;
+        }
         if (reply.type === 'error') this.hasEditor = false;
         this.onmessage?.(event as MessageEvent<TransferReply>);
         return;
@@ -92,6 +98,11 @@ export class TextureEdits {
     this.current = worker;
     return worker;
   };
+
+  /** The garments with the target body from the last finished transfer, or null. */
+  get lastGlbWithBody(): Uint8Array | null {
+    return this.current?.glbWithBody ?? null;
+  }
 
   /** True when the worker of the last finished transfer is still there with its editor. */
   get available(): boolean {

@@ -8,6 +8,7 @@
 // cancelled (terminated) worker loses it, and the app then runs the whole transfer instead.
 import { type TextureEditor, transfer_job } from '../../../solver-wasm/pkg/garment_solver.js';
 import { extensionOf } from './dependencies';
+import { withoutNode } from './glb';
 import type { TextureEditReply, TextureEditRequest, TransferReply, TransferRequest, TransferWarmUp } from './protocol';
 import { WorkerError, callCore, fetchBytes, fetchSideFiles, initSolver, toWire } from './worker-common';
 
@@ -58,12 +59,15 @@ async function run(request: TransferRequest): Promise<void> {
           request.jobName,
           (uri: string) => files.get(uri),
           (line: string) => post({ type: 'progress', line, atMs: performance.now() - started }),
-          false,
+          true,
         ),
       'input',
       request.jobName,
     );
-    const glb = output.glb();
+    // Exported once, with the target body (SPEC 3: its last node); the garments alone are that file
+    // without the node, so both downloads share one export.
+    const glbWithBody = output.glb();
+    const glb = callCore(() => withoutNode(glbWithBody, 'target_body'), 'internal');
     const deformedBodyGlb = output.deformed_body_glb();
     const report = output.report();
     editor?.free();
@@ -74,7 +78,7 @@ async function run(request: TransferRequest): Promise<void> {
       // a first garment without UVs has no texture to edit; strokes then run the whole transfer
     }
     output.free();
-    post({ type: 'done', glb, report, deformedBodyGlb, totalMs: performance.now() - started }, [glb.buffer, deformedBodyGlb.buffer]);
+    post({ type: 'done', glb, glbWithBody, report, deformedBodyGlb, totalMs: performance.now() - started }, [glb.buffer, glbWithBody.buffer, deformedBodyGlb.buffer]);
   } catch (error) {
     post({ type: 'error', error: toWire(error) });
   }
