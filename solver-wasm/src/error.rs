@@ -60,5 +60,17 @@ impl fmt::Display for Error {
 
 impl std::error::Error for Error {}
 
+/// Checks a stage's points where they are made, so a NaN is reported where it first appears: `stage`
+/// ("fitting"), `element` ("shirt vertex"); the error names the first bad index and its value.
+///
+/// # Errors
+/// `Error::NonFinite` naming the stage and the element.
+pub fn check_finite_points(stage: &str, element: &str, points: &[glam::DVec3]) -> Result<()> {
+    match points.iter().position(|p| !p.is_finite()) {
+        Some(i) => Err(Error::NonFinite { what: format!("{stage}: {element} {i} is {:?}; check the input for degenerate triangles near it", points[i]) }),
+        None => Ok(()),
+    }
+}
+
 /// The core's result type.
 pub type Result<T> = std::result::Result<T, Error>;

@@ -76,6 +76,14 @@ pub fn read_gltf(bytes: &[u8], name: &str, resolve: &dyn Fn(&str) -> Option<Vec<
         stack.extend(node.children().map(|child| (child, world)));
     }
     if raw.corner_positions.is_empty() {
+        let mut modes: Vec<String> = gltf.document.meshes().flat_map(|m| m.primitives().map(|p| format!("{:?}", p.mode()))).collect();
+        modes.dedup();
+        if !modes.is_empty() {
+            return Err(Error::input(format!(
+                "{name}: the file has no triangles, only primitives of mode {}: export the mesh as triangles (faces, not points or lines)",
+                modes.join(", ")
+            )));
+        }
         return Err(Error::input(format!("{name}: the file has no triangle meshes")));
     }
     if raw.corner_uvs.len() != raw.corner_positions.len() {

@@ -182,9 +182,27 @@ impl Job {
     /// type, an unsupported version, no garments, a non-finite point, a loop with one side missing, a
     /// dab out of range.
     pub fn parse(text: &str, name: &str) -> Result<Job> {
-        let job: Job = serde_json::from_str(text).map_err(|e| Error::input(format!("{name}: {}", describe(&e))))?;
+        let job: Job = serde_json::from_str(text).map_err(|e| Error::input(format!("{name}: {}", describe(&e, text))))?;
         job.check(name)?;
         Ok(job)
+    }
+
+    /// What is odd about the job but not refused: loops whose points are out of order (they cross
+    /// themselves seen across the loop's plane). Not an error: the shipped human presets' chest loop
+    /// goes front, side, front, side (its third point is on the chest, not the back).
+    pub fn loop_warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for (k, l) in self.loops.iter().enumerate() {
+            for (side, points) in [("source", &l.source), ("target", &l.target)] {
+                if let Some((a, b)) = self_crossing(points) {
+                    out.push(format!(
+                        "loop {k} ('{}') crosses itself on the {side} body: the segments from point {a} and from point {b} cross; put the points in order around the body",
+                        l.name
+                    ));
+                }
+            }
+        }
+        out
     }
 
     fn check(&self, name: &str) -> Result<()> {
@@ -205,8 +223,17 @@ impl Job {
                 if points.is_empty() {
                     return Err(Error::input(format!("{name}: loop {k} ('{}') has no {side} points: draw its partner on the {side} body", l.name)));
                 }
+            }
+            for (side, points) in [("source", &l.source), ("target", &l.target)] {
                 if points.iter().any(|p| !finite(p)) {
                     return Err(Error::input(format!("{name}: loop {k} ('{}') has a non-finite {side} point", l.name)));
+                }
+                if points.len() < MIN_LOOP_POINTS {
+                    return Err(Error::input(format!(
+                        "{name}: loop {k} ('{}') has {} {side} point(s); a loop needs at least {MIN_LOOP_POINTS} (3 or more go round the body)",
+                        l.name,
+                        points.len()
+                    )));
                 }
             }
         }
@@ -225,12 +252,54 @@ impl Job {
     }
 }
 
+/// Fewest points on each side of a loop, as the app's loop tool asks (two measure there and back; three
+/// or more go round).
+pub const MIN_LOOP_POINTS: usize = 2;
+
+/// The first two segments (named by their start points) of the closed loop `points` that cross, seen
+/// across the loop's plane; `None` for a loop that goes round once without crossing.
+/// A girth loop is nearly planar, so a crossing in that projection means points out of order.
+pub fn self_crossing(points: &[[f64; 3]]) -> Option<(usize, usize)> {
+    let n = points.len();
+    if n < 4 {
+        return None;
+    }
+    let p: Vec<DVec3> = points.iter().map(point).collect();
+    let center = p.iter().copied().sum::<DVec3>() / n as f64;
+    // The loop's plane from its spread (not its signed area, which a figure eight cancels): the
+    // point farthest from the centre, then the one farthest from that line.
+    let far = p.iter().map(|&q| q - center).fold(DVec3::ZERO, |best, d| if d.length_squared() > best.length_squared() { d } else { best });
+    let normal = p.iter().map(|&q| far.cross(q - center)).fold(DVec3::ZERO, |best, c| if c.length_squared() > best.length_squared() { c } else { best });
+    if !(normal.length() > 0.0) {
+        return None; // collinear points: the measure reports that in its own words
+    }
+    let normal = normal.normalize();
+    let u = normal.any_orthonormal_vector();
+    let v = normal.cross(u);
+    let flat: Vec<[f64; 2]> = p.iter().map(|&q| [(q - center).dot(u), (q - center).dot(v)]).collect();
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+    for a in 0..n {
+        for b in a + 2..n {
+            if a == 0 && b == n - 1 {
+                continue; // neighbours through the closing segment
+            }
+            let (a0, a1, b0, b1) = (flat[a], flat[(a + 1) % n], flat[b], flat[(b + 1) % n]);
+            let (d1, d2) = (cross(a0, a1, b0), cross(a0, a1, b1));
+            let (d3, d4) = (cross(b0, b1, a0), cross(b0, b1, a1));
+            if d1 * d2 < 0.0 && d3 * d4 < 0.0 {
+                return Some((a, b));
+            }
+        }
+    }
+    None
+}
+
 /// A point of the job as a vector.
 pub fn point(p: &[f64; 3]) -> DVec3 {
     DVec3::from_array(*p)
 }
 
-fn describe(error: &serde_json::Error) -> String {
+fn describe(error: &serde_json::Error, text: &str) -> String {
     let message = error.to_string();
     // serde's own wording names the key: "unknown field `colour`, expected one of ...".
     if message.starts_with("unknown field") {
@@ -238,6 +307,27 @@ fn describe(error: &serde_json::Error) -> String {
     }
     match error.classify() {
         serde_json::error::Category::Syntax | serde_json::error::Category::Eof => format!("not valid JSON: {message}"),
-        _ => message,
+        // serde does not name the key of a wrong value: the last key before the error's place does.
+        _ => match key_before(text, error.line(), error.column()) {
+            Some(key) if !message.starts_with("missing field") => format!("\"{key}\": {message}"),
+            _ => message,
+        },
     }
+}
+
+/// The last `"key":` in `text` before (1-based) `line`, `column`.
+fn key_before(text: &str, line: usize, column: usize) -> Option<String> {
+    let mut offset = 0;
+    for (k, l) in text.split_inclusive('\n').enumerate() {
+        if k + 1 == line {
+            offset += column.min(l.len());
+            break;
+        }
+        offset += l.len();
+    }
+    let before = text.get(..offset.min(text.len()))?;
+    let colon = before.rfind(':')?;
+    let head = before[..colon].trim_end().strip_suffix('"')?;
+    let start = head.rfind('"')?;
+    Some(head[start + 1..].to_owned())
 }

@@ -62,14 +62,19 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
     let target_body = PreparedBody::new(target);
     timings.insert("load".into(), json!(0.0));
 
+    for warning in job.loop_warnings() {
+        progress(&format!("warning: {warning}")); // robustness (issue 8): a loop out of order is reported, not refused
+    }
     progress("scale: measuring loops");
     let mut scale_field_solver = scale_solver(source, job.options.scale_energy)?;
     let scale = scale_stage(&source_body, &target_body, &job.loops, &mut scale_field_solver)?;
+    crate::sparse::check_finite_vector(&scale.field.values, "scale field: source body vertex")?; // robustness (issue 8)
     lap("scale", &mut timings);
 
     progress("correspondence: deforming the source body into the target's shape");
     let markers = snap_markers(job, &source_body, &target_body)?;
     let body = correspondence(source, target, &markers, &job.options.correspondence)?;
+    crate::error::check_finite_points("correspondence", &format!("{} vertex", source.name), &body.positions)?; // robustness (issue 8): NaN where it first appears
     lap("correspondence", &mut timings);
 
     let mut fitted: Vec<Vec<DVec3>> = Vec::with_capacity(garments.len());
@@ -86,6 +91,7 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
         }
         let transfer = ShapeTransfer::new(&garment.positions, &garment.triangles, &ShapeTransferOptions::default())?;
         let transferred = transfer.transfer(&binding, &body.positions)?;
+        crate::error::check_finite_points("shape transfer", &format!("{} vertex", garment.name), &transferred.positions)?; // robustness (issue 8)
         lap("shape_transfer", &mut timings);
 
         progress(&format!("garment {} of {} ({}): fitting", k + 1, garments.len(), garment.name));
@@ -97,6 +103,7 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
         let surface = CollisionSurface::with_layers((&target.positions, &target.triangles), &inner)?;
         let mut fitting = Fitting::new(&garment.positions, &garment.triangles, &FittingOptions::default())?;
         let result = fitting.fit(&transferred.positions, &clearances, &surface)?;
+        crate::error::check_finite_points("fitting", &format!("{} vertex", garment.name), &result.positions)?; // robustness (issue 8)
         lap("fitting", &mut timings);
 
         let figures = garment_metrics(

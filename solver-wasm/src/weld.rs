@@ -94,6 +94,7 @@ pub fn weld(raw: RawMesh, name: &str) -> Result<Mesh> {
     if degenerate > 0 {
         warnings.push(format!("{name}: {degenerate} triangles have two corners at the same place (kept, but they carry no area)"));
     }
+    geometry_warnings(name, &welded, &triangles, (hi - lo).length(), &mut warnings);
 
     let (wedge_uvs, uv_vertex, triangle_uvs) = if corner_uvs.is_empty() {
         (Vec::new(), Vec::new(), Vec::new())
@@ -113,6 +114,118 @@ pub fn weld(raw: RawMesh, name: &str) -> Result<Mesh> {
         material_name,
         warnings,
     })
+}
+
+/// Notes what a modelling tool would flag: flat triangles, repeated faces, edges of more than two
+/// triangles, vertices where separate fans meet, neighbours facing opposite ways, several parts are
+/// fine (kept silent), and a mesh far from the origin (the viewer draws in 32-bit floats). The mesh
+/// is kept as it is: SPEC section 3 promises the file's triangles, in order.
+fn geometry_warnings(name: &str, positions: &[DVec3], triangles: &[[u32; 3]], diagonal: f64, warnings: &mut Vec<String>) {
+    let proper = |t: &[u32; 3]| t[0] != t[1] && t[1] != t[2] && t[0] != t[2];
+    let flat = triangles
+        .iter()
+        .filter(|t| proper(t))
+        .filter(|t| {
+            let [a, b, c] = t.map(|v| positions[v as usize]);
+            (b - a).cross(c - a).length() <= 1e-12 * diagonal * diagonal
+        })
+        .count();
+    if flat > 0 {
+        warnings.push(format!("{name}: {flat} triangles have zero area (their corners lie on one line; kept, but they carry no area)"));
+    }
+    let mut faces: HashMap<[u32; 3], usize> = HashMap::new();
+    for t in triangles.iter().filter(|t| proper(t)) {
+        let mut key = *t;
+        key.sort_unstable();
+        *faces.entry(key).or_default() += 1;
+    }
+    let duplicates: usize = faces.values().map(|&n| n - 1).sum();
+    if duplicates > 0 {
+        warnings.push(format!("{name}: {duplicates} triangles repeat the corners of another triangle (duplicate faces; delete them in a modelling tool)"));
+    }
+    // Directed edges: an undirected edge with more than two triangles is non-manifold; one walked the
+    // same way by both its triangles joins neighbours that face opposite ways.
+    let mut directed: HashMap<(u32, u32), usize> = HashMap::new();
+    for t in triangles.iter().filter(|t| proper(t)) {
+        for k in 0..3 {
+            *directed.entry((t[k], t[(k + 1) % 3])).or_default() += 1;
+        }
+    }
+    let mut non_manifold = 0;
+    let mut flipped = 0;
+    for (&(a, b), &forward) in &directed {
+        if a > b && directed.contains_key(&(b, a)) {
+            continue; // counted from (b, a)
+        }
+        let backward = directed.get(&(b, a)).copied().unwrap_or(0);
+        if forward + backward > 2 {
+            non_manifold += 1;
+        } else if forward == 2 || backward == 2 {
+            flipped += 1;
+        }
+    }
+    if non_manifold > 0 {
+        warnings.push(format!("{name}: {non_manifold} edges are shared by more than two triangles (non-manifold edges; separate or merge those faces in a modelling tool)"));
+    }
+    if flipped > 0 {
+        warnings.push(format!(
+            "{name}: {flipped} edges join triangles that face opposite ways (flipped faces; recalculate normals outside in a modelling tool)"
+        ));
+    }
+    let pinched = pinched_vertices(positions.len(), triangles);
+    if pinched > 0 {
+        warnings.push(format!("{name}: {pinched} vertices join parts that share no edge there (non-manifold vertices)"));
+    }
+    let center = positions.iter().copied().sum::<DVec3>() / positions.len().max(1) as f64;
+    if diagonal > 0.0 && center.length() > 1e4 * diagonal {
+        warnings.push(format!(
+            "{name}: the mesh lies {:.3e} from the origin, {:.0} times its own size; the solver works in double precision but the viewer may draw it coarsely: move it near the origin",
+            center.length(),
+            center.length() / diagonal
+        ));
+    }
+}
+
+/// Vertices whose triangles form more than one fan (two cones touching at a tip).
+fn pinched_vertices(vertex_count: usize, triangles: &[[u32; 3]]) -> usize {
+    let mut incident: Vec<Vec<u32>> = vec![Vec::new(); vertex_count];
+    for (f, t) in triangles.iter().enumerate() {
+        if t[0] != t[1] && t[1] != t[2] && t[0] != t[2] {
+            for &v in t {
+                incident[v as usize].push(f as u32);
+            }
+        }
+    }
+    let mut pinched = 0;
+    for (v, faces) in incident.iter().enumerate() {
+        if faces.len() < 2 || faces.len() > 64 {
+            continue; // a vertex with very many faces is a pole; it is not worth the quadratic walk
+        }
+        // Union the vertex's faces that share an edge through it (a second common vertex).
+        let mut parent: Vec<usize> = (0..faces.len()).collect();
+        fn root(parent: &mut [usize], mut i: usize) -> usize {
+            while parent[i] != i {
+                parent[i] = parent[parent[i]];
+                i = parent[i];
+            }
+            i
+        }
+        for i in 0..faces.len() {
+            for j in i + 1..faces.len() {
+                let (a, b) = (triangles[faces[i] as usize], triangles[faces[j] as usize]);
+                let shared = a.iter().filter(|&&x| x as usize != v && b.contains(&x)).count();
+                if shared > 0 {
+                    let (ri, rj) = (root(&mut parent, i), root(&mut parent, j));
+                    parent[ri] = rj;
+                }
+            }
+        }
+        let fans = (0..faces.len()).filter(|&i| root(&mut parent, i) == i).count();
+        if fans > 1 {
+            pinched += 1;
+        }
+    }
+    pinched
 }
 
 /// Marks the file vertices that faces use, checking their indices and coordinates.
