@@ -165,3 +165,21 @@ if (only !== 'native') {
   }
 }
 // ==== end startup =================================================================================
+
+// ==== 5. GPU (issue 7): CPU PCG vs GPU PCG vs the direct Cholesky, natively ==================
+// solver-wasm/examples/bench_gpu.rs on the demo body midpoint-subdivided to ~27k, 107k, 428k and
+// 1.7M triangles (built in memory), plus batched closest points vs the CPU BVH. On a software
+// adapter (lavapipe here and in CI) the GPU figures are a CPU emulating a GPU and show correctness
+// only; the example says so. GPU_BENCH_MAX_TRIANGLES=500000 skips the 1.7M body (the largest
+// takes a few minutes on 2 cores); GPU_BENCH=0 skips the section. `scripts/gpu-bench.sh` runs the
+// same on a machine with a real GPU.
+if (only !== 'wasm' && process.env.GPU_BENCH !== '0') {
+  console.log('-- GPU (cargo run --release --features gpu --example bench_gpu) --');
+  const gpuArgs = ['run', '--quiet', '--release', '--features', 'gpu', '--example', 'bench_gpu', '--', '--runs', String(Math.min(runs, 3))];
+  const gpu = spawnSync('cargo', gpuArgs, { cwd: path.join(ROOT, 'solver-wasm'), stdio: ['ignore', 'inherit', 'inherit'] });
+  if (gpu.status !== 0) {
+    console.error('bench: the GPU benchmark failed (no Vulkan driver? node scripts/setup.mjs --all installs lavapipe)');
+    failed = true;
+  }
+  process.exitCode = failed ? 1 : 0;
+}

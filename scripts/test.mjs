@@ -66,9 +66,7 @@ function needs(paths, cmd) {
 
 // ==== THE TEST SUITES, run in this order ======================================================
 // To add a suite, add an entry: id (letter for --only), name (also accepted by --only), title,
-// and plan: a function returning { cmd, args, cwd? } to run, { fail: why } or { skip: why }.
-// Example for later: { id: 'a2', name: 'rust-gpu', title: 'native Rust tests with the GPU solver',
-//   plan: needs(['solver-wasm/Cargo.toml'], { cmd: 'cargo', args: ['test', '--release', '--features', 'gpu'], cwd: 'solver-wasm' }) },
+// and plan: a function returning { cmd, args, cwd?, env? } to run, { fail: why } or { skip: why }.
 const SUITES = [
   {
     id: 'a', name: 'rust', title: 'native Rust tests',
@@ -77,6 +75,30 @@ const SUITES = [
   {
     id: 'b', name: 'wasm', title: 'Rust tests under wasm (Node)',
     plan: needs(['solver-wasm/Cargo.toml'], { cmd: 'wasm-pack', args: ['test', '--node', '--release', 'solver-wasm'] }),
+  },
+  // ---- GPU suites (issue 7): the gpu feature on a software GPU (lavapipe natively, SwiftShader
+  // WebGPU in headless Chromium), so they run on every machine and in CI.
+  {
+    id: 'a2', name: 'rust-gpu', title: 'native Rust GPU tests (Vulkan; lavapipe where no GPU)',
+    plan: () => {
+      const icds = ['/usr/share/vulkan/icd.d', '/etc/vulkan/icd.d'].flatMap((d) => (fs.existsSync(d) ? fs.readdirSync(d) : []));
+      if (!icds.length) return { fail: 'no Vulkan driver (no ICD in /usr/share/vulkan/icd.d); run node scripts/setup.mjs --all (installs lavapipe, mesa-vulkan-drivers)' };
+      return needs(['solver-wasm/Cargo.toml'], { cmd: 'cargo', args: ['test', '--release', '--features', 'gpu', '--test', 'gpu'], cwd: 'solver-wasm' })();
+    },
+  },
+  {
+    id: 'b2', name: 'wasm-gpu', title: 'Rust GPU tests in headless Chromium (WebGPU on SwiftShader)',
+    plan: () => {
+      const onPath = (bin) => (process.env.PATH || '').split(path.delimiter).map((d) => path.join(d, bin)).find((f) => fs.existsSync(f));
+      const driver = onPath('chromedriver');
+      if (!driver || !onPath('chromium')) return { fail: 'chromium or chromedriver missing; run node scripts/setup.mjs --all' };
+      // cargo runs the wasm test through wasm-bindgen-test-runner, which drives Chromium through
+      // chromedriver; solver-wasm/webdriver.json gives Chromium its WebGPU-on-SwiftShader flags.
+      // (Not wasm-pack test: it builds every test target, this suite needs only tests/gpu.rs.)
+      return needs(['solver-wasm/Cargo.toml', 'solver-wasm/webdriver.json'], { cmd: 'cargo', cwd: 'solver-wasm',
+        args: ['test', '--target', 'wasm32-unknown-unknown', '--release', '--features', 'gpu', '--test', 'gpu'],
+        env: { CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER: 'wasm-bindgen-test-runner', CHROMEDRIVER: driver } })();
+    },
   },
   {
     id: 'c', name: 'unit', title: 'TypeScript unit tests (vitest)',
@@ -138,7 +160,7 @@ for (const [i, suite] of selected.entries()) {
   } else {
     console.log(`\n== ${tag}: ${p.show || `${p.cmd} ${p.args.join(' ')}`}${p.cwd ? `  (in ${p.cwd}/)` : ''}`);
     const since = Date.now();
-    const r = spawnSync(p.cmd, p.args, { cwd: path.join(ROOT, p.cwd || '.'), stdio: 'inherit' });
+    const r = spawnSync(p.cmd, p.args, { cwd: path.join(ROOT, p.cwd || '.'), stdio: 'inherit', env: p.env ? { ...process.env, ...p.env } : process.env });
     const ok = !r.error && r.status === 0;
     const why = r.error ? (r.error.code === 'ENOENT' ? `${p.cmd} not found; run node scripts/setup.mjs --all` : r.error.message)
       : r.status !== 0 ? `exit ${r.status ?? r.signal}` : '';

@@ -71,10 +71,15 @@ fn main() {
         let runs = if mesh.triangle_count() > 400_000 { 1 } else { runs };
         println!("== body {} triangles, {} vertices ==", mesh.triangle_count(), mesh.vertex_count());
         let started = Instant::now();
-        let systems = [
+        let mut systems = vec![
             scale_field_system(mesh, true).expect("laplacian system"),
             correspondence_system(mesh, 1000.0).expect("correspondence system"),
         ];
+        if rows.is_empty() {
+            // the two systems Jacobi is hopeless on (foundation issue): iteration counts at the demo size
+            systems.push(scale_field_system(mesh, false).expect("bi-Laplacian system"));
+            systems.push(correspondence_system(mesh, 0.0).expect("correspondence system"));
+        }
         println!("  systems built in {:.1} s", started.elapsed().as_secs_f64());
         for system in &systems {
             let row = bench_system(&context, system, mesh.triangle_count(), runs);
@@ -160,7 +165,13 @@ fn bench_system(context: &GpuContext, system: &BenchSystem, triangles: usize, ru
         Err(e) => println!("    direct failed: {e}"),
     }
     // CPU PCG and GPU PCG with each preconditioner
-    for kind in [PreconditionerKind::IncompleteCholesky, PreconditionerKind::Cholesky] {
+    let cpu_kinds: &[PreconditionerKind] = if n <= 200_000 {
+        &[PreconditionerKind::Jacobi, PreconditionerKind::IncompleteCholesky, PreconditionerKind::Cholesky]
+    } else {
+        &[PreconditionerKind::IncompleteCholesky, PreconditionerKind::Cholesky]
+    };
+    for &kind in cpu_kinds {
+        let runs = if kind == PreconditionerKind::Jacobi { 1 } else { runs };
         let (setup_ms, solver) = time(runs, || SpdSolver::new(system.matrix.clone(), kind).map(|s| s.with_options(pcg_options.clone())));
         let Ok(solver) = solver else {
             println!("    cpu {} setup failed", kind.name());
@@ -177,6 +188,9 @@ fn bench_system(context: &GpuContext, system: &BenchSystem, triangles: usize, ru
                 entries.push(json!({"solver": format!("cpu-{}", kind.name()), "setup_ms": setup_ms, "solve_ms": solve_ms, "total_ms": total, "iterations": iterations, "residual": residual}));
             }
             Err(e) => println!("    cpu pcg {}: {e}", kind.name()),
+        }
+        if kind == PreconditionerKind::Jacobi {
+            continue; // the GPU's own Jacobi runs below
         }
         // the same factorization applied per iteration, matrix products and reductions on the GPU
         gpu_row(context, system, GpuPreconditionerKind::Host, Some(&solver), kind.name(), setup_ms, runs, &mut entries, &mut best_gpu);

@@ -26,6 +26,9 @@ async fn context() -> GpuContext {
     match GpuContext::new(&GpuOptions::default()).await {
         Ok(c) => {
             println!("adapter: {} (software: {})", c.adapter_name, c.software);
+            // in the browser the kernels must run on WebGPU itself (not a WebGL fallback)
+            #[cfg(target_arch = "wasm32")]
+            assert!(c.adapter_name.contains("BrowserWebGpu"), "{}", c.adapter_name);
             c
         }
         Err(e) => panic!("these tests need a GPU adapter (lavapipe natively: apt-get install mesa-vulkan-drivers; WebGPU in the browser): {e}"),
@@ -237,6 +240,39 @@ mod native {
         }
         let (decision, context) = decide(SolverBackend::Gpu, 10, &GpuOptions::default());
         assert!(context.is_some() && decision.backend == "gpu-pcg", "{decision:?}");
+    }
+
+    #[test]
+    fn a_job_asking_for_the_gpu_runs_its_solves_there_and_says_so() {
+        use garment_solver::import::read_mesh;
+        use garment_solver::transfer::run_transfer;
+        const PRESET: &str = include_str!("../../public/presets/shirt-human-to-cow.job.json");
+        const COW: &[u8] = include_bytes!("../../public/assets/quadrupeds/spot/spot.obj");
+        let body = read_mesh("makehuman_base.obj", super::BODY, &|_| None).expect("body");
+        let cow = read_mesh("spot.obj", COW, &|_| None).expect("cow");
+        let shirt = read_mesh("shirt.obj", super::SHIRT, &|_| None).expect("shirt");
+        let mut results = Vec::new();
+        for backend in [SolverBackend::Cpu, SolverBackend::Gpu] {
+            let mut job = Job::parse(PRESET, "shirt-human-to-cow.job.json").expect("preset");
+            job.options.backend = backend;
+            let result = run_transfer(&job, &body, &cow, std::slice::from_ref(&shirt), &|| 0.0, &mut |_| {}).expect("transfer");
+            let solver = &result.report["solver"];
+            println!("{backend:?}: backend {}, why: {}", solver["backend"], solver["why"]);
+            results.push(result);
+        }
+        let (cpu, gpu) = (&results[0].report["solver"], &results[1].report["solver"]);
+        assert_eq!(cpu["backend"], "cpu-pcg");
+        assert!(cpu["solves"].as_array().is_some_and(Vec::is_empty), "{cpu}");
+        assert_eq!(gpu["backend"], "gpu-pcg", "{gpu}");
+        let solves = gpu["solves"].as_array().expect("solves");
+        let on_gpu: Vec<&str> = solves.iter().filter(|s| s["ran_on"] == "gpu").filter_map(|s| s["system"].as_str()).collect();
+        println!("{} routed solves, {} on the GPU: {:?}", solves.len(), on_gpu.len(), on_gpu.iter().take(8).collect::<Vec<_>>());
+        assert!(on_gpu.iter().any(|s| s.contains("correspondence")), "{solves:?}");
+        // the same garment within the solves' tolerance, amplified a little by the stages' nonlinear steps
+        let diagonal = cow.diagonal();
+        let worst = results[0].garments[0].iter().zip(&results[1].garments[0]).map(|(a, b)| a.distance(*b)).fold(0.0, f64::max);
+        println!("largest CPU/GPU garment vertex difference: {:.2e} of the target's diagonal", worst / diagonal);
+        assert!(worst <= 1e-4 * diagonal, "the GPU run moved a vertex {worst} from the CPU run's");
     }
 
     #[test]

@@ -13,6 +13,8 @@ const SLOT_RZ_NEW: u32 = 2u;  // r . z after the update
 const SLOT_RR: u32 = 3u;      // r . r after the update
 const SLOT_ALPHA: u32 = 4u;
 const SLOT_BETA: u32 = 5u;
+const SLOT_COUNT: u32 = 6u;   // iterations whose updated r . r stayed above the target
+const SLOT_TARGET: u32 = 7u;  // the inner solve's target for r . r
 
 struct Params {
     n: u32,
@@ -119,6 +121,10 @@ fn cg_beta() {
     _ = params.n;
     let rz = cg_scalars[SLOT_RZ];
     cg_scalars[SLOT_BETA] = select(0.0, cg_scalars[SLOT_RZ_NEW] / rz, rz > 0.0);
+    // batches run past convergence; this counts the iterations that were needed
+    if (cg_scalars[SLOT_RR] > cg_scalars[SLOT_TARGET]) {
+        cg_scalars[SLOT_COUNT] = cg_scalars[SLOT_COUNT] + 1.0;
+    }
     cg_scalars[SLOT_RZ] = cg_scalars[SLOT_RZ_NEW];
 }
 

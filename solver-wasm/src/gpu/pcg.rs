@@ -30,6 +30,7 @@ const SLOT_RZ: u32 = 0;
 const SLOT_PAP: u32 = 1;
 const SLOT_RZ_NEW: u32 = 2;
 const SLOT_RR: u32 = 3;
+const SLOT_COUNT: usize = 6;
 const SCALARS: usize = 8;
 
 /// The preconditioner of the f32 inner PCG.
@@ -323,8 +324,9 @@ impl<'a> GpuSystem<'a> {
             let mut pass = encoder.begin_compute_pass(&Default::default());
             self.dot(&mut pass, &self.groups.dot_r_z, SLOT_RZ);
         }
-        ctx.queue.submit([encoder.finish()]);
         let target = options.inner_tolerance * options.inner_tolerance;
+        ctx.queue.write_buffer(&self.scalars, 4 * SLOT_COUNT as u64, bytemuck::cast_slice(&[0.0f32, target]));
+        ctx.queue.submit([encoder.finish()]);
         let mut taken = 0;
         let batch = if self.kind == GpuPreconditionerKind::Host { 1 } else { options.check_every.max(1) };
         while taken < cap {
@@ -359,6 +361,8 @@ impl<'a> GpuSystem<'a> {
                     return Err(GpuError::NotConverged(format!("the f32 recurrence became non-finite at inner iteration {taken}")));
                 }
                 if rr <= target || s[SLOT_RZ as usize] <= 0.0 {
+                    // the batch ran past the iteration that converged
+                    taken = taken.min(s[SLOT_COUNT] as usize + 1);
                     break;
                 }
             }
