@@ -157,18 +157,21 @@ export class App implements ToolHost {
     this.state.subscribe(() => this.reflectState());
     this.history.subscribe((_, command) => this.onJobChange(command));
     this.solver.onReset = () => {
-      // The worker was replaced: the meshes of loaded sides are gone with it.
+      // The worker was replaced: the meshes it held are gone with it. Nothing the user made lived
+      // there (the job, the dropped files are the app's), so both sides load again (issue 8).
       for (const side of SIDES) {
-        if (this.state.sides[side].status !== 'ready') continue;
-        this.parts.viewports[side].clear();
-        this.state.clear(side);
+        if (this.state.sides[side].status === 'ready') {
+          this.parts.viewports[side].clear();
+          this.state.clear(side);
+        }
         this.loadedKey[side] = null;
-        this.parts.errors.show(new SolverInternalError(`the solver restarted after a crash; the ${side} side was cleared`));
       }
+      this.parts.errors.show(new SolverInternalError('the solver restarted after a crash; your markers, loops, weights and files are kept and the meshes are loading again'));
       this.resultView = null;
       this.resultSolverId = null;
       this.shown = null;
       this.measured.clear();
+      void this.loadMeshes();
     };
   }
 
@@ -449,14 +452,15 @@ export class App implements ToolHost {
       shown.view.setUvs(before ? (shown.beforeUvs as Float32Array) : shown.afterUvs);
       // The texture stage keeps the print's world size, so on a smaller character the re-solved UVs
       // cover a fraction of the chart and a checker shows two or three big blotches. The preview's
-      // checker is drawn denser by the UV charts' size ratio (after against before), so the result
-      // shows as many cells as the source and its distortion reads at a glance; the export keeps the
-      // world size. Prints that sit somewhere (the logo, an image) are drawn as exported.
+      // periodic prints (checker, stripes) are drawn denser by the UV charts' size ratio (after
+      // against before), so the result shows as many cells as the source and its distortion reads at
+      // a glance; the export keeps the world size. Prints that sit somewhere (the logo, an image) are
+      // drawn as exported.
       const texture = shown.view.currentTexture;
-      if (texture && texture === this.resultChecker) {
+      if (texture && (texture === this.resultChecker || texture.name === 'stripes')) {
         const density = !before && shown.beforeUvs ? Math.sqrt(uvArea(shown.beforeUvs, shown.buffers.indices) / Math.max(1e-12, uvArea(shown.afterUvs, shown.buffers.indices))) : 1;
         texture.repeat.set(density, density);
-        if (Math.abs(density - 1) > 0.05) legend.push(`checker drawn ${density.toFixed(2)}× denser than the export's world-size print (same cell count as on the source)`);
+        if (Math.abs(density - 1) > 0.05) legend.push(`${texture.name} drawn ${density.toFixed(2)}× denser than the export's world-size print (as many repeats as on the source)`);
       }
       let colours: Float32Array | null = null;
       let per: 'triangle' | 'vertex' = 'triangle';
@@ -489,6 +493,9 @@ export class App implements ToolHost {
       shown.view.setHeatMap(colours, per);
     }
     const body = this.bodyView('source');
+    // Only a view that changed is drawn again: on a software GL a frame of each view in one task is
+    // what the long-task test catches at the end of a transfer.
+    const sourceChanged = body !== undefined && (body.showsHeatMap || scaleField);
     if (body) {
       const values = scaleField ? shown?.scaleValues : null;
       if (values && values.length > 0) {
@@ -508,7 +515,8 @@ export class App implements ToolHost {
     else if (heat === 'distortion' && !shown?.corners) legend.push('distortion: shown for a single garment only');
     this.legend = legend;
     this.applyTint();
-    for (const side of SIDES) this.parts.viewports[side].requestRender();
+    if (shown) this.parts.viewports.target.requestRender();
+    if (sourceChanged) this.parts.viewports.source.requestRender();
   }
 
   /** While the brush is on, the result is tinted by its weights (1 = untinted). */

@@ -68,7 +68,9 @@ async function run(request: TransferRequest): Promise<void> {
     // without the node, so both downloads share one export.
     const glbWithBody = output.glb();
     const glb = callCore(() => withoutNode(glbWithBody, 'target_body'), 'internal');
-    const deformedBodyGlb = output.deformed_body_glb();
+    // The app shows no deformed body (the command line's --deformed-body writes it): exporting it cost
+    // the worker time and the main thread a ~1 MB message and its garbage at the end of every run.
+    const deformedBodyGlb = new Uint8Array(0);
     const report = output.report();
     editor?.free();
     editor = null;

@@ -1,5 +1,7 @@
 // The job panel beside the viewports: the file slots, the marker list and the loop table. Each is
-// rebuilt from the app's state when it changes (a few dozen rows at most).
+// rebuilt from the app's state when what it shows changed (a few dozen rows at most): the app emits
+// on every progress line of a transfer, and rebuilding the lists each time cost the main thread
+// ~40 ms of DOM work and garbage per transfer, in the tasks the long-task test measures.
 import type { App } from '../app';
 import { stemOf } from '../app';
 import { markerColor, loopColor } from '../viewport/annotations';
@@ -17,8 +19,18 @@ export interface PanelDom {
   report: HTMLElement;
 }
 
+const shownKeys = new WeakMap<HTMLElement, unknown>();
+
+/** True when `container` already shows `key` (a string, or an object compared by identity). */
+function unchanged(container: HTMLElement, key: unknown): boolean {
+  if (shownKeys.get(container) === key) return true;
+  shownKeys.set(container, key);
+  return false;
+}
+
 export function renderSlots(dom: PanelDom, app: App): void {
   const job = app.job;
+  if (unchanged(dom.slots, JSON.stringify([job.source_body, job.garments, job.target_body, app.files.names()]))) return;
   const rows: [string, string, string[]][] = [
     ['source body', 'source_body', [job.source_body.uri]],
     ['garments', 'garments', job.garments.map((garment) => garment.uri)],
@@ -39,8 +51,9 @@ export function renderSlots(dom: PanelDom, app: App): void {
 
 export function renderMarkers(dom: PanelDom, app: App): void {
   const job = app.job;
-  dom.markerCount.textContent = `${job.markers.length}`;
   const selected = app.tool === 'marker' ? app.markerTool.selected : null;
+  if (unchanged(dom.markerList, JSON.stringify([job.markers, app.highlight.marker, selected]))) return;
+  dom.markerCount.textContent = `${job.markers.length}`;
   dom.markerList.replaceChildren(
     ...job.markers.map((marker, index) => {
       const row = document.createElement('li');
@@ -76,6 +89,9 @@ export function renderLoops(dom: PanelDom, app: App): void {
     if (measured.length === null) return { text: '–', title: `draw at least 2 points on the ${side}` };
     return { text: decimal.format(measured.length), title: '' };
   };
+  const measurements = job.loops.map((_, index) => [app.loopMeasurement(index, 'source'), app.loopMeasurement(index, 'target')]);
+  const active = app.tool === 'loop' ? app.loopTool.active : null;
+  if (unchanged(dom.loopBody, JSON.stringify([job.loops, measurements, active]))) return;
   dom.loopBody.replaceChildren(
     ...job.loops.map((loop, index) => {
       const row = document.createElement('tr');
@@ -139,6 +155,7 @@ export function renderLoops(dom: PanelDom, app: App): void {
 }
 
 export function renderTransfer(dom: PanelDom, app: App): void {
-  renderStages(dom.stages, app.stages);
-  renderReport(dom.report, app.transferState === 'done' ? (app.lastResult?.report ?? null) : null);
+  if (!unchanged(dom.stages, app.stages)) renderStages(dom.stages, app.stages);
+  const report = app.transferState === 'done' ? (app.lastResult?.report ?? null) : null;
+  if (!unchanged(dom.report, report)) renderReport(dom.report, report);
 }
