@@ -50,11 +50,26 @@ function sideFileResolver(meshPath) {
 export function loadMesh(session, file) {
   let bytes;
   try {
+    checkFileSize(file);
     bytes = fs.readFileSync(file);
   } catch (error) {
     throw new Error(`${file}: cannot read the file (${error.code === 'ENOENT' ? 'no such file' : error.code ?? error.message})`);
   }
   return session.load_mesh(path.basename(file), new Uint8Array(bytes), sideFileResolver(file));
+}
+
+/** The solver's size limits (`mesh_limits`): checked on the file's size before it is read. */
+function meshLimits() {
+  return JSON.parse(loadSolver().mesh_limits());
+}
+
+function checkFileSize(file) {
+  const { size } = fs.statSync(file);
+  const limits = meshLimits();
+  if (size > limits.max_file_bytes) {
+    const mb = (bytes) => Math.floor(bytes / (1024 * 1024));
+    throw new Error(`${file}: the file is ${mb(size)} MB; the limit is ${mb(limits.max_file_bytes)} MB: decimate the mesh or split it`);
+  }
 }
 
 const number = (n) => n.toLocaleString('en-US');
@@ -125,6 +140,22 @@ function writeAtomically(file, bytes) {
   }
 }
 
+/** The size limit on the meshes a job names, before any is read (the solver refuses bad JSON itself). */
+function checkJobFileSizes(text, folder) {
+  let job;
+  try {
+    job = JSON.parse(text);
+  } catch {
+    return;
+  }
+  const uris = [job?.source_body?.uri, job?.target_body?.uri, ...(Array.isArray(job?.garments) ? job.garments.map((g) => g?.uri) : [])];
+  for (const uri of uris) {
+    if (typeof uri !== 'string' || /^[a-z]+:/i.test(uri)) continue;
+    const file = path.resolve(folder, uri);
+    if (fs.existsSync(file)) checkFileSize(file);
+  }
+}
+
 /** Runs one job file; writes `out`, and `report` / `deformedBody` when named. */
 function runJob(jobFile, { out, report, deformedBody, withBody, progress }) {
   let text;
@@ -142,6 +173,7 @@ function runJob(jobFile, { out, report, deformedBody, withBody, progress }) {
       return undefined;
     }
   };
+  checkJobFileSizes(text, folder);
   const { transfer_job } = loadSolver();
   const output = transfer_job(text, path.basename(jobFile), resolve, progress, Boolean(withBody));
   try {
@@ -228,9 +260,16 @@ export async function main(argv) {
         return 0;
       case 'help':
       case '--help':
-      case '-h':
-        console.log(USAGE);
+      case '-h': {
+        let limits = '';
+        try {
+          limits = `\nlimits: ${meshLimits().text} (checked before a file is read)`;
+        } catch {
+          // the solver is not built: the usage alone
+        }
+        console.log(USAGE + limits);
         return 0;
+      }
       default:
         throw new UsageError(command ? `unknown command '${command}'` : 'name a command');
     }

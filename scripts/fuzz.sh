@@ -44,9 +44,9 @@ for target in "${targets[@]}"; do
     status=1
   fi
   grep -E "^(#[0-9]+.*DONE|stat::number_of_executed_units|stat::peak_rss_mb|Done [0-9]+ runs)" "artifacts/$target.log" || true
-  # Keep only the inputs that add coverage.
+  # Keep only the inputs that add coverage (edges only: a small corpus to commit).
   rm -rf "corpus/$target.min" && mkdir -p "corpus/$target.min"
-  cargo "${toolchain[@]}" fuzz run -O -s none "$target" "corpus/$target.min" "corpus/$target" -- -merge=1 \
+  cargo "${toolchain[@]}" fuzz run -O -s none "$target" "corpus/$target.min" "corpus/$target" -- -merge=1 -use_counters=0 -use_value_profile=0 -use_cmp=0 \
       -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=512 -max_len=65536 >/dev/null 2>&1 \
     && rm -rf "corpus/$target" && mv "corpus/$target.min" "corpus/$target"
   echo "fuzz.sh: $target corpus: $(ls "corpus/$target" | wc -l) files, $(du -sh "corpus/$target" | cut -f1)"

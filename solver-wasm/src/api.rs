@@ -558,3 +558,23 @@ impl TextureEditor {
     }
 }
 // ==== end texture editor ==========================================================================
+
+// ---- robustness (issue 8): the size limits, stated before loading ----
+
+/// The mesh size limits as JSON `{max_file_bytes, max_triangles, text}`, for `--help` and the page.
+#[wasm_bindgen]
+pub fn mesh_limits() -> String {
+    serde_json::json!({
+        "max_file_bytes": crate::import::MAX_FILE_BYTES,
+        "max_triangles": crate::import::MAX_TRIANGLES,
+        "text": crate::import::limits_text(),
+    })
+    .to_string()
+}
+
+/// Test hook (issue 8): panics inside the module, so the app's recovery from a crashed solver can be
+/// tested end to end. The page sends it only when opened with `?debug-faults`.
+#[wasm_bindgen]
+pub fn debug_panic(why: &str) {
+    panic!("debug panic: {why}");
+}

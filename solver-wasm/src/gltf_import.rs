@@ -35,6 +35,7 @@ pub fn read_gltf(bytes: &[u8], name: &str, resolve: &dyn Fn(&str) -> Option<Vec<
             };
             return Err(Error::input(format!("{name}: needs the glTF extension {extension}, which is not supported{hint}")));
         }
+        check_attribute_accessors(unvalidated.document.as_json(), name)?;
     }
     let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| describe_gltf_error(name, bytes, e))?;
     let buffers = load_buffers(&gltf, name, resolve)?;
@@ -94,6 +95,26 @@ pub fn read_gltf(bytes: &[u8], name: &str, resolve: &dyn Fn(&str) -> Option<Vec<
         raw.uvs.clear();
     }
     Ok(raw)
+}
+
+/// Every primitive's attributes and indices name an accessor the file has. The `gltf` crate's own
+/// validation indexes the POSITION accessor before checking it (gltf-json 1.4.1, mesh.rs:151) and
+/// panics on a dangling one, so this runs first (found by the fuzzer: fuzz/regressions/gltf).
+fn check_attribute_accessors(root: &gltf::json::Root, name: &str) -> Result<()> {
+    let count = root.accessors.len();
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            let attributes = primitive.attributes.iter().map(|(semantic, index)| (format!("attribute {}", semantic.to_string()), index.value()));
+            for (what, index) in attributes.chain(primitive.indices.iter().map(|i| ("indices".to_owned(), i.value()))) {
+                if index >= count {
+                    return Err(Error::input(format!(
+                        "{name}: the glTF is invalid: mesh {m}, primitive {p}: {what} refers to accessor {index}, but the file has {count} accessors"
+                    )));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 fn describe_gltf_error(name: &str, bytes: &[u8], error: gltf::Error) -> Error {

@@ -20,6 +20,10 @@ use garment_solver::transfer::run_transfer;
 use glam::DVec3;
 use wasm_bindgen_test::wasm_bindgen_test;
 
+#[path = "support/meshes.rs"]
+mod meshes;
+use meshes::sphere_obj;
+
 const FOX: &[u8] = include_bytes!("../../public/assets/quadrupeds/fox/Fox.glb");
 const SHIRT: &[u8] = include_bytes!("../../public/assets/garments/shirt.obj");
 const PRESET: &str = include_str!("../../public/presets/shirt-human-to-cow.job.json");
@@ -168,6 +172,15 @@ fn out_of_range_indices_are_refused() {
     assert!(message.contains("line 5") && message.contains("texture coordinate 2"), "{message}");
     let message = refused("OBJ index not a number", "word.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 three\n");
     assert!(message.contains("line 4") && message.contains("not a number"), "{message}");
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn a_dangling_accessor_is_refused_not_a_panic() {
+    // Found by the glTF fuzzer: the gltf crate's validation panicked on a POSITION accessor that the
+    // file does not have (fuzz/regressions/gltf/crash-84ce...).
+    let text = gltf_with("\"accessors\":[", "\"accessors\":[],\"unused\":[");
+    let message = refused("attribute naming an accessor the file lacks", "dangling.gltf", text.as_bytes());
+    assert!(message.contains("mesh 0, primitive 0") && message.contains("accessor 0, but the file has 0 accessors"), "{message}");
 }
 
 #[wasm_bindgen_test(unsupported = test)]
@@ -384,51 +397,6 @@ fn jobs_with_bad_markers_and_weights() {
 
 // ---- a whole job on small meshes --------------------------------------------------------------
 
-/// A UV sphere's OBJ (with UVs when `uvs`), scaled per axis and moved.
-fn sphere_obj(scale: DVec3, offset: DVec3, rings: usize, segments: usize, latitudes: (f64, f64), uvs: bool) -> String {
-    let mut text = String::new();
-    let (lo, hi) = latitudes;
-    let closed = lo <= 0.0 && hi >= 1.0;
-    let mut index = Vec::new();
-    if closed {
-        text.push_str(&format!("v {} {} {}\n", offset.x, offset.y + scale.y, offset.z));
-    }
-    let inner: Vec<f64> = if closed { (1..rings).map(|r| r as f64 / rings as f64).collect() } else { (0..=rings).map(|r| lo + (hi - lo) * r as f64 / rings as f64).collect() };
-    for &t in &inner {
-        let theta = std::f64::consts::PI * t;
-        let mut row = Vec::new();
-        for s in 0..segments {
-            let phi = 2.0 * std::f64::consts::PI * s as f64 / segments as f64;
-            let p = DVec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin()) * scale + offset;
-            text.push_str(&format!("v {} {} {}\n", p.x, p.y, p.z));
-            if uvs {
-                text.push_str(&format!("vt {} {}\n", s as f64 / segments as f64, t));
-            }
-            row.push(if closed { 2 + row.len() + (index.len() * segments) } else { 1 + row.len() + index.len() * segments });
-        }
-        index.push(row);
-    }
-    let corner = |v: usize| if uvs { format!("{v}/{}", if closed { v - 1 } else { v }) } else { v.to_string() };
-    for r in 0..index.len() - 1 {
-        for s in 0..segments {
-            let (a, b, c, d) = (index[r][s], index[r][(s + 1) % segments], index[r + 1][s], index[r + 1][(s + 1) % segments]);
-            text.push_str(&format!("f {} {} {}\nf {} {} {}\n", corner(a), corner(c), corner(b), corner(b), corner(c), corner(d)));
-        }
-    }
-    if closed {
-        let bottom = 2 + index.len() * segments;
-        let p = offset - DVec3::new(0.0, scale.y, 0.0);
-        text.push_str(&format!("v {} {} {}\n", p.x, p.y, p.z));
-        for s in 0..segments {
-            let (a, b) = (index[0][s], index[0][(s + 1) % segments]);
-            let (c, d) = (index[index.len() - 1][s], index[index.len() - 1][(s + 1) % segments]);
-            text.push_str(&format!("f 1 {a} {b}\nf {bottom} {d} {c}\n"));
-        }
-        assert!(!uvs, "closed spheres are written without UVs");
-    }
-    text
-}
-
 struct Scene {
     source: Mesh,
     target: Mesh,
@@ -438,9 +406,9 @@ struct Scene {
 fn scene(garment_offset: DVec3, garment_uvs: bool, unit: f64) -> Scene {
     let load = |name: &str, text: String| read_mesh(name, text.as_bytes(), &|_| None).unwrap_or_else(|e| panic!("{name}: {e}"));
     Scene {
-        source: load("source.obj", sphere_obj(DVec3::splat(unit), DVec3::ZERO, 10, 16, (0.0, 1.0), false)),
-        target: load("target.obj", sphere_obj(DVec3::new(1.3, 0.9, 1.1) * unit, DVec3::ZERO, 10, 16, (0.0, 1.0), false)),
-        garment: load("band.obj", sphere_obj(DVec3::splat(1.04 * unit), garment_offset * unit, 4, 16, (0.35, 0.65), garment_uvs)),
+        source: load("source.obj", sphere_obj(&|d| d * unit, 10, 16, (0.0, 1.0), false)),
+        target: load("target.obj", sphere_obj(&|d| d * DVec3::new(1.3, 0.9, 1.1) * unit, 10, 16, (0.0, 1.0), false)),
+        garment: load("band.obj", sphere_obj(&|d| (d * 1.04 + garment_offset) * unit, 4, 16, (0.35, 0.65), garment_uvs)),
     }
 }
 

@@ -9,7 +9,7 @@ import type { Command } from './job/commands';
 import { type GarmentRef, type Job, JobFormatError, emptyJob, parseJob, rebaseJob, serialiseJob } from './job/job';
 import { BUILTIN_TEXTURES, PRESETS, type Preset, presetById, resolveUri } from './presets';
 import { type FileHashes, decodeShareHash, sha256Hex, shareUrl } from './share';
-import { SolverClient } from './solver/client';
+import { SolverClient, oversizeMessage } from './solver/client';
 import { AppState, SIDES, type SideId } from './state';
 import { LOOP_NAMES } from './tools/loop-tool';
 import { ErrorList } from './ui/errors';
@@ -176,7 +176,13 @@ app.history.subscribe((job, command) => {
 
 // ---- files: open, drop, import ---------------------------------------------------------------
 
-async function takeFiles(files: File[], droppedOn: 'source' | 'target' | null): Promise<void> {
+async function takeFiles(dropped: File[], droppedOn: 'source' | 'target' | null): Promise<void> {
+  // A file over the size limit is refused on its size, before it is read (issue 8).
+  for (const file of dropped) {
+    const tooBig = oversizeMessage(file.name, file.size);
+    if (tooBig) errors.show(new Error(`Cannot load ${tooBig}`));
+  }
+  const files = dropped.filter((file) => oversizeMessage(file.name, file.size) === null);
   const plan = assignDrop(
     files.map((file) => file.name),
     droppedOn,

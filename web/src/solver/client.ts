@@ -1,8 +1,10 @@
 // The solver client: the one module that talks to the solver worker (which owns the wasm instance).
 // A promise per request; worker errors come back as the typed errors of errors.ts. A fatal error (a
 // trapped wasm instance) or a crashed worker replaces the worker: meshes it held are gone, and the
-// `onReset` callback tells the app so.
-import { SolverInternalError, fromWire } from './errors';
+// `onReset` callback tells the app so, and the app loads its meshes again from the job and its files
+// (nothing the user made lives in the worker). A request the worker does not answer within
+// `SESSION_WATCHDOG_MS` is taken for a hang: the worker is replaced the same way.
+import { MeshInputError, SolverInternalError, fromWire } from './errors';
 import type {
   Envelope,
   FileSource,
@@ -13,12 +15,34 @@ import type {
   Request,
   SurfacePoint,
 } from './protocol';
+import type { DebugFault } from './worker-common';
+
+/** How long a request to the session worker may take before the worker is taken for hung. */
+export const SESSION_WATCHDOG_MS = 180_000;
+
+/**
+ * The solver's limits on a mesh file (solver-wasm/src/import.rs `MAX_FILE_BYTES`, `MAX_TRIANGLES`;
+ * tests/node/robustness.test.mjs checks they agree), stated in the page before loading.
+ */
+export const MESH_LIMITS = { maxFileBytes: 512 * 1024 * 1024, maxTriangles: 2_000_000 } as const;
+
+/** The refusal of a file over the size limit, or null: checked on the size, before it is read. */
+export function oversizeMessage(name: string, bytes: number): string | null {
+  if (bytes <= MESH_LIMITS.maxFileBytes) return null;
+  const mb = (n: number) => Math.floor(n / (1024 * 1024));
+  return `${name}: the file is ${mb(bytes)} MB; the limit is ${mb(MESH_LIMITS.maxFileBytes)} MB: decimate the mesh or split it`;
+}
+
+/** Test-only faults are sent only by a page opened with `?debug-faults` (issue 8's e2e tests). */
+export function debugFaultsAllowed(): boolean {
+  return typeof location !== 'undefined' && new URLSearchParams(location.search).has('debug-faults');
+}
 
 /** The part of `Worker` the client uses (a fake one in the unit tests). */
 export interface WorkerLike {
   onmessage: ((event: MessageEvent<Reply>) => void) | null;
   onerror: ((event: ErrorEvent) => void) | null;
-  postMessage(message: Envelope, transfer: Transferable[]): void;
+  postMessage(message: Envelope | DebugFault, transfer: Transferable[]): void;
   terminate(): void;
 }
 
@@ -30,6 +54,7 @@ export const defaultWorkerFactory: WorkerFactory = () =>
 interface Pending {
   resolve(result: unknown): void;
   reject(error: Error): void;
+  watchdog: ReturnType<typeof setTimeout>;
 }
 
 export class SolverClient {
@@ -39,8 +64,17 @@ export class SolverClient {
   private worker: WorkerLike | null = null;
   private readonly pending = new Map<number, Pending>();
   private nextSeq = 1;
+  /** A request unanswered this long replaces the worker (tests shorten it). */
+  watchdogMs = SESSION_WATCHDOG_MS;
+  private readonly faultsAllowed = debugFaultsAllowed();
 
   constructor(private readonly createWorker: WorkerFactory = defaultWorkerFactory) {}
+
+  /** Test-only (`?debug-faults`): makes the worker panic inside wasm or hang; see worker-common.ts. */
+  debugFault(kind: DebugFault['debugFault']): Promise<unknown> {
+    if (!this.faultsAllowed) return Promise.reject(new Error('debug faults need ?debug-faults in the page URL'));
+    return this.send((seq) => ({ debugFault: kind, seq }), [], `debug ${kind}`);
+  }
 
   /** Loads a mesh from bytes; `sideFiles` are the files it refers to (a .gltf's .bin, an .obj's .mtl). */
   loadMesh(name: string, bytes: Uint8Array, sideFiles: Record<string, Uint8Array> = {}): Promise<LoadedMesh> {
@@ -81,6 +115,8 @@ export class SolverClient {
   }
 
   private loadFile(file: NamedFile, sideFiles: NamedFile[]): Promise<LoadedMesh> {
+    const tooBig = file.source.kind === 'bytes' ? oversizeMessage(file.name, file.source.bytes.length) : null;
+    if (tooBig) return Promise.reject(new MeshInputError(tooBig, file.name));
     // Bytes handed over are transferred, not copied: the caller must not use them afterwards.
     const transfer = [file, ...sideFiles]
       .map((named) => named.source)
@@ -90,11 +126,21 @@ export class SolverClient {
   }
 
   private request(request: Request, transfer: Transferable[] = []): Promise<unknown> {
+    const what = request.op === 'load' ? `load ${request.file.name}` : request.op;
+    return this.send((seq) => ({ seq, ...request }), transfer, what);
+  }
+
+  private send(message: (seq: number) => Envelope | DebugFault, transfer: Transferable[], what: string): Promise<unknown> {
     const seq = this.nextSeq++;
     const worker = this.ensureWorker();
     return new Promise((resolve, reject) => {
-      this.pending.set(seq, { resolve, reject });
-      worker.postMessage({ seq, ...request }, transfer);
+      const watchdog = setTimeout(() => {
+        if (!this.pending.has(seq)) return;
+        const seconds = Math.round(this.watchdogMs / 1000);
+        this.replaceWorker(new SolverInternalError(`the solver did not answer (${what}) within ${seconds} s and was restarted; your job and files are kept`));
+      }, this.watchdogMs);
+      this.pending.set(seq, { resolve, reject, watchdog });
+      worker.postMessage(message(seq), transfer);
     });
   }
 
@@ -114,6 +160,7 @@ export class SolverClient {
     const pending = this.pending.get(reply.seq);
     if (!pending) return; // a reply to a request that a reset already failed
     this.pending.delete(reply.seq);
+    clearTimeout(pending.watchdog);
     if (reply.ok) {
       pending.resolve(reply.result);
       return;
@@ -130,7 +177,10 @@ export class SolverClient {
     this.worker = null;
     const pending = [...this.pending.values()];
     this.pending.clear();
-    for (const request of pending) request.reject(error);
+    for (const request of pending) {
+      clearTimeout(request.watchdog);
+      request.reject(error);
+    }
     if (notify && hadWorker) this.onReset?.();
   }
 }

@@ -1,13 +1,20 @@
 // Runs transfers in their own worker, one at a time. A run can be cancelled: its worker is terminated
 // (a solve in wasm cannot be interrupted otherwise) and the next run starts a fresh one. The session
-// worker, which holds the loaded meshes, is not touched, so nothing the user loaded is lost.
+// worker, which holds the loaded meshes, is not touched, so nothing the user loaded is lost. A run
+// that posts nothing (no progress line, no result) for `TRANSFER_WATCHDOG_MS` is taken for a hang
+// and stopped the same way, with an error that says so.
+import { debugFaultsAllowed } from './client';
 import { SolverInternalError, fromWire } from './errors';
 import type { TransferReply, TransferRequest, TransferWarmUp } from './protocol';
+import type { DebugFault } from './worker-common';
+
+/** Longest silence (no progress line) of a transfer before its worker is taken for hung. */
+export const TRANSFER_WATCHDOG_MS = 300_000;
 
 export interface TransferWorkerLike {
   onmessage: ((event: MessageEvent<TransferReply>) => void) | null;
   onerror: ((event: ErrorEvent) => void) | null;
-  postMessage(message: TransferRequest | TransferWarmUp, transfer: Transferable[]): void;
+  postMessage(message: TransferRequest | TransferWarmUp | DebugFault, transfer: Transferable[]): void;
   terminate(): void;
 }
 
@@ -33,6 +40,12 @@ export class TransferCancelled extends Error {
 export class TransferClient {
   private worker: TransferWorkerLike | null = null;
   private active: { reject(error: Error): void } | null = null;
+  private watchdog: ReturnType<typeof setTimeout> | undefined;
+  /** Silence that stops a run (tests shorten it). */
+  watchdogMs = TRANSFER_WATCHDOG_MS;
+  /** Test-only (`?debug-faults`): the next run's worker panics inside wasm or hangs first. */
+  debugFaultNextRun: DebugFault['debugFault'] | null = null;
+  private readonly faultsAllowed = debugFaultsAllowed();
 
   constructor(private readonly createWorker: () => TransferWorkerLike = defaultTransferWorkerFactory) {}
 
@@ -50,13 +63,32 @@ export class TransferClient {
     return new Promise<TransferResult>((resolve, reject) => {
       const active = { reject };
       this.active = active;
+      let lastLine = 'starting';
       const finish = () => {
         if (this.active === active) this.active = null;
+        clearTimeout(this.watchdog);
       };
+      const arm = () => {
+        clearTimeout(this.watchdog);
+        this.watchdog = setTimeout(() => {
+          if (this.active !== active) return;
+          finish();
+          this.dropWorker();
+          const seconds = Math.round(this.watchdogMs / 1000);
+          reject(
+            new SolverInternalError(
+              `the transfer stopped answering: nothing for ${seconds} s after '${lastLine}'; it was stopped and your job is as before. Try again; if it hangs again, check the meshes' warnings (degenerate or huge meshes)`,
+            ),
+          );
+        }, this.watchdogMs);
+      };
+      arm();
       worker.onmessage = (event) => {
         if (this.active !== active) return;
         const reply = event.data;
+        arm();
         if (reply.type === 'progress') {
+          lastLine = reply.line;
           onProgress(reply.line, reply.atMs);
           return;
         }
@@ -83,6 +115,9 @@ export class TransferClient {
         this.dropWorker();
         reject(new SolverInternalError(`the transfer worker failed: ${event.message || 'unknown error'}`));
       };
+      const fault = this.faultsAllowed ? this.debugFaultNextRun : null;
+      this.debugFaultNextRun = null;
+      if (fault) worker.postMessage({ debugFault: fault }, []);
       // Local files are copied, not transferred: the app keeps them for the next run.
       worker.postMessage(request, []);
     });
@@ -103,6 +138,7 @@ export class TransferClient {
     const active = this.active;
     if (!active) return false;
     this.active = null;
+    clearTimeout(this.watchdog);
     this.dropWorker();
     active.reject(new TransferCancelled());
     return true;

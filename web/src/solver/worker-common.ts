@@ -1,10 +1,50 @@
 // What both workers (the session worker and the transfer worker) share: the wasm module's start, the
 // error type thrown inside a worker, calls into the core, and fetching a file with the side files it
 // names (a .gltf's buffers, an .obj's .mtl and its texture).
+import * as core from '../../../solver-wasm/pkg/garment_solver.js';
 import init from '../../../solver-wasm/pkg/garment_solver.js';
 import wasmUrl from '../../../solver-wasm/pkg/garment_solver_bg.wasm?url';
 import { extensionOf, fileNameOf, referencedFiles } from './dependencies';
 import type { NamedFile, WireError } from './protocol';
+
+/**
+ * A test-only fault (issue 8), sent only by a page opened with `?debug-faults`: `panic` panics inside
+ * the wasm module (a real trap, reported as a fatal error: the session worker answers `seq`, the
+ * transfer worker an error reply), `hang` blocks the worker for good (the watchdog's case).
+ */
+export interface DebugFault {
+  debugFault: 'panic' | 'hang';
+  seq?: number;
+}
+
+export function isDebugFault(message: unknown): message is DebugFault {
+  return typeof message === 'object' && message !== null && 'debugFault' in message;
+}
+
+// Listened to before the worker's own `onmessage` (this module is imported first), which never sees
+// a fault message.
+(self as unknown as EventTarget).addEventListener('message', (event) => {
+  const data = (event as MessageEvent<unknown>).data;
+  if (!isDebugFault(data)) return;
+  event.stopImmediatePropagation();
+  if (data.debugFault === 'hang') {
+    for (;;) {
+      // a solve that never returns
+    }
+  }
+  const post = (message: unknown) => (self as unknown as { postMessage(message: unknown): void }).postMessage(message);
+  void initSolver()
+    .then(() => {
+      // Looked up, not imported by name: a package built before the hook still loads.
+      const panic = (core as unknown as { debug_panic?: (why: string) => void }).debug_panic;
+      if (!panic) throw new WorkerError('internal', 'this solver build has no debug_panic (rebuild it: node scripts/setup.mjs --web)');
+      callCore(() => panic('a test asked for it (?debug-faults)'), 'internal');
+    })
+    .catch((error: unknown) => {
+      const wire = toWire(error);
+      post(data.seq === undefined ? { type: 'error', error: wire } : { seq: data.seq, ok: false, error: wire });
+    });
+});
 
 /** Thrown inside a worker; becomes a `WireError` of the same kind. */
 export class WorkerError extends Error {
