@@ -43,10 +43,10 @@ async function click(page, point) {
 }
 
 /** Share of a viewport's pixels in the checker's blue (the transferred shirt), from a screenshot. */
-async function checkerShare(page, png, side) {
+async function checkerShare(page, png, side, print = 'checker') {
   const rect = (await viewportRects(page))[side === 'source' ? 0 : 1];
   return page.evaluate(
-    async ({ dataUrl, rect }) => {
+    async ({ dataUrl, rect, print }) => {
       const image = new Image();
       image.src = dataUrl;
       await image.decode();
@@ -57,12 +57,71 @@ async function checkerShare(page, png, side) {
       context.drawImage(image, 0, 0);
       const scale = image.naturalWidth / window.innerWidth;
       const { data } = context.getImageData(rect.x * scale, rect.y * scale, rect.width * scale, rect.height * scale);
-      let blue = 0;
-      for (let k = 0; k < data.length; k += 4) if (data[k + 2] > data[k] + 50 && data[k + 2] > data[k + 1] + 25) blue++;
-      return blue / (data.length / 4);
+      // the checker's blue, or the stripes' teal (green and blue alike, both well above red)
+      const inPrint =
+        print === 'stripes'
+          ? (r, g, b) => g > r + 40 && b > r + 40 && Math.abs(g - b) < 40
+          : (r, g, b) => b > r + 50 && b > g + 25;
+      let count = 0;
+      for (let k = 0; k < data.length; k += 4) if (inPrint(data[k], data[k + 1], data[k + 2])) count++;
+      return count / (data.length / 4);
     },
-    { dataUrl: `data:image/png;base64,${png.toString('base64')}`, rect },
+    { dataUrl: `data:image/png;base64,${png.toString('base64')}`, rect, print },
   );
+}
+
+/** Share of a viewport's pixels that differ (by more than 40 in a channel) between two screenshots. */
+async function changedShare(page, pngA, pngB, side) {
+  const rect = (await viewportRects(page))[side === 'source' ? 0 : 1];
+  return page.evaluate(
+    async ({ a, b, rect }) => {
+      const pixels = async (dataUrl) => {
+        const image = new Image();
+        image.src = dataUrl;
+        await image.decode();
+        const canvas = document.createElement('canvas');
+        canvas.width = image.naturalWidth;
+        canvas.height = image.naturalHeight;
+        const context = canvas.getContext('2d', { willReadFrequently: true });
+        context.drawImage(image, 0, 0);
+        const scale = image.naturalWidth / window.innerWidth;
+        return context.getImageData(rect.x * scale, rect.y * scale, rect.width * scale, rect.height * scale).data;
+      };
+      const [first, second] = [await pixels(a), await pixels(b)];
+      let changed = 0;
+      for (let k = 0; k < first.length; k += 4) {
+        if (Math.abs(first[k] - second[k]) > 40 || Math.abs(first[k + 1] - second[k + 1]) > 40 || Math.abs(first[k + 2] - second[k + 2]) > 40) changed++;
+      }
+      return changed / (first.length / 4);
+    },
+    { a: `data:image/png;base64,${pngA.toString('base64')}`, b: `data:image/png;base64,${pngB.toString('base64')}`, rect },
+  );
+}
+
+/** Runs the transfer from the toolbar and waits for it to finish (done, or the error shown). */
+async function transferFromToolbar(page) {
+  await page.click('#transfer');
+  await page.waitForFunction(() => document.body.dataset.transfer !== 'running', null, { timeout: 120_000 });
+  assert.equal(await page.evaluate(() => document.body.dataset.transfer), 'done', await page.locator('#errors').innerText());
+}
+
+/** Waits until the result has been made again: a re-solve in the editor or a whole transfer. */
+async function resultRefreshed(page, since) {
+  await page.waitForFunction(
+    (since) => document.body.dataset.transfer !== 'running' && (window.garmentApp.resultUvs()?.join(',') ?? '') !== since,
+    since,
+    { timeout: 120_000 },
+  );
+}
+
+/** Drags on a viewport from (dx0, dy0) to (dx1, dy1) off its centre, in `steps` moves. */
+async function drag(page, side, [dx0, dy0], [dx1, dy1], steps = 10) {
+  const start = await viewportPoint(page, side, dx0, dy0);
+  const end = await viewportPoint(page, side, dx1, dy1);
+  await page.mouse.move(start.x, start.y);
+  await page.mouse.down();
+  await page.mouse.move(end.x, end.y, { steps });
+  await page.mouse.up();
 }
 
 async function clearSession(page) {
@@ -286,6 +345,7 @@ export function workflowTests(env) {
 
     // The result on the target, checkered; the report's figures beside it.
     const png = await shoot(page, '04-transfer.png');
+    writeFileSync(join(repoDir, 'docs/screenshot.png'), png);
     const share = await checkerShare(page, png, 'target');
     assert.ok(share > 0.01, `only ${(share * 100).toFixed(2)}% of the target view shows the checker`);
     const report = await page.locator('[data-testid="report"]').innerText();
@@ -298,6 +358,149 @@ export function workflowTests(env) {
     });
     assert.equal(glbMagic, 'glTF');
     assert.deepEqual(problems, []);
+    await page.close();
+  });
+
+  test('a brush stroke on the result adds weight dabs (one undo step) and re-solves the UVs: the texture visibly changes', async () => {
+    const { page, problems } = await openCow(env);
+    await transferFromToolbar(page);
+    const before = await page.screenshot();
+    const uvsBefore = (await page.evaluate(() => window.garmentApp.resultUvs())).join(',');
+    const glbBefore = await page.evaluate(async () => [...new Uint8Array(await (await fetch(document.querySelector('#export-result').href)).arrayBuffer())].join(','));
+
+    // Paint across the shirt's back (the middle of the target view): strength 30, a big radius.
+    await page.keyboard.press('b');
+    assert.equal(await page.evaluate(() => document.body.dataset.tool), 'brush');
+    await page.evaluate(() => {
+      for (const [selector, value] of [['#brush-strength', '30'], ['#brush-radius', '0.12']]) {
+        const slider = document.querySelector(selector);
+        slider.value = value;
+        slider.dispatchEvent(new Event('input', { bubbles: true }));
+      }
+    });
+    assert.match(await page.locator('#brush-radius-value').innerText(), /12\.0% of the garment/);
+    await drag(page, 'target', [-50, 50], [50, 50], 12);
+    const job = await jobOf(page);
+    assert.ok(job.texture_weights.length >= 3, `${job.texture_weights.length} dabs from a stroke`);
+    for (const dab of job.texture_weights) {
+      assert.equal(dab.garment, 0);
+      assert.equal(dab.weight, 30);
+      assert.ok(dab.radius > 0 && dab.center.every(Number.isFinite));
+    }
+    // The dabs are in the source garment's coordinates: on the human's shirt, not on the cow.
+    const shirt = await page.evaluate(() => window.garmentApp.app.state.sides.source.assets.find((asset) => asset.role === 'garment').info);
+    for (const dab of job.texture_weights) {
+      for (let axis = 0; axis < 3; axis++) {
+        assert.ok(dab.center[axis] >= shirt.bbox_min[axis] - 1e-3 && dab.center[axis] <= shirt.bbox_max[axis] + 1e-3, `dab ${dab.center} is outside the shirt`);
+      }
+    }
+    await page.waitForFunction(() => document.body.dataset.texture === 'solved', null, { timeout: 60_000 });
+    await shoot(page, '08-brush.png');
+    assert.match(await page.locator('#dab-count').innerText(), new RegExp(`${job.texture_weights.length} weight dabs`));
+
+    // The UVs and the download changed; without the brush's tint the texture on screen differs.
+    const uvsAfter = await page.evaluate(() => window.garmentApp.resultUvs());
+    const moved = uvsAfter.filter((u, k) => Math.abs(u - Number(uvsBefore.split(',')[k])) > 1e-3).length;
+    assert.ok(moved > 20, `only ${moved} UV coordinates moved`);
+    const glbAfter = await page.evaluate(async () => [...new Uint8Array(await (await fetch(document.querySelector('#export-result').href)).arrayBuffer())].join(','));
+    assert.notEqual(glbAfter, glbBefore, 'the downloaded glb kept the old UVs');
+    await page.keyboard.press('v');
+    await page.waitForTimeout(200);
+    const changed = await changedShare(page, before, await page.screenshot(), 'target');
+    assert.ok(changed > 0.005, `the brush changed only ${(changed * 100).toFixed(2)}% of the target view`);
+
+    // One undo removes the whole stroke.
+    await page.keyboard.press('Control+z');
+    assert.deepEqual((await jobOf(page)).texture_weights, []);
+    assert.deepEqual(problems, []);
+    await clearSession(page);
+    await page.close();
+  });
+
+  test('after a transfer: the texture before the texture stage, the distortion and penetration heat maps, the scale field on the source', async () => {
+    const { page, problems } = await openCow(env);
+    await transferFromToolbar(page);
+    const plain = await page.screenshot();
+    await page.check('#show-before');
+    await page.waitForTimeout(200);
+    assert.ok((await changedShare(page, plain, await page.screenshot(), 'target')) > 0.005, 'the before/after toggle changed nothing');
+    await page.uncheck('#show-before');
+
+    await page.check('input[name="heat"][value="distortion"]');
+    await page.waitForFunction(() => /anisotropy mean/.test(document.querySelector('#legend').textContent));
+    const legend = await page.locator('#legend').innerText();
+    const mean = Number(/anisotropy mean ([\d.]+)/.exec(legend)[1]);
+    // the report's area-weighted figure and ours (plain mean per triangle) differ, but both are >= 1
+    assert.ok(mean >= 1 && mean < 20, `mean anisotropy ${mean}`);
+    await page.locator('#view-panel').scrollIntoViewIfNeeded();
+    const distortion = await shoot(page, '09-distortion.png');
+    assert.ok((await changedShare(page, plain, distortion, 'target')) > 0.01, 'the distortion map is not drawn');
+
+    await page.check('input[name="heat"][value="penetration"]');
+    await page.waitForFunction(() => /garment render vertices inside/.test(document.querySelector('#legend').textContent));
+    const [inside, total] = /(\d+) of (\d+) garment render vertices/.exec(await page.locator('#legend').innerText()).slice(1).map(Number);
+    const reported = await page.evaluate(() => window.garmentApp.app.lastResult.report.metrics[0].penetration_rate);
+    // same test (signed distance below -0.001 D), counted per render vertex: within a few percent
+    assert.ok(Math.abs(inside / total - reported) < 0.05, `${inside} of ${total} inside here, the report's rate ${reported}`);
+
+    await page.check('input[name="heat"][value="none"]');
+    await page.check('#show-scale');
+    await page.waitForFunction(() => /scale field on the source body: [\d.]+/.test(document.querySelector('#legend').textContent));
+    const scale = await shoot(page, '10-scale-field.png');
+    assert.ok((await changedShare(page, plain, scale, 'source')) > 0.05, 'the scale field is not drawn on the source body');
+    const [low, high] = /([\d.]+) \(blue\) … ([\d.]+) \(red\)/.exec(await page.locator('#legend').innerText()).slice(1).map(Number);
+    const field = await page.evaluate(() => window.garmentApp.app.lastResult.report.scale);
+    assert.ok(Math.abs(low - field.min) < 0.01 * field.min && Math.abs(high - field.max) < 0.01 * field.max, `legend ${low}…${high}, report ${field.min}…${field.max}`);
+    assert.deepEqual(problems, []);
+    await clearSession(page);
+    await page.close();
+  });
+
+  test('the logo print: shown on the source, and dragged with the brush the first dab moves and the logo follows on the result', async () => {
+    const { page, problems } = await openCow(env);
+    const checkered = await page.screenshot();
+    await page.selectOption('#texture-select', 'logo');
+    await page.waitForFunction(() => document.querySelector('#side-source').dataset.state === 'ready');
+    assert.equal((await jobOf(page)).garments[0].texture, 'logo');
+    await page.waitForTimeout(200);
+    // The shirt's checker gave way to the light fabric with the logo.
+    assert.ok((await changedShare(page, checkered, await page.screenshot(), 'source')) > 0.01, 'the source shirt still looks as it did');
+    await transferFromToolbar(page);
+    await page.keyboard.press('b');
+    await page.check('input[name="brush-mode"][value="logo"]');
+    const uvs = (await page.evaluate(() => window.garmentApp.resultUvs())).join(',');
+    await drag(page, 'target', [-30, 40], [10, 60], 6);
+    const dabs = (await jobOf(page)).texture_weights;
+    assert.equal(dabs.length, 1, 'moving the logo places one dab');
+    await resultRefreshed(page, uvs);
+    await page.keyboard.press('v');
+    await page.waitForTimeout(200);
+    const png = await shoot(page, '11-logo.png');
+    // The logo's red ink on the result, beyond the red the markers' labels had on the checker view.
+    const rects = await viewportRects(page);
+    const inkShare = (shot) =>
+      page.evaluate(
+        async ({ dataUrl, rect }) => {
+          const image = new Image();
+          image.src = dataUrl;
+          await image.decode();
+          const canvas = document.createElement('canvas');
+          canvas.width = image.naturalWidth;
+          canvas.height = image.naturalHeight;
+          const context = canvas.getContext('2d', { willReadFrequently: true });
+          context.drawImage(image, 0, 0);
+          const scale = image.naturalWidth / window.innerWidth;
+          const { data } = context.getImageData(rect.x * scale, rect.y * scale, rect.width * scale, rect.height * scale);
+          let count = 0;
+          for (let k = 0; k < data.length; k += 4) if (data[k] > 120 && data[k] > 2.2 * data[k + 1] && data[k] > 2.2 * data[k + 2]) count++;
+          return count / (data.length / 4);
+        },
+        { dataUrl: `data:image/png;base64,${shot.toString('base64')}`, rect: rects[1] },
+      );
+    const [before, after] = [await inkShare(checkered), await inkShare(png)];
+    assert.ok(after - before > 0.003, `the logo's red ink covers ${((after - before) * 100).toFixed(3)}% of the target view`);
+    assert.deepEqual(problems, []);
+    await clearSession(page);
     await page.close();
   });
 
@@ -346,7 +549,9 @@ export function workflowTests(env) {
 
     // A link to a job with dropped files, opened elsewhere, asks for exactly those files; dropped, they load.
     await page.click('#share');
+    await page.waitForFunction(() => /sha256=/.test(document.querySelector('#share-link').value));
     const link = await page.locator('#share-link').inputValue();
+    assert.match(link, /&sha256=my_body\.obj:[0-9a-f]{64},shirt\.obj:[0-9a-f]{64},tetra\.gltf:[0-9a-f]{64}$/);
     const linkedJob = await jobOf(page);
     await clearSession(page);
     await page.close();
@@ -355,6 +560,11 @@ export function workflowTests(env) {
     await elsewhere.waitForFunction(() => document.body.dataset.ready !== 'false', null, { timeout: 60_000 });
     assert.equal(await elsewhere.evaluate(() => document.body.dataset.ready), 'error');
     assert.match(await elsewhere.locator('#errors').innerText(), /names files from the computer it was made on: my_body\.obj, shirt\.obj, tetra\.gltf\./);
+    assert.match(await elsewhere.locator('#errors').innerText(), /checks their content \(SHA-256\): my_body\.obj [0-9a-f]{12}…/);
+    // Another file of the same name is refused, named, and the job is untouched.
+    await dropFiles(elsewhere, 'main', { 'shirt.obj': asset('assets/human/makehuman_base.obj') });
+    await elsewhere.waitForFunction(() => /Cannot use shirt\.obj: it is not the file the link names/.test(document.querySelector('#errors').textContent));
+    assert.deepEqual(await jobOf(elsewhere), linkedJob);
     await dropFiles(elsewhere, 'main', {
       ...tetrahedronGltf('tetra'),
       'my_body.obj': asset('assets/human/makehuman_base.obj'),
@@ -372,7 +582,9 @@ export function workflowTests(env) {
     await page.locator('#loop-list tr[data-loop="0"] input').fill('bust');
     await page.locator('#loop-list tr[data-loop="0"] input').press('Enter');
     await page.locator('#loop-list tr[data-loop="1"] select').selectOption('tape');
+    await page.selectOption('#texture-select', 'stripes');
     const edited = await jobOf(page);
+    assert.equal(edited.garments[0].texture, 'stripes');
     assert.equal(edited.loops[0].name, 'bust');
     assert.equal(edited.loops[1].measure, 'tape');
     await page.click('#share');
@@ -388,8 +600,7 @@ export function workflowTests(env) {
     await fresh.waitForFunction(() => ['done', 'failed'].includes(document.body.dataset.transfer), null, { timeout: 120_000 });
     assert.equal(await fresh.evaluate(() => document.body.dataset.transfer), 'done', await fresh.locator('#errors').innerText());
     const png = await shoot(fresh, '06-share-link.png');
-    writeFileSync(join(repoDir, 'docs/screenshot.png'), png);
-    assert.ok((await checkerShare(fresh, png, 'target')) > 0.01, 'the linked job shows no transferred garment');
+    assert.ok((await checkerShare(fresh, png, 'target', 'stripes')) > 0.01, 'the linked job shows no transferred garment in stripes');
     assert.match(await fresh.locator('[data-testid="report"]').innerText(), /bust/);
     await clearSession(fresh);
     await fresh.close();

@@ -331,6 +331,9 @@ export class App implements ToolHost {
     this.transferState = 'done';
     this.statusLine = `Transferred in ${Math.round(result.totalMs)} ms`;
     await this.parts.viewports.target.nextFrame();
+    // The panels (the report's rows, laid out in the next frame) change in a task of their own: in
+    // the same task as the result's first frame, a software GL went over 100 ms (133 ms once).
+    await new Promise((resolve) => setTimeout(resolve, 0));
     document.body.dataset.transfer = 'done';
     this.emit();
     return true;
