@@ -55,6 +55,7 @@ fn main() {
         println!("metrics {m}");
     }
     write_obj(&out.join("deformed_body.obj"), &result.deformed_body, &source.triangles);
+    write_obj(&out.join("target.obj"), &target.positions, &target.triangles);
     for (g, p) in garments.iter().zip(&result.garments) {
         write_obj(&out.join(format!("{}.obj", g.name)), p, &g.triangles);
     }

@@ -25,6 +25,8 @@
 //!   diagonal and the corners of one face, already coupled by the gradient rows), so the sparse
 //!   Cholesky is analysed once and every step costs one numeric factorization and one solve.
 
+pub mod fold_relaxation;
+
 use glam::{DMat3, DVec3};
 use nalgebra_sparse::CsrMatrix;
 use serde::{Deserialize, Serialize};
@@ -34,6 +36,8 @@ use crate::deformation_gradient::{
     deformation_gradient_operator, edge_adjacent_triangle_pairs, gradient_targets, positions_with_fourth_vertices, smoothness_operator,
 };
 use crate::error::{Error, Result};
+use fold_relaxation::{foldedness, relax_folds, FoldRelaxation, FoldRelaxationOptions};
+use crate::topology::Topology;
 use crate::mesh::{triangle_area, vertex_normals, Mesh};
 use crate::pcg::SpdSolver;
 use crate::preconditioner::PreconditionerKind;
@@ -67,6 +71,8 @@ pub struct CorrespondenceOptions {
     /// A step that leaves more collapsed triangles (area below 1% of their rest area, scaled by the
     /// total area ratio) than this share, and more than the step before, is undone. Default 0.01.
     pub max_collapsed_share: f64,
+    /// Sweeps of fold relaxation after the schedule (`fold_relaxation`); 0 turns it off. Default 30.
+    pub fold_relaxation_sweeps: usize,
 }
 
 impl Default for CorrespondenceOptions {
@@ -79,6 +85,7 @@ impl Default for CorrespondenceOptions {
             reverse_weight: 0.5,
             max_match_distance: 0.1,
             max_collapsed_share: 0.01,
+            fold_relaxation_sweeps: 30,
         }
     }
 }
@@ -117,6 +124,8 @@ pub struct Correspondence {
     pub steps: Vec<StepReport>,
     /// The similarity that pre-aligned the source.
     pub alignment: Similarity,
+    /// What the fold relaxation after the schedule did.
+    pub relaxation: FoldRelaxation,
 }
 
 /// Snaps marker source positions to their nearest source vertex (SPEC section 2).
@@ -169,7 +178,7 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
     let mut x = positions_with_fourth_vertices(&rest, &source.triangles)?;
     let mut system = System::new(&base, &fixed)?;
     let mut steps = Vec::new();
-    let iterations = system.solve(&base, &Triplets::new(unknowns, unknowns), &base_rhs, &fixed_values, &mut x)?;
+    let iterations = system.solve(0.0, &base, &Triplets::new(unknowns, unknowns), &base_rhs, &fixed_values, &mut x)?;
     let mut state = evaluate(&x[..n], source, &rest_areas, target_area, &target_bvh, &target_normals);
     steps.push(StepReport {
         closest_point_weight: 0.0,
@@ -185,7 +194,7 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
             let before = x.clone();
             let (extra, extra_rhs) = closest_point_terms(&x[..n], source, &work_target, &target_bvh, &target_normals, &target_vertex_normals, weight, options);
             let rhs: Vec<Vec<f64>> = (0..3).map(|r| base_rhs[r].iter().zip(&extra_rhs[r]).map(|(a, b)| a + b).collect()).collect();
-            let iterations = system.solve(&base, &extra, &rhs, &fixed_values, &mut x)?;
+            let iterations = system.solve(weight, &base, &extra, &rhs, &fixed_values, &mut x)?;
             let next = evaluate(&x[..n], source, &rest_areas, target_area, &target_bvh, &target_normals);
             let accepted = next.collapsed_share <= options.max_collapsed_share.max(state.collapsed_share);
             steps.push(StepReport {
@@ -204,6 +213,34 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
         }
     }
 
+    // Fold relaxation: iron out what the schedule folded (see `fold_relaxation`).
+    let relaxation = if options.fold_relaxation_sweeps > 0 {
+        let topology = Topology::new(source);
+        let mut fixed = vec![false; n];
+        for m in markers {
+            fixed[m.source_vertex as usize] = true;
+        }
+        let area_scale = state.area_scale;
+        let folded = |p: &[DVec3], f: usize| {
+            let [a, b, c] = source.triangles[f].map(|v| p[v as usize]);
+            let cross = (b - a).cross(c - a);
+            // The target's normal interpolated from its vertex normals: continuous across its edges,
+            // so the weight is a continuous function of the positions.
+            let smooth_normal = |hit: crate::bvh::ClosestPoint| {
+                let corners = work_target.triangles[hit.point.face as usize];
+                (0..3).map(|k| hit.point.barycentric[k] * target_vertex_normals[corners[k] as usize]).sum::<DVec3>().normalize_or_zero()
+            };
+            let cosine = target_bvh.closest_point((a + b + c) / 3.0).map_or(1.0, |hit| cross.normalize_or_zero().dot(smooth_normal(hit)));
+            foldedness(cosine, 0.5 * cross.length() / (rest_areas[f] * area_scale).max(f64::MIN_POSITIVE))
+        };
+        let project = |p: DVec3| target_bvh.closest_point(p).map_or(p, |hit| hit.position);
+        let relaxation = relax_folds(&mut x[..n], &source.triangles, &topology, &fixed, &folded, &project, &FoldRelaxationOptions { sweeps: options.fold_relaxation_sweeps, ..Default::default() });
+        state = evaluate(&x[..n], source, &rest_areas, target_area, &target_bvh, &target_normals);
+        relaxation
+    } else {
+        FoldRelaxation::default()
+    };
+
     let positions: Vec<DVec3> = x[..n].iter().map(|&p| p * unit + centre).collect();
     let marker_residual_max = markers.iter().map(|m| positions[m.source_vertex as usize].distance(m.target)).fold(0.0, f64::max) / target.diagonal().max(f64::MIN_POSITIVE);
     Ok(Correspondence {
@@ -218,6 +255,7 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
         },
         steps,
         alignment,
+        relaxation,
     })
 }
 
@@ -245,15 +283,17 @@ struct System {
     split: FixedSplit,
     solver: Option<SpdSolver>,
     fixed: Vec<usize>,
+    /// The closest-point weight of the matrix the current factor was computed from.
+    factored_weight: Option<f64>,
 }
 
 impl System {
     fn new(base: &CsrMatrix<f64>, fixed: &[usize]) -> Result<Self> {
-        Ok(Self { split: FixedSplit::new(base, fixed)?, solver: None, fixed: fixed.to_vec() })
+        Ok(Self { split: FixedSplit::new(base, fixed)?, solver: None, fixed: fixed.to_vec(), factored_weight: None })
     }
 
     /// Solves `(base + extra) x = rhs` with the fixed unknowns; writes the result into `x`.
-    fn solve(&mut self, base: &CsrMatrix<f64>, extra: &Triplets, rhs: &[Vec<f64>], fixed_values: &[Vec<f64>; 3], x: &mut [DVec3]) -> Result<usize> {
+    fn solve(&mut self, weight: f64, base: &CsrMatrix<f64>, extra: &Triplets, rhs: &[Vec<f64>], fixed_values: &[Vec<f64>; 3], x: &mut [DVec3]) -> Result<usize> {
         let mut all = Triplets::with_capacity(base.nrows(), base.ncols(), base.nnz() + extra.len());
         for (r, c, &v) in base.triplet_iter() {
             all.push(r, c, v);
@@ -261,10 +301,15 @@ impl System {
         all.extend(extra);
         self.split = FixedSplit::new(&all.to_csr("correspondence system")?, &self.fixed)?;
         let matrix = self.split.free_matrix.clone();
+        // Lagged factorization: the Cholesky factor is refreshed when the closest-point weight steps
+        // up; the rounds at one weight only move the matches, so the factor of the round before is a
+        // close preconditioner and PCG needs a few iterations instead of a new factorization.
         match &mut self.solver {
+            Some(solver) if self.factored_weight == Some(weight) => solver.replace_matrix_keep_preconditioner(matrix)?,
             Some(solver) => solver.refactor(matrix)?,
             None => self.solver = Some(SpdSolver::new(matrix, PreconditionerKind::Cholesky)?.named("correspondence")),
         }
+        self.factored_weight = Some(weight);
         let solver = self.solver.as_ref().ok_or_else(|| Error::internal("correspondence solver missing"))?;
         let reduced: Vec<Vec<f64>> = (0..3).map(|r| self.split.reduced_rhs(&rhs[r], &fixed_values[r])).collect::<Result<_>>()?;
         let warm: Vec<Vec<f64>> = (0..3).map(|r| self.split.free.iter().map(|&i| x[i][r]).collect()).collect();
@@ -331,6 +376,8 @@ fn closest_point_terms(
 
 struct Evaluation {
     flipped: Vec<bool>,
+    /// Total area over the source's (rest) total area.
+    area_scale: f64,
     flipped_share: f64,
     collapsed_share: f64,
     distance_mean: f64,
@@ -349,18 +396,14 @@ fn evaluate(deformed: &[DVec3], source: &Mesh, rest_areas: &[f64], target_area: 
         .triangles
         .iter()
         .enumerate()
-        .map(|(f, t)| {
-            let [a, b, c] = t.map(|v| deformed[v as usize]);
-            let normal = (b - a).cross(c - a).normalize_or_zero();
-            let turned = target_bvh.closest_point((a + b + c) / 3.0).is_some_and(|hit| normal.dot(target_normals[hit.point.face as usize]) < 0.0);
-            collapsed[f] || turned
-        })
+        .map(|(f, t)| collapsed[f] || triangle_turned(t.map(|v| deformed[v as usize]), target_bvh, target_normals))
         .collect();
     let mut distances: Vec<f64> = deformed.iter().map(|&p| target_bvh.closest_point(p).map_or(0.0, |hit| hit.distance)).collect();
     distances.sort_by(f64::total_cmp);
     let distance_mean = distances.iter().sum::<f64>() / distances.len().max(1) as f64;
     let distance_p95 = distances.get(((distances.len() as f64 * 0.95) as usize).min(distances.len().saturating_sub(1))).copied().unwrap_or(0.0);
     Evaluation {
+        area_scale,
         flipped_share: flipped.iter().filter(|&&f| f).count() as f64 / flipped.len().max(1) as f64,
         collapsed_share: collapsed.iter().filter(|&&f| f).count() as f64 / collapsed.len().max(1) as f64,
         flipped,
@@ -368,4 +411,11 @@ fn evaluate(deformed: &[DVec3], source: &Mesh, rest_areas: &[f64], target_area: 
         distance_p95,
         area_ratio: if target_area > 0.0 { total / target_area } else { 0.0 },
     }
+}
+
+/// SPEC section 5: a triangle has turned when its normal is more than 90 degrees from the target's
+/// normal at its closest point.
+fn triangle_turned([a, b, c]: [DVec3; 3], target_bvh: &Bvh, target_normals: &[DVec3]) -> bool {
+    let normal = (b - a).cross(c - a).normalize_or_zero();
+    target_bvh.closest_point((a + b + c) / 3.0).is_some_and(|hit| normal.dot(target_normals[hit.point.face as usize]) < 0.0)
 }
