@@ -427,11 +427,12 @@ export function workflowTests(env) {
     await page.uncheck('#show-before');
 
     await page.check('input[name="heat"][value="distortion"]');
-    await page.waitForFunction(() => /anisotropy mean/.test(document.querySelector('#legend').textContent));
+    await page.waitForFunction(() => /area-weighted mean/.test(document.querySelector('#legend').textContent));
     const legend = await page.locator('#legend').innerText();
-    const mean = Number(/anisotropy mean ([\d.]+)/.exec(legend)[1]);
-    // the report's area-weighted figure and ours (plain mean per triangle) differ, but both are >= 1
-    assert.ok(mean >= 1 && mean < 20, `mean anisotropy ${mean}`);
+    const mean = Number(/anisotropy ([\d.]+) \(area-weighted mean\)/.exec(legend)[1]);
+    // computed in the page from the drawn buffers, by SPEC 5's definition: the report's figure
+    const reportedAnisotropy = await page.evaluate(() => window.garmentApp.app.lastResult.report.metrics[0].texture_anisotropy);
+    assert.ok(Math.abs(mean - reportedAnisotropy) < 0.01 * reportedAnisotropy, `anisotropy ${mean} here, ${reportedAnisotropy} in the report`);
     await page.locator('#view-panel').scrollIntoViewIfNeeded();
     const distortion = await shoot(page, '09-distortion.png');
     assert.ok((await changedShare(page, plain, distortion, 'target')) > 0.01, 'the distortion map is not drawn');

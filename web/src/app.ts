@@ -25,7 +25,7 @@ import { renderFigures } from './ui/figures';
 import { type StageProgress, advanceStages, plannedStages } from './ui/progress';
 import { type Handle, type Highlight, type LoopDrawing, type MarkerDot, SideAnnotations } from './viewport/annotations';
 import { checkerTexture } from './viewport/checker';
-import { anisotropyRamp, heatColour, resultToSourceCorners, triangleAnisotropy } from './viewport/heat-map';
+import { ANISOTROPY_CAP, anisotropyRamp, areaWeightedMean, heatColour, resultToSourceCorners, triangleAnisotropy } from './viewport/heat-map';
 import { MeshView } from './viewport/mesh-view';
 import { type SurfacePick, isOccluded, pickSurface, preparePicking, rayThrough, verticesInside } from './viewport/picking';
 import { isProcedural, logoPlacement, proceduralPixels } from './viewport/procedural';
@@ -471,14 +471,13 @@ export class App implements ToolHost {
         const key = before ? 'before' : 'after';
         const values = (shown.anisotropy[key] ??= triangleAnisotropy(shown.buffers, shown.source, shown.corners, before ? (shown.beforeUvs as Float32Array) : shown.afterUvs));
         colours = new Float32Array(values.length * 3);
-        let sum = 0;
         let worst = 1;
         for (const [t, value] of values.entries()) {
           colours.set(heatColour(anisotropyRamp(value)), 3 * t);
-          sum += value;
-          worst = Math.max(worst, value);
+          if (value < ANISOTROPY_CAP) worst = Math.max(worst, value);
         }
-        legend.push(`distortion (${key}): anisotropy mean ${(sum / Math.max(1, values.length)).toFixed(3)}, max ${worst.toFixed(2)}; blue 1 … red ≥ 2`);
+        const mean = areaWeightedMean(values, shown.buffers);
+        legend.push(`distortion (${key}): anisotropy ${mean.toFixed(3)} (area-weighted mean), max ${worst.toFixed(2)}; blue 1 … red ≥ 2`);
       } else if (heat === 'penetration') {
         const body = this.bodyView('target');
         if (body) {

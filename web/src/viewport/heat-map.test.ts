@@ -1,5 +1,5 @@
 import { describe, expect, it } from 'vitest';
-import { ANISOTROPY_CAP, anisotropyRamp, heatColour, resultToSourceCorners, singularRatio, triangleAnisotropy } from './heat-map';
+import { ANISOTROPY_CAP, anisotropyRamp, areaWeightedMean, heatColour, resultToSourceCorners, singularRatio, triangleAnisotropy } from './heat-map';
 
 // Two triangles of a unit square in the z = 0 plane, UVs = (x, y).
 const square = {
@@ -40,6 +40,15 @@ describe('triangleAnisotropy', () => {
     const flat = transformed((x) => [x, 0, 0]);
     expect([...triangleAnisotropy(flat, square, identity)]).toEqual([ANISOTROPY_CAP, ANISOTROPY_CAP]);
     expect(() => resultToSourceCorners({ ...square, indices: new Uint32Array([0, 1, 2]) }, square)).toThrow(/1 triangles and the source garment 2/);
+  });
+});
+
+describe('areaWeightedMean', () => {
+  it('weights by the 3D area and leaves degenerate triangles out', () => {
+    // triangle 0 has area 0.5, triangle 1 area 1.5 (the quad stretched on one side)
+    const buffers = { positions: new Float32Array([0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 3, 0]), indices: new Uint32Array([0, 1, 2, 0, 2, 3]) };
+    expect(areaWeightedMean(new Float32Array([1, 3]), buffers)).toBeCloseTo((0.5 * 1 + 1.5 * 3) / 2);
+    expect(areaWeightedMean(new Float32Array([2, ANISOTROPY_CAP]), buffers)).toBeCloseTo(2);
   });
 });
 

@@ -109,6 +109,27 @@ export function triangleAnisotropy(result: Buffers, source: Buffers, corners: Ui
   return out;
 }
 
+/**
+ * The mean of per-triangle `values` weighted by each triangle's 3D area in `buffers` (the result), as
+ * the report's `texture_anisotropy` is; triangles at `ANISOTROPY_CAP` (degenerate) are left out.
+ */
+export function areaWeightedMean(values: Float32Array, buffers: Pick<RenderBuffers, 'positions' | 'indices'>): number {
+  const p = buffers.positions;
+  let sum = 0;
+  let area = 0;
+  for (let t = 0; t < values.length; t++) {
+    const value = values[t] as number;
+    if (!(value < ANISOTROPY_CAP)) continue;
+    const [a, b, c] = [buffers.indices[3 * t] as number, buffers.indices[3 * t + 1] as number, buffers.indices[3 * t + 2] as number];
+    const u = [(p[3 * b] as number) - (p[3 * a] as number), (p[3 * b + 1] as number) - (p[3 * a + 1] as number), (p[3 * b + 2] as number) - (p[3 * a + 2] as number)] as const;
+    const v = [(p[3 * c] as number) - (p[3 * a] as number), (p[3 * c + 1] as number) - (p[3 * a + 1] as number), (p[3 * c + 2] as number) - (p[3 * a + 2] as number)] as const;
+    const w = Math.hypot(u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]) / 2;
+    sum += w * value;
+    area += w;
+  }
+  return area > 0 ? sum / area : 1;
+}
+
 const RAMP: readonly (readonly [number, number, number])[] = [
   [0.13, 0.2, 0.55],
   [0.12, 0.55, 0.65],
