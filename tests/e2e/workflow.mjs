@@ -505,6 +505,26 @@ export function workflowTests(env) {
     await page.close();
   });
 
+  test("the user's own image as the print: shown on the shirt, kept as a dropped file, a file that is no image refused by name", async () => {
+    const { page, problems } = await openCow(env);
+    const checkered = await page.screenshot();
+    await page.setInputFiles('#texture-file', { name: 'notes.png', mimeType: 'image/png', buffer: Buffer.from('not an image at all') });
+    await page.waitForFunction(() => /Cannot use notes\.png as the garment's texture: it is not a PNG or JPEG image/.test(document.querySelector('#errors').textContent));
+    assert.equal((await jobOf(page)).garments[0].texture, 'checker');
+    await page.setInputFiles('#texture-file', { name: 'my-print.png', mimeType: 'image/png', buffer: asset('assets/quadrupeds/spot/spot.png') });
+    await page.waitForFunction(() => JSON.parse(window.garmentApp.jobJson()).garments[0].texture === 'my-print.png');
+    await page.waitForFunction(() => document.querySelector('#side-source').dataset.state === 'ready');
+    await page.waitForTimeout(200);
+    assert.match(await page.locator('#texture-select option:checked').innerText(), /image: my-print\.png/);
+    assert.ok((await changedShare(page, checkered, await page.screenshot(), 'source')) > 0.01, 'the shirt does not show the image');
+    // The image is one of the job's dropped files: a link names it, with its hash.
+    await page.click('#share');
+    await page.waitForFunction(() => /sha256=my-print\.png:[0-9a-f]{64}$/.test(document.querySelector('#share-link').value));
+    assert.deepEqual(problems, []);
+    await clearSession(page);
+    await page.close();
+  });
+
   test('dropping the shirt, the body and the cow fills the three slots; a broken file is named and the app carries on', async () => {
     const { page } = await openCow(env);
     await dropFiles(page, '[data-testid="viewport-source"]', {
