@@ -117,6 +117,36 @@ fn check_attribute_accessors(root: &gltf::json::Root, name: &str) -> Result<()> 
     Ok(())
 }
 
+/// The accessor types the reader can read: the `gltf` crate's reader hits `unreachable!()` on others
+/// (float indices, signed UVs: found by the fuzzer, fuzz/regressions/gltf/crash-3135...).
+fn check_accessor_types(primitive: &gltf::Primitive, name: &str) -> Result<()> {
+    use gltf::accessor::{DataType, Dimensions};
+    let refuse = |what: &str, accessor: &gltf::Accessor, allowed: &str| {
+        Error::input(format!(
+            "{name}: the glTF is invalid: {what} (accessor {}) is {:?} {:?}; glTF allows {allowed}",
+            accessor.index(),
+            accessor.dimensions(),
+            accessor.data_type()
+        ))
+    };
+    if let Some(accessor) = primitive.get(&gltf::Semantic::Positions) {
+        if (accessor.data_type(), accessor.dimensions()) != (DataType::F32, Dimensions::Vec3) {
+            return Err(refuse("POSITION", &accessor, "float VEC3"));
+        }
+    }
+    if let Some(accessor) = primitive.get(&gltf::Semantic::TexCoords(0)) {
+        if !matches!(accessor.data_type(), DataType::F32 | DataType::U8 | DataType::U16) || accessor.dimensions() != Dimensions::Vec2 {
+            return Err(refuse("TEXCOORD_0", &accessor, "VEC2 of float, unsigned byte or unsigned short"));
+        }
+    }
+    if let Some(accessor) = primitive.indices() {
+        if !matches!(accessor.data_type(), DataType::U8 | DataType::U16 | DataType::U32) || accessor.dimensions() != Dimensions::Scalar {
+            return Err(refuse("the indices", &accessor, "SCALAR unsigned byte, short or int"));
+        }
+    }
+    Ok(())
+}
+
 fn describe_gltf_error(name: &str, bytes: &[u8], error: gltf::Error) -> Error {
     let looks_binary = bytes.starts_with(b"glTF");
     let looks_json = bytes.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'{');
@@ -198,6 +228,7 @@ fn read_primitive(primitive: &gltf::Primitive, world: DMat4, buffers: &[Vec<u8>]
         raw.warnings.push(format!("{name}: a primitive of mode {mode:?} (not triangles) was skipped"));
         return Ok(());
     }
+    check_accessor_types(primitive, name)?;
     let reader = primitive.reader(|buffer| buffers.get(buffer.index()).map(Vec::as_slice));
     let positions: Vec<[f32; 3]> = reader
         .read_positions()

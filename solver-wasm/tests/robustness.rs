@@ -184,6 +184,16 @@ fn a_dangling_accessor_is_refused_not_a_panic() {
 }
 
 #[wasm_bindgen_test(unsupported = test)]
+fn accessors_of_a_type_the_reader_cannot_read_are_refused() {
+    // Found by the glTF fuzzer: float indices made the gltf crate's reader hit `unreachable!()`
+    // (fuzz/regressions/gltf/crash-3135...).
+    let message = refused("float indices", "float.gltf", gltf_with("\"componentType\":5123", "\"componentType\":5126").as_bytes());
+    assert!(message.contains("the indices (accessor 2) is Scalar F32") && message.contains("unsigned"), "{message}");
+    let message = refused("signed texture coordinates", "signed.gltf", gltf_with("\"componentType\":5126,\"count\":4,\"type\":\"VEC2\"", "\"componentType\":5122,\"count\":4,\"type\":\"VEC2\"").as_bytes());
+    assert!(message.contains("TEXCOORD_0"), "{message}");
+}
+
+#[wasm_bindgen_test(unsupported = test)]
 fn primitive_modes_other_than_triangles() {
     let message = refused("glTF with only LINES", "lines.gltf", gltf_with("\"mode\":4", "\"mode\":1").as_bytes());
     assert!(message.contains("Lines") && message.contains("export the mesh as triangles"), "{message}");
