@@ -82,7 +82,10 @@ fn main() {
         }
         println!("  systems built in {:.1} s", started.elapsed().as_secs_f64());
         for system in &systems {
-            let row = bench_system(&context, system, mesh.triangle_count(), runs);
+            // on a software adapter the GPU-only preconditioners (hundreds of dispatches a solve) run
+            // on the demo body's Laplacian only, to keep the bench to minutes
+            let gpu_only = !context.software || (rows.is_empty() && system.name.starts_with("harmonic"));
+            let row = bench_system(&context, system, mesh.triangle_count(), runs, gpu_only);
             if let (Some(cpu), Some(gpu)) = (row["best_cpu_ms"].as_f64(), row["best_gpu_ms"].as_f64()) {
                 if gpu < cpu && crossover.is_none() {
                     crossover = Some(mesh.triangle_count());
@@ -141,7 +144,10 @@ fn reset_peak() {
     let _ = std::fs::write("/proc/self/clear_refs", "5");
 }
 
-fn bench_system(context: &GpuContext, system: &BenchSystem, triangles: usize, runs: usize) -> Value {
+/// The solvers that finish in reasonable time at `n` unknowns: Jacobi-preconditioned CPU PCG up to
+/// 50k, IC(0) (CPU, and host-applied on the GPU) up to 50k on a software adapter and 200k otherwise;
+/// Cholesky everywhere; the GPU-only preconditioners where `gpu_only` and up to 1M unknowns.
+fn bench_system(context: &GpuContext, system: &BenchSystem, triangles: usize, runs: usize, gpu_only: bool) -> Value {
     let n = system.matrix.nrows();
     println!("  {} : {} unknowns, {} nonzeros, {} rhs", system.name, n, system.matrix.nnz(), system.rhs.len());
     let mut entries = Vec::new();
@@ -165,12 +171,19 @@ fn bench_system(context: &GpuContext, system: &BenchSystem, triangles: usize, ru
         Err(e) => println!("    direct failed: {e}"),
     }
     // CPU PCG and GPU PCG with each preconditioner
-    let cpu_kinds: &[PreconditionerKind] = if n <= 200_000 {
-        &[PreconditionerKind::Jacobi, PreconditionerKind::IncompleteCholesky, PreconditionerKind::Cholesky]
-    } else {
-        &[PreconditionerKind::IncompleteCholesky, PreconditionerKind::Cholesky]
-    };
-    for &kind in cpu_kinds {
+    let ic0_limit = if context.software { 50_000 } else { 200_000 };
+    // Jacobi on the two hard systems needs 7,400 / 20,000 iterations (a minute and more here): their
+    // counts come from the foundation issue's table, and the GPU-only rows are not run on them
+    let hard = system.name.starts_with("scale field eq.1") || system.name.ends_with("w_c=0");
+    let mut cpu_kinds = Vec::new();
+    if n <= 50_000 && !hard {
+        cpu_kinds.push(PreconditionerKind::Jacobi);
+    }
+    if n <= ic0_limit {
+        cpu_kinds.push(PreconditionerKind::IncompleteCholesky);
+    }
+    cpu_kinds.push(PreconditionerKind::Cholesky);
+    for kind in cpu_kinds {
         let runs = if kind == PreconditionerKind::Jacobi { 1 } else { runs };
         let (setup_ms, solver) = time(runs, || SpdSolver::new(system.matrix.clone(), kind).map(|s| s.with_options(pcg_options.clone())));
         let Ok(solver) = solver else {
@@ -178,9 +191,11 @@ fn bench_system(context: &GpuContext, system: &BenchSystem, triangles: usize, ru
             continue;
         };
         let (solve_ms, solved) = time(runs, || solver.solve_many(&system.rhs, None));
+        let mut cpu_iterations = 0;
         match solved {
             Ok(s) => {
                 let iterations = s.iter().map(|s| s.iterations).max().unwrap_or(0);
+                cpu_iterations = iterations;
                 let residual = s.iter().map(|s| s.relative_residual).fold(0.0, f64::max);
                 let total = setup_ms + solve_ms;
                 best_cpu = Some(best_cpu.map_or(total, |b: f64| b.min(total)));
@@ -192,16 +207,21 @@ fn bench_system(context: &GpuContext, system: &BenchSystem, triangles: usize, ru
         if kind == PreconditionerKind::Jacobi {
             continue; // the GPU's own Jacobi runs below
         }
+        if context.software && cpu_iterations > 500 {
+            // one read-back a iteration on a software adapter: minutes for thousands of iterations
+            println!("    gpu pcg host-{:<13} not run: {cpu_iterations} iterations on the CPU (one read-back each on a software adapter)", kind.name());
+            continue;
+        }
         // the same factorization applied per iteration, matrix products and reductions on the GPU
         gpu_row(context, system, GpuPreconditionerKind::Host, Some(&solver), kind.name(), setup_ms, runs, &mut entries, &mut best_gpu);
     }
     // GPU-only preconditioners: one run, capped (tens of thousands of iterations on these systems)
-    if n <= 200_000 {
+    if gpu_only && n <= 1_000_000 {
         for kind in [GpuPreconditionerKind::Chebyshev { degree: 8 }, GpuPreconditionerKind::Jacobi] {
             gpu_row(context, system, kind, None, "", 0.0, 1, &mut entries, &mut best_gpu);
         }
     } else {
-        println!("    gpu jacobi / chebyshev8: skipped above 200k unknowns (thousands of iterations on a software adapter)");
+        println!("    gpu jacobi / chebyshev8: not run here (a software adapter runs them on the demo Laplacian only; 1M unknowns at most)");
     }
     json!({
         "system": system.name, "triangles": triangles, "unknowns": n, "nnz": system.matrix.nnz(),

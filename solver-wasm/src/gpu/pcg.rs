@@ -65,11 +65,14 @@ pub struct GpuPcgOptions {
     pub max_refinements: usize,
     /// GPU-only preconditioners read the residual back every this many iterations. Default 16.
     pub check_every: usize,
+    /// An inner solve whose f32 residual has not halved for this many iterations returns what it
+    /// has (f32 has run out of digits there); the refinement then judges the progress. Default 200.
+    pub stagnation: usize,
 }
 
 impl Default for GpuPcgOptions {
     fn default() -> Self {
-        Self { tolerance: 1e-8, inner_tolerance: 1e-4, max_iterations: 20_000, max_refinements: 30, check_every: 16 }
+        Self { tolerance: 1e-8, inner_tolerance: 1e-4, max_iterations: 20_000, max_refinements: 30, check_every: 16, stagnation: 200 }
     }
 }
 
@@ -328,6 +331,14 @@ impl<'a> GpuSystem<'a> {
         ctx.queue.write_buffer(&self.scalars, 4 * SLOT_COUNT as u64, bytemuck::cast_slice(&[0.0f32, target]));
         ctx.queue.submit([encoder.finish()]);
         let mut taken = 0;
+        let (mut best, mut improved_at) = (f32::INFINITY, 0);
+        let mut stagnated = |rr: f32, taken: usize| {
+            if rr < 0.5 * best {
+                best = rr;
+                improved_at = taken;
+            }
+            taken - improved_at > options.stagnation
+        };
         let batch = if self.kind == GpuPreconditionerKind::Host { 1 } else { options.check_every.max(1) };
         while taken < cap {
             let steps = batch.min(cap - taken);
@@ -347,7 +358,7 @@ impl<'a> GpuSystem<'a> {
                 if !rr.is_finite() {
                     return Err(GpuError::NotConverged(format!("the f32 residual became {rr} at inner iteration {taken}")));
                 }
-                if rr <= target {
+                if rr <= target || stagnated(rr, taken) {
                     break;
                 }
                 self.upload_host_z(&r_now);
@@ -359,6 +370,9 @@ impl<'a> GpuSystem<'a> {
                 let rr = s[SLOT_RR as usize];
                 if !rr.is_finite() || !s[SLOT_RZ as usize].is_finite() {
                     return Err(GpuError::NotConverged(format!("the f32 recurrence became non-finite at inner iteration {taken}")));
+                }
+                if stagnated(rr, taken) {
+                    break;
                 }
                 if rr <= target || s[SLOT_RZ as usize] <= 0.0 {
                     // the batch ran past the iteration that converged
