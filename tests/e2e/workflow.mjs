@@ -379,7 +379,11 @@ export function workflowTests(env) {
       }
     });
     assert.match(await page.locator('#brush-radius-value').innerText(), /12\.0% of the garment/);
+    const cameraAt = () => page.evaluate(() => window.garmentApp.app.parts.viewports.target.camera.position.toArray());
+    const camera = await cameraAt();
     await drag(page, 'target', [-50, 50], [50, 50], 12);
+    // The stroke held the camera still: the pixels compared below differ by the texture alone.
+    assert.deepEqual(await cameraAt(), camera, 'the camera moved during the stroke');
     const job = await jobOf(page);
     assert.ok(job.texture_weights.length >= 3, `${job.texture_weights.length} dabs from a stroke`);
     for (const dab of job.texture_weights) {
