@@ -42,7 +42,7 @@ async function click(page, point) {
   await page.mouse.up();
 }
 
-/** Share of a viewport's pixels in the checker's blue (the transferred shirt), from a screenshot. */
+/** Share of a viewport's pixels in a print's colour (the checker's blue by default), from a screenshot. */
 async function checkerShare(page, png, side, print = 'checker') {
   const rect = (await viewportRects(page))[side === 'source' ? 0 : 1];
   return page.evaluate(
@@ -57,11 +57,12 @@ async function checkerShare(page, png, side, print = 'checker') {
       context.drawImage(image, 0, 0);
       const scale = image.naturalWidth / window.innerWidth;
       const { data } = context.getImageData(rect.x * scale, rect.y * scale, rect.width * scale, rect.height * scale);
-      // the checker's blue, or the stripes' teal (green and blue alike, both well above red)
-      const inPrint =
-        print === 'stripes'
-          ? (r, g, b) => g > r + 40 && b > r + 40 && Math.abs(g - b) < 40
-          : (r, g, b) => b > r + 50 && b > g + 25;
+      // the checker's blue, the stripes' teal (green and blue alike, both well above red), the logo's red
+      const inPrint = {
+        checker: (r, g, b) => b > r + 50 && b > g + 25,
+        stripes: (r, g, b) => g > r + 40 && b > r + 40 && Math.abs(g - b) < 40,
+        logo: (r, g, b) => r > 120 && r > 2.2 * g && r > 2.2 * b,
+      }[print];
       let count = 0;
       for (let k = 0; k < data.length; k += 4) if (inPrint(data[k], data[k + 1], data[k + 2])) count++;
       return count / (data.length / 4);
@@ -482,27 +483,7 @@ export function workflowTests(env) {
     await page.waitForTimeout(200);
     const png = await shoot(page, '11-logo.png');
     // The logo's red ink on the result, beyond the red the markers' labels had on the checker view.
-    const rects = await viewportRects(page);
-    const inkShare = (shot) =>
-      page.evaluate(
-        async ({ dataUrl, rect }) => {
-          const image = new Image();
-          image.src = dataUrl;
-          await image.decode();
-          const canvas = document.createElement('canvas');
-          canvas.width = image.naturalWidth;
-          canvas.height = image.naturalHeight;
-          const context = canvas.getContext('2d', { willReadFrequently: true });
-          context.drawImage(image, 0, 0);
-          const scale = image.naturalWidth / window.innerWidth;
-          const { data } = context.getImageData(rect.x * scale, rect.y * scale, rect.width * scale, rect.height * scale);
-          let count = 0;
-          for (let k = 0; k < data.length; k += 4) if (data[k] > 120 && data[k] > 2.2 * data[k + 1] && data[k] > 2.2 * data[k + 2]) count++;
-          return count / (data.length / 4);
-        },
-        { dataUrl: `data:image/png;base64,${shot.toString('base64')}`, rect: rects[1] },
-      );
-    const [before, after] = [await inkShare(checkered), await inkShare(png)];
+    const [before, after] = [await checkerShare(page, checkered, 'target', 'logo'), await checkerShare(page, png, 'target', 'logo')];
     assert.ok(after - before > 0.003, `the logo's red ink covers ${((after - before) * 100).toFixed(3)}% of the target view`);
     assert.deepEqual(problems, []);
     await clearSession(page);
