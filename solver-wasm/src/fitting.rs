@@ -65,10 +65,10 @@ pub struct FittingOptions {
     /// `lambda1`, damping toward the shape-transferred garment, relative to the clearance weight 1.
     /// Default 0.05: the clearance reaches ~95% of its target per round, the shape barely drifts.
     pub damping: f64,
-    /// `lambda2`, the hem term. Default 1. At 10 the openings stay flatter (the shirt on the cow:
-    /// hem_planarity 0.7 / 1.4 / 1.5 / 0.6 instead of 3.2 / 2.0 / 2.1 / 0.5), but the layered preset's
-    /// outer shirt then ends with 26 vertices inside the pants, so it stays at 1 until the push-out
-    /// handles the layers under a stiff hem.
+    /// `lambda2`, the hem term. Default 10: every preset's openings end within 1.3 of the source's
+    /// planarity (at 1 the fox's collar was 2.6 and the female shirt's hem 2.0). An outer garment's
+    /// stiff hem lying over trousers stays outside them because an inner garment only counts as
+    /// enclosing a point that lies within its shell band (`GARMENT_SHELL_DEPTH`).
     pub hem_weight: f64,
     /// `mu`, smoothness of the correction along garment edges. Default 1.
     pub smoothness: f64,
@@ -85,7 +85,7 @@ impl Default for FittingOptions {
         Self {
             iterations: 5,
             damping: 0.05,
-            hem_weight: 1.0,
+            hem_weight: 10.0,
             smoothness: 1.0,
             min_clearance: 1e-3,
             push_out_rounds: 3,
@@ -93,6 +93,10 @@ impl Default for FittingOptions {
         }
     }
 }
+
+/// How deep beneath an inner garment a point still counts as inside it, relative to the body's
+/// extent: a few times a garment's clearance over the body.
+pub const GARMENT_SHELL_DEPTH: f64 = 0.02;
 
 /// A closest point on a collision surface.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -171,7 +175,11 @@ impl CollisionSurface {
         let mut nearest: Option<SurfaceHit> = None;
         for k in 0..self.layers.len() {
             let Some(hit) = self.closest_on(k, query, facing) else { continue };
-            if k > 0 && self.on_boundary(k, &hit.point) {
+            // A garment is a thin shell: a point is inside it when it lies just beneath it, not when
+            // it is far away on the side its normals turn from (a shirt's chest above the trousers'
+            // waistband, a sleeve beside a leg). Hits on its edge, or deeper than the shell band, do
+            // not count.
+            if k > 0 && (self.on_boundary(k, &hit.point) || hit.signed_distance < -GARMENT_SHELL_DEPTH * self.extent) {
                 continue;
             }
             if hit.signed_distance < 0.0 && inside.map_or(true, |h| hit.signed_distance < h.signed_distance) {
