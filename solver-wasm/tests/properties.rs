@@ -160,7 +160,7 @@ fn null_keys(value: &serde_json::Value, path: &str, out: &mut Vec<String>) {
 
 #[wasm_bindgen_test(unsupported = test)]
 fn random_jobs_on_random_meshes_never_give_nan() {
-    let runs = 24;
+    let runs = 40;
     let mut succeeded = 0;
     let mut refused = Vec::new();
     for seed in 0..runs {
