@@ -114,7 +114,7 @@ export class App implements ToolHost {
   private readonly transferClient: TransferClient;
   private readonly textureEdits = new TextureEdits();
   /** Live re-solves during a stroke: one in flight, the latest dabs waiting; off when solves are slow. */
-  private liveTexture = { busy: false, queued: null as WeightDab[] | null, lastMs: 0, solves: 0, seq: 0, applied: 0 };
+  private liveTexture = { busy: false, queued: null as WeightDab[] | null, lastMs: 0, liveMs: 0, liveSolves: 0, seq: 0, applied: 0 };
   private readonly annotations: Record<SideId, SideAnnotations>;
   private readonly loadedKey: Record<SideId, string | null> = { source: null, target: null };
   private readonly sideLoads: Record<SideId, Promise<void>> = { source: Promise.resolve(), target: Promise.resolve() };
@@ -380,7 +380,7 @@ export class App implements ToolHost {
       anisotropy: {},
       scaleValues: Array.isArray(scale.values) ? (scale.values as number[]) : null,
     };
-    this.liveTexture.solves = 0;
+    this.liveTexture.liveSolves = 0;
     this.applyDisplay();
     await this.parts.viewports.target.addPrepared(view);
   }
@@ -597,13 +597,20 @@ export class App implements ToolHost {
     try {
       solved = await this.textureEdits.solve(dabs);
     } catch (error) {
+      // The editor is gone, or its solve failed (it can, after many warm re-solves: see
+      // /work/notes/app-to-texture.md): no more live solves for this result, and the stroke's
+      // result comes from a whole transfer, which starts from scratch.
+      live.liveMs = Infinity;
       if (!final) return;
-      if (error instanceof NoTextureEditor) void this.transfer();
-      else this.parts.errors.show(error);
+      if (!(error instanceof NoTextureEditor)) this.hint(`The quick re-solve failed (${error instanceof Error ? error.message : String(error)}); transferring again`);
+      void this.transfer();
       return;
     }
     live.lastMs = performance.now() - started;
-    live.solves++;
+    if (!final) {
+      live.liveMs = live.lastMs;
+      live.liveSolves++;
+    }
     const shown = this.shown;
     if (seq < live.applied || !shown?.glbOrder || !this.lastResult) return;
     live.applied = seq;
@@ -622,9 +629,9 @@ export class App implements ToolHost {
   /** During a stroke: re-solve live while solves are quick, one at a time. */
   private solveLive(dabs: WeightDab[]): void {
     const live = this.liveTexture;
-    // Warm re-solves take 130-250 ms in the worker here (the first after a transfer ~0.5-0.9 s, as it
-    // refactors): live while they stay under 300 ms, at most one in flight.
-    const quick = live.solves < 2 || live.lastMs <= 300; // the first solve after a transfer refactors
+    // Live re-solves during a stroke took 30-40 ms each here (the first after a transfer ~140 ms; a
+    // stroke's final solve, to convergence, 0.5-0.7 s): live while they stay under 300 ms, one in flight.
+    const quick = live.liveSolves < 2 || live.liveMs <= 300;
     if (!this.textureEdits.available || !quick || this.job.garments[0]?.texture === 'logo') return;
     if (live.busy) {
       live.queued = dabs;
