@@ -316,8 +316,11 @@ export class App implements ToolHost {
       return false;
     }
     if (run !== this.transferRun) return false;
+    // Marks for finding a long task at the end of a run (the performance panel, or tests' traces).
+    performance.mark('transfer:received');
     try {
       await this.showResult(job, result);
+      performance.mark('transfer:shown');
     } catch (error) {
       this.transferState = 'failed';
       document.body.dataset.transfer = 'failed';
@@ -331,6 +334,7 @@ export class App implements ToolHost {
     this.transferState = 'done';
     this.statusLine = `Transferred in ${Math.round(result.totalMs)} ms`;
     await this.parts.viewports.target.nextFrame();
+    performance.mark('transfer:drawn');
     // The panels (the report's rows, laid out in the next frame) change in a task of their own: in
     // the same task as the result's first frame, a software GL went over 100 ms (133 ms once).
     await new Promise((resolve) => setTimeout(resolve, 0));
