@@ -178,7 +178,7 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
     let mut x = positions_with_fourth_vertices(&rest, &source.triangles)?;
     let mut system = System::new(&base, &fixed)?;
     let mut steps = Vec::new();
-    let iterations = system.solve(0.0, &base, &Triplets::new(unknowns, unknowns), &base_rhs, &fixed_values, &mut x)?;
+    let iterations = system.solve(&base, &Triplets::new(unknowns, unknowns), &base_rhs, &fixed_values, &mut x)?;
     let mut state = evaluate(&x[..n], source, &rest_areas, target_area, &target_bvh, &target_normals);
     steps.push(StepReport {
         closest_point_weight: 0.0,
@@ -194,7 +194,7 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
             let before = x.clone();
             let (extra, extra_rhs) = closest_point_terms(&x[..n], source, &work_target, &target_bvh, &target_normals, &target_vertex_normals, weight, options);
             let rhs: Vec<Vec<f64>> = (0..3).map(|r| base_rhs[r].iter().zip(&extra_rhs[r]).map(|(a, b)| a + b).collect()).collect();
-            let iterations = system.solve(weight, &base, &extra, &rhs, &fixed_values, &mut x)?;
+            let iterations = system.solve(&base, &extra, &rhs, &fixed_values, &mut x)?;
             let next = evaluate(&x[..n], source, &rest_areas, target_area, &target_bvh, &target_normals);
             let accepted = next.collapsed_share <= options.max_collapsed_share.max(state.collapsed_share);
             steps.push(StepReport {
@@ -283,17 +283,15 @@ struct System {
     split: FixedSplit,
     solver: Option<SpdSolver>,
     fixed: Vec<usize>,
-    /// The closest-point weight of the matrix the current factor was computed from.
-    factored_weight: Option<f64>,
 }
 
 impl System {
     fn new(base: &CsrMatrix<f64>, fixed: &[usize]) -> Result<Self> {
-        Ok(Self { split: FixedSplit::new(base, fixed)?, solver: None, fixed: fixed.to_vec(), factored_weight: None })
+        Ok(Self { split: FixedSplit::new(base, fixed)?, solver: None, fixed: fixed.to_vec() })
     }
 
     /// Solves `(base + extra) x = rhs` with the fixed unknowns; writes the result into `x`.
-    fn solve(&mut self, weight: f64, base: &CsrMatrix<f64>, extra: &Triplets, rhs: &[Vec<f64>], fixed_values: &[Vec<f64>; 3], x: &mut [DVec3]) -> Result<usize> {
+    fn solve(&mut self, base: &CsrMatrix<f64>, extra: &Triplets, rhs: &[Vec<f64>], fixed_values: &[Vec<f64>; 3], x: &mut [DVec3]) -> Result<usize> {
         let mut all = Triplets::with_capacity(base.nrows(), base.ncols(), base.nnz() + extra.len());
         for (r, c, &v) in base.triplet_iter() {
             all.push(r, c, v);
@@ -301,15 +299,13 @@ impl System {
         all.extend(extra);
         self.split = FixedSplit::new(&all.to_csr("correspondence system")?, &self.fixed)?;
         let matrix = self.split.free_matrix.clone();
-        // Lagged factorization: the Cholesky factor is refreshed when the closest-point weight steps
-        // up; the rounds at one weight only move the matches, so the factor of the round before is a
-        // close preconditioner and PCG needs a few iterations instead of a new factorization.
+        // A new numeric factorization per solve (the symbolic analysis is kept). Keeping the factor of
+        // the round before as a preconditioner within one weight step was measured no faster here
+        // (natively, shirt to cow: 2.26-2.52 s CPU for the whole job either way).
         match &mut self.solver {
-            Some(solver) if self.factored_weight == Some(weight) => solver.replace_matrix_keep_preconditioner(matrix)?,
             Some(solver) => solver.refactor(matrix)?,
             None => self.solver = Some(SpdSolver::new(matrix, PreconditionerKind::Cholesky)?.named("correspondence")),
         }
-        self.factored_weight = Some(weight);
         let solver = self.solver.as_ref().ok_or_else(|| Error::internal("correspondence solver missing"))?;
         let reduced: Vec<Vec<f64>> = (0..3).map(|r| self.split.reduced_rhs(&rhs[r], &fixed_values[r])).collect::<Result<_>>()?;
         let warm: Vec<Vec<f64>> = (0..3).map(|r| self.split.free.iter().map(|&i| x[i][r]).collect()).collect();

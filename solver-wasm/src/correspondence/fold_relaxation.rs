@@ -76,10 +76,19 @@ pub fn relax_folds(
     let n = positions.len();
     let before = positions.to_vec();
     let mut report = FoldRelaxation::default();
+    let mut vertex_faces: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for (f, t) in triangles.iter().enumerate() {
+        for &v in t {
+            vertex_faces[v as usize].push(f as u32);
+        }
+    }
+    // A triangle's foldedness depends on its corners only: after a sweep only the triangles around
+    // the moved vertices are evaluated again.
+    let mut fold: Vec<f64> = (0..triangles.len()).map(|f| folded(positions, f)).collect();
+    let before_fold = fold.clone();
     for sweep in 0..options.sweeps {
         let mut weight = vec![0.0f64; n];
-        for (f, t) in triangles.iter().enumerate() {
-            let b = folded(positions, f);
+        for (t, &b) in triangles.iter().zip(&fold) {
             if b > 0.0 {
                 for &v in t {
                     weight[v as usize] = weight[v as usize].max(b);
@@ -117,8 +126,14 @@ pub fn relax_folds(
         for (&v, p) in moving.iter().zip(moved) {
             positions[v] = p;
         }
+        let mut touched: Vec<u32> = moving.iter().flat_map(|&v| vertex_faces[v].iter().copied()).collect();
+        touched.sort_unstable();
+        touched.dedup();
+        for f in touched {
+            fold[f as usize] = folded(positions, f as usize);
+        }
     }
-    keep_where_better(positions, &before, triangles, topology, folded, options);
+    keep_where_better(positions, &before, triangles, topology, &before_fold, &fold, options);
     report
 }
 
@@ -126,12 +141,12 @@ pub fn relax_folds(
 /// over. Where the relaxation made the triangles around a vertex more folded than before, the vertex
 /// goes back toward where it was, by a smooth step of the change averaged over a few rings (again no
 /// yes-or-no decision).
-fn keep_where_better(positions: &mut [DVec3], before: &[DVec3], triangles: &[[u32; 3]], topology: &Topology, folded: &dyn Fn(&[DVec3], usize) -> f64, options: &FoldRelaxationOptions) {
+fn keep_where_better(positions: &mut [DVec3], before: &[DVec3], triangles: &[[u32; 3]], topology: &Topology, before_fold: &[f64], after_fold: &[f64], options: &FoldRelaxationOptions) {
     let n = positions.len();
     let mut change = vec![0.0f64; n];
     let mut count = vec![0.0f64; n];
     for f in 0..triangles.len() {
-        let (old, new) = (folded(before, f), folded(positions, f));
+        let (old, new) = (before_fold[f], after_fold[f]);
         for &v in &triangles[f] {
             change[v as usize] += new - old;
             count[v as usize] += 1.0;
