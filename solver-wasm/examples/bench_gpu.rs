@@ -53,6 +53,14 @@ fn main() {
     }
     println!("CPU: {} threads available; relative residual {TOLERANCE:e}; medians of {runs} runs (one run past 400k triangles)\n", std::thread::available_parallelism().map_or(1, |n| n.get()));
 
+    if let Some(triangles) = arg("--memory").and_then(|t| t.parse::<usize>().ok()) {
+        let mut body = base.clone();
+        while body.triangle_count() < triangles {
+            body = subdivide(&body);
+        }
+        memory_per_stage(&body);
+        return;
+    }
     let mut sizes = Vec::new();
     let mut mesh = base;
     loop {
@@ -322,4 +330,31 @@ fn subdivide(mesh: &Mesh) -> Mesh {
         triangles.extend_from_slice(&[[t[0], ab, ca], [ab, t[1], bc], [ca, bc, t[2]], [ab, bc, ca]]);
     }
     Mesh { positions, triangles, uvs: Vec::new(), uv_vertex: Vec::new(), triangle_uvs: Vec::new(), texture: None, ..mesh.clone() }
+}
+
+/// The shirt-to-cow preset with the source body midpoint-subdivided (same surface, so the preset's
+/// markers and loops still hold): wall time and peak resident memory of each stage, the peak reset
+/// at every progress line (`--memory TRIANGLES`; Linux).
+fn memory_per_stage(body: &Mesh) {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../public");
+    let read = |p: &str| std::fs::read(format!("{root}/{p}")).unwrap_or_else(|e| panic!("{p}: {e}"));
+    let preset = String::from_utf8(read("presets/shirt-human-to-cow.job.json")).expect("utf-8 preset");
+    let mut job = garment_solver::job::Job::parse(&preset, "shirt-human-to-cow.job.json").expect("preset");
+    job.options.backend = garment_solver::job::SolverBackend::Cpu;
+    let cow = garment_solver::import::read_mesh("spot.obj", &read("assets/quadrupeds/spot/spot.obj"), &|_| None).expect("cow");
+    let shirt = garment_solver::import::read_mesh("shirt.obj", &read("assets/garments/shirt.obj"), &|_| None).expect("shirt");
+    println!("== memory per stage: shirt onto the cow, source body {} triangles ({} vertices), CPU backend ==", body.triangle_count(), body.vertex_count());
+    let start = Instant::now();
+    let last = std::cell::RefCell::new((String::from("load"), 0.0f64));
+    let mut progress = |line: &str| {
+        let now = start.elapsed().as_secs_f64();
+        let (stage, since) = last.replace((line.to_string(), now));
+        println!("  {stage:<70} {:>8.1} s {:>8.0} MiB peak", now - since, peak_mib());
+        reset_peak();
+    };
+    reset_peak();
+    match garment_solver::transfer::run_transfer(&job, body, &cow, std::slice::from_ref(&shirt), &|| 0.0, &mut progress) {
+        Ok(_) => println!("  whole transfer {:.1} s", start.elapsed().as_secs_f64()),
+        Err(e) => println!("  the transfer failed: {e}"),
+    }
 }

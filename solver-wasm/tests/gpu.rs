@@ -148,6 +148,12 @@ async fn closest_points_match_the_cpu_bvh() {
             }
             none += usize::from(g.is_none());
         }
+        if normals.is_none() {
+            // the same queries on a BVH uploaded without face normals give the same faces
+            let bare = GpuBvh::new(&ctx, &bvh, &body.positions, &body.triangles, None).await.expect("gpu bvh without normals");
+            let again = bare.closest_points(&points, None, max_distance).await.expect("gpu queries");
+            assert!(again == got, "{label}: the BVH without normals answered differently");
+        }
         println!("{label}: {} queries, {same} same face, {ties} ties, {none} none", points.len());
         // ties are the exact-vertex queries and a few near-equal faces, never the bulk
         assert!(ties * 20 < points.len(), "{label}: {ties} ties");

@@ -211,11 +211,12 @@ impl GpuContext {
         Ok(())
     }
 
-    /// A storage buffer holding `data` (at least 4 bytes: empty arrays bind a zero word).
+    /// A storage buffer holding `data` (at least 16 bytes: an empty array binds one zero vec4, the
+    /// smallest binding of the kernels' arrays).
     pub(crate) fn storage<T: bytemuck::Pod>(&self, label: &str, data: &[T]) -> GpuResult<wgpu::Buffer> {
         let bytes: &[u8] = bytemuck::cast_slice(data);
         self.check_size(bytes.len() as u64, label)?;
-        let zero = [0u8; 4];
+        let zero = [0u8; 16];
         Ok(self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some(label),
             contents: if bytes.is_empty() { &zero } else { bytes },
@@ -225,7 +226,7 @@ impl GpuContext {
 
     /// A zeroed storage buffer of `count` f32 (or u32) words.
     pub(crate) fn storage_zeroed(&self, label: &str, count: usize) -> GpuResult<wgpu::Buffer> {
-        let bytes = 4 * count.max(1) as u64;
+        let bytes = 4 * count.max(4) as u64;
         self.check_size(bytes, label)?;
         Ok(self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
