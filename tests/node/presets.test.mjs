@@ -40,7 +40,14 @@ test('batch runs every preset: finite reports, no garment inside the body or ins
       assert.ok(m.penetration_rate <= 0.005, `${stem}/${m.garment}: penetration_rate ${m.penetration_rate}`);
       assert.ok(m.max_penetration <= 0.002, `${stem}/${m.garment}: max_penetration ${m.max_penetration}`);
       assert.equal(m.vertices_inside_inner_garments, 0, `${stem}/${m.garment}: inside the garment under it`);
+      // issue 4's goal: every opening at most 1.5 times as far from flat as on the source
+      for (const [k, h] of m.hem_planarity.entries()) assert.ok(h <= 1.5, `${stem}/${m.garment}: hem ${k} planarity ${h}`);
+      // goal 1.5; the fox's shirt is at 1.58 (its upper back), so this guards 1.6
+      assert.ok(m.edge_stretch <= 1.6, `${stem}/${m.garment}: edge_stretch ${m.edge_stretch}`);
     }
+    assert.ok(report.correspondence.distance_mean <= 0.005, `${stem}: correspondence distance_mean ${report.correspondence.distance_mean}`);
+    // goal 0.01; measured 0.0 (female) to 0.03 (fox, trousers on the cow): this guards 0.05
+    assert.ok(report.correspondence.flipped_under_garments <= 0.05, `${stem}: flipped_under_garments ${report.correspondence.flipped_under_garments}`);
     assert.ok(report.correspondence.area_ratio > 0.8 && report.correspondence.area_ratio < 1.5, `${stem}: area ratio ${report.correspondence.area_ratio}`);
     if (stem.endsWith('to-female')) {
       for (const m of report.metrics) assert.ok(m.clearance_error <= 0.005, `${stem}/${m.garment}: clearance_error ${m.clearance_error}`);
