@@ -265,8 +265,11 @@ pub fn transfer_job(job_text: &str, job_name: &str, resolve: &Function, progress
         }
     };
     let result = crate::transfer::run_transfer(&job, &source, &target, &garments, &now_ms, &mut report_progress).map_err(to_js)?;
+    // rigging (issue 9): a skinned target rigs the garments to its skeleton
+    let (rigged, rigging_report) = rig_transfer(&job, &target, &garments, &result, &fetch, &mut report_progress);
     let mut items: Vec<ExportItem> = Vec::with_capacity(garments.len() + 1);
     for (k, (g, positions)) in garments.iter().zip(&result.garments).enumerate() {
+        let positions = rigged.as_ref().map_or(positions, |(_, r)| &r.positions[k]); // rigging: the rigged rest shape
         // texture stage: the new UVs, and the job's texture (built-in, data URI or file) or the garment's own
         let uvs = result.garment_uvs.get(k).filter(|uvs| !uvs.is_empty()).unwrap_or(&g.uvs);
         let dab = job.texture_weights.iter().find(|d| d.garment == k);
@@ -279,7 +282,7 @@ pub fn transfer_job(job_text: &str, job_name: &str, resolve: &Function, progress
     if with_body {
         items.push(ExportItem { name: "target_body".into(), buffers: target.render_buffers(), texture: target.texture.clone(), material_name: target.material_name.clone() });
     }
-    let glb = write_glb(&items).map_err(to_js)?;
+    let glb = rigged_glb(rigged.as_ref(), &items, with_body).map_err(to_js)?;
     let deformed = ExportItem {
         name: format!("{}_deformed", source.name),
         buffers: source.render_buffers_with(&result.deformed_body, &source.uvs),
@@ -287,9 +290,49 @@ pub fn transfer_job(job_text: &str, job_name: &str, resolve: &Function, progress
         material_name: None,
     };
     let deformed_body_glb = write_glb(&[deformed]).map_err(to_js)?;
-    let report = serde_json::to_string_pretty(&result.report).map_err(|e| JsError::new(&e.to_string()))?;
+    let mut report = result.report.clone();
+    report["rigging"] = rigging_report;
+    let report = serde_json::to_string_pretty(&report).map_err(|e| JsError::new(&e.to_string()))?;
     let texture_seeds = texture_seeds(&job, &garments, &result);
     Ok(TransferOutput { glb, report, deformed_body_glb, texture_seeds })
+}
+
+// ---- rigging (issue 9): skin weights from a skinned target, rigged export ----
+
+type Rigged = (crate::skin::BodyRig, crate::rigging::RiggedGarments);
+
+/// The target's rig and the rigged garments, and the report's `rigging` section: `null` for a target
+/// without a skin; `{"skipped": why}` when its skin cannot be used (the transfer still stands, static).
+fn rig_transfer(job: &crate::job::Job, target: &Mesh, garments: &[Mesh], result: &crate::transfer::TransferResult, fetch: &dyn Fn(&str) -> Option<Vec<u8>>, progress: &mut dyn FnMut(&str)) -> (Option<Rigged>, serde_json::Value) {
+    let uri = &job.target_body.uri;
+    let Some(bytes) = fetch(uri) else { return (None, serde_json::Value::Null) };
+    let folder = uri.rfind('/').map(|i| &uri[..=i]).unwrap_or("");
+    let body_rig = match crate::skin::read_body_rig(&bytes, uri, &|side: &str| fetch(&format!("{folder}{side}")), target) {
+        Ok(Some(rig)) => rig,
+        Ok(None) => return (None, serde_json::Value::Null),
+        Err(e) => return (None, serde_json::json!({ "skipped": e.to_string() })),
+    };
+    progress("rigging: skin weights from the target's skin");
+    let inputs: Vec<(&[DVec3], &[[u32; 3]])> = result.garments.iter().zip(garments).map(|(p, g)| (p.as_slice(), g.triangles.as_slice())).collect();
+    let names: Vec<String> = garments.iter().map(|g| g.name.clone()).collect();
+    match crate::rigging::rig_garments(target, &body_rig, &inputs, &names) {
+        Ok(rigged) => {
+            let report = rigged.report.clone();
+            (Some((body_rig, rigged)), report)
+        }
+        Err(e) => (None, serde_json::json!({ "skipped": e.to_string() })),
+    }
+}
+
+/// The result `.glb`: `items` (the garments, then the target body when `with_body`), bound to the
+/// target's skeleton with its clips when `rigged`.
+fn rigged_glb(rigged: Option<&Rigged>, items: &[ExportItem], with_body: bool) -> Result<Vec<u8>, Error> {
+    let Some((body_rig, garments)) = rigged else { return write_glb(items) };
+    let mut skins: Vec<Option<&crate::skin::VertexSkin>> = garments.fitted.iter().map(|f| Some(&f.skin)).collect();
+    if with_body {
+        skins.push(Some(&body_rig.skin));
+    }
+    crate::gltf_export::write_rigged_glb(items, &crate::gltf_export::ExportRig { rig: &body_rig.rig, skins: &skins })
 }
 
 // ---- app tools: loops and markers ----

@@ -311,3 +311,15 @@ fn base_colour_texture(
     }
     texture
 }
+
+// ---- rigging hook (skin.rs reads the skin, joints and clips from the same document) ----
+
+/// The parsed document and its buffers, loaded exactly as `read_gltf` loads them (same errors).
+///
+/// # Errors
+/// As `read_gltf` for bad JSON, a corrupt container or a missing buffer.
+pub(crate) fn document_and_buffers(bytes: &[u8], name: &str, resolve: &dyn Fn(&str) -> Option<Vec<u8>>) -> Result<(gltf::Gltf, Vec<Vec<u8>>)> {
+    let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| describe_gltf_error(name, bytes, e))?;
+    let buffers = load_buffers(&gltf, name, resolve)?;
+    Ok((gltf, buffers))
+}

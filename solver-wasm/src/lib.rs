@@ -12,6 +12,10 @@
 //! - `laplacian`, `deformation_gradient`: the operators the stages assemble.
 //! - `texture`, `texture_metrics`, `procedural_texture`: the texture stage (eq. 4), its SPEC figures,
 //!   the built-in textures.
+//! - `skin`, `skin_weights`: a skinned target's rig and clips, linear-blend skinning, the garment's
+//!   skin weights (closest point, then inpainting where it is unreliable); `skin_fit`, the weights
+//!   refined against the body's own clips; `rigging`, the stage and
+//!   its figures at sampled frames.
 //! - `api`: the only file with `#[wasm_bindgen]` (compiled for wasm32 only).
 
 pub mod error;
@@ -52,5 +56,10 @@ pub mod texture;
 pub mod texture_metrics;
 pub mod procedural_texture;
 pub mod texture_bench;
+// rigging (issue 9): the target's skin, the garment's weights
+pub mod skin;
+pub mod skin_weights;
+pub mod skin_fit;
+pub mod rigging;
 #[cfg(feature = "gpu")]
 pub mod gpu;
