@@ -10,7 +10,7 @@ use std::path::Path;
 use garment_solver::error::Error;
 use garment_solver::import::{check_file_size, check_triangle_count, limits_text, read_mesh, MAX_FILE_BYTES, MAX_TRIANGLES};
 use garment_solver::inspect::mesh_figures;
-use garment_solver::job::{self_crossing, Job};
+use garment_solver::job::Job;
 use garment_solver::mesh::Mesh;
 use garment_solver::pcg::{PcgOptions, SpdSolver};
 use garment_solver::preconditioner::PreconditionerKind;
@@ -26,7 +26,13 @@ use meshes::sphere_obj;
 
 const FOX: &[u8] = include_bytes!("../../public/assets/quadrupeds/fox/Fox.glb");
 const SHIRT: &[u8] = include_bytes!("../../public/assets/garments/shirt.obj");
-const PRESET: &str = include_str!("../../public/presets/shirt-human-to-cow.job.json");
+const PRESETS: [(&str, &str); 5] = [
+    ("shirt-human-to-cow", include_str!("../../public/presets/shirt-human-to-cow.job.json")),
+    ("shirt-human-to-fox", include_str!("../../public/presets/shirt-human-to-fox.job.json")),
+    ("pants-human-to-cow", include_str!("../../public/presets/pants-human-to-cow.job.json")),
+    ("shirt-and-pants-human-to-cow", include_str!("../../public/presets/shirt-and-pants-human-to-cow.job.json")),
+    ("shirt-and-pants-human-to-female", include_str!("../../public/presets/shirt-and-pants-human-to-female.job.json")),
+];
 const TETRA_GLB: &[u8] = include_bytes!("../fuzz/seeds/gltf/tetra.glb");
 const TETRA_GLTF: &str = include_str!("../fuzz/seeds/gltf/tetra-data-uri.gltf");
 
@@ -385,11 +391,12 @@ fn jobs_with_bad_loops() {
     let message = job_refused("loop with a non-finite point", &with_loop(SQUARE, "[[0,0,0],[1,0,1e999]]"));
     assert!(message.contains("non-finite target point") || message.contains("not valid JSON") || message.contains("number"), "{message}");
     assert!(Job::parse(&with_loop(SQUARE, SQUARE), "job.json").is_ok());
-    // The shipped human presets' chest loop goes front, side, front, side: its source side crosses
-    // itself (a finding, not refused); the waist and hips go round.
-    let preset = Job::parse(PRESET, "preset").unwrap_or_else(|e| panic!("{e}"));
-    let crossing: Vec<(&str, bool, bool)> = preset.loops.iter().map(|l| (l.name.as_str(), self_crossing(&l.source).is_some(), self_crossing(&l.target).is_some())).collect();
-    assert_eq!(crossing, vec![("chest", true, false), ("waist", false, false), ("hips", false, false)]);
+    // Every shipped preset's loops go round without crossing (the human chest loop's back point was
+    // once on the front, which this check found).
+    for (file, text) in PRESETS {
+        let preset = Job::parse(text, file).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(preset.loop_warnings(), Vec::<String>::new(), "{file}");
+    }
 }
 
 #[wasm_bindgen_test(unsupported = test)]

@@ -6,11 +6,11 @@
 // only when opened with `?debug-faults`. Runs on the production build on a static server (no dev
 // server, so it can run beside app.test.mjs, whose Vite holds the project's dev-server lock).
 import assert from 'node:assert/strict';
-import { mkdtempSync, rmSync } from 'node:fs';
+import { mkdtempSync, rmSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { after, before, describe, test } from 'node:test';
-import { assertSolverPackageBuilt, buildSite, launchBrowser, openApp, serveStatic } from './harness.mjs';
+import { assertSolverPackageBuilt, buildSite, launchBrowser, openApp, repoDir, serveStatic } from './harness.mjs';
 
 const jobOf = (page) => page.evaluate(() => JSON.parse(window.garmentApp.jobJson()));
 
@@ -65,6 +65,7 @@ describe('robustness in the browser', { timeout: 900_000 }, () => {
     await bothSidesReady(page);
     assert.match(await errorsText(page), /your markers, loops, weights and files are kept/);
     assert.deepEqual(await jobOf(page), job, 'markers, loops and weights survive');
+    writeFileSync(join(repoDir, 'docs/robustness-restart.png'), await page.screenshot());
     // The restarted solver works: a whole transfer, whose result the session worker loads.
     await transferDone(page);
     assert.deepEqual(unexpected(problems), []);
@@ -211,6 +212,7 @@ describe('robustness in the browser', { timeout: 900_000 }, () => {
     assert.doesNotMatch(await errorsText(page), /the file was read/);
     assert.deepEqual(await jobOf(page), job);
     assert.match(await page.locator('#mesh-limits').innerText(), /Meshes up to 512 MB and 2,000,000 triangles/);
+    writeFileSync(join(repoDir, 'docs/robustness-oversize.png'), await page.screenshot());
     await page.close();
   });
 });
