@@ -27,6 +27,7 @@ import { type Handle, type Highlight, type LoopDrawing, type MarkerDot, SideAnno
 import { checkerTexture } from './viewport/checker';
 import { ANISOTROPY_CAP, anisotropyRamp, areaWeightedMean, heatColour, resultToSourceCorners, triangleAnisotropy } from './viewport/heat-map';
 import { MeshView } from './viewport/mesh-view';
+import { AnimationPlayer } from './viewport/animation'; // rigging (issue 9)
 import { type SurfacePick, isOccluded, pickSurface, preparePicking, rayThrough, verticesInside } from './viewport/picking';
 import { isProcedural, logoPlacement, proceduralPixels } from './viewport/procedural';
 import { decodeTexture, pixelsTexture } from './viewport/texture';
@@ -120,6 +121,14 @@ export class App implements ToolHost {
   private readonly sideLoads: Record<SideId, Promise<void>> = { source: Promise.resolve(), target: Promise.resolve() };
   private readonly measured = new Map<string, MeasuredLoop>();
   private resultView: MeshView | null = null;
+  // ---- rigging (issue 9): the animation timeline of a skinned target (viewport/animation.ts) ----
+  private animation: AnimationPlayer | null = null;
+  private animationPlayer(): AnimationPlayer {
+    const shown = () => [this.bodyView('target')?.object, this.resultView?.object].filter((o): o is NonNullable<typeof o> => o !== undefined);
+    this.animation ??= new AnimationPlayer(this.parts.viewports.target, shown);
+    return this.animation;
+  }
+  // ---- end rigging ----
   private resultSolverId: number | null = null;
   private shown: ShownResult | null = null;
   /** The dabs a stroke in progress would leave (drawn as a tint), or null. */
@@ -331,6 +340,8 @@ export class App implements ToolHost {
     this.stages = advanceStages(this.stages, 'done', result.totalMs);
     this.lastResult = result;
     this.lastResultWithBody = this.textureEdits.lastGlbWithBody;
+    // rigging (issue 9): a skinned target's clips with the garment on (viewport/animation.ts)
+    void this.animationPlayer().show(this.lastResultWithBody ?? new Uint8Array()).catch((error) => this.parts.errors.show(error));
     this.transferState = 'done';
     this.statusLine = `Transferred in ${Math.round(result.totalMs)} ms`;
     await this.parts.viewports.target.nextFrame();
@@ -410,6 +421,7 @@ export class App implements ToolHost {
   }
 
   private clearResult(): void {
+    this.animation?.clear(); // rigging (issue 9)
     if (this.resultView) this.parts.viewports.target.remove(this.resultView);
     if (this.resultSolverId !== null) void this.solver.freeMesh(this.resultSolverId).catch(() => {});
     this.resultView = null;
