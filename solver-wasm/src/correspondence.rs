@@ -128,6 +128,48 @@ pub struct Correspondence {
     pub relaxation: FoldRelaxation,
 }
 
+thread_local! {
+    /// The last correspondence computed on this thread, with the key of what it was computed from.
+    static LAST: std::cell::RefCell<Option<(u64, Correspondence)>> = const { std::cell::RefCell::new(None) };
+}
+
+/// `correspondence`, remembered per (source body, target body, markers, options): a second garment
+/// on the same pair (another job of a wardrobe in `batch`, the trousers after the shirt in the app)
+/// skips the solve. One entry per thread (a Worker, a batch thread): the deformed body and its flags,
+/// a few hundred kilobytes. Returns the correspondence and whether it came from the cache.
+///
+/// # Errors
+/// As `correspondence`.
+pub fn cached_correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options: &CorrespondenceOptions) -> Result<(Correspondence, bool)> {
+    let key = correspondence_key(source, target, markers, options);
+    if let Some(hit) = LAST.with(|last| last.borrow().as_ref().filter(|(k, _)| *k == key).map(|(_, c)| c.clone())) {
+        return Ok((hit, true));
+    }
+    let fresh = correspondence(source, target, markers, options)?;
+    LAST.with(|last| *last.borrow_mut() = Some((key, fresh.clone())));
+    Ok((fresh, false))
+}
+
+/// A hash of everything the correspondence depends on (bit patterns of the positions, the
+/// triangles, the markers and the options).
+fn correspondence_key(source: &Mesh, target: &Mesh, markers: &[Marker], options: &CorrespondenceOptions) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    for mesh in [source, target] {
+        mesh.positions.len().hash(&mut h);
+        for p in &mesh.positions {
+            p.to_array().map(f64::to_bits).hash(&mut h);
+        }
+        mesh.triangles.hash(&mut h);
+    }
+    for m in markers {
+        m.source_vertex.hash(&mut h);
+        m.target.to_array().map(f64::to_bits).hash(&mut h);
+    }
+    serde_json::to_string(options).unwrap_or_default().hash(&mut h);
+    h.finish()
+}
+
 /// Snaps marker source positions to their nearest source vertex (SPEC section 2).
 pub fn snap_to_vertex(source: &Mesh, bvh: &Bvh, position: DVec3) -> Option<u32> {
     bvh.closest_point(position).map(|hit| hit.point.nearest_vertex(source))

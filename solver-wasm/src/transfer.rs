@@ -5,7 +5,7 @@
 use glam::{DVec2, DVec3};
 use serde_json::{json, Value};
 
-use crate::correspondence::{correspondence, Correspondence, Marker};
+use crate::correspondence::{cached_correspondence, Correspondence, Marker};
 use crate::error::{Error, Result};
 use crate::fitting::{garment_clearances, CollisionSurface, Fitting, FittingOptions};
 use crate::garment_metrics::{garment_metrics, MetricsInput};
@@ -73,7 +73,7 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
 
     progress("correspondence: deforming the source body into the target's shape");
     let markers = snap_markers(job, &source_body, &target_body)?;
-    let body = correspondence(source, target, &markers, &job.options.correspondence)?;
+    let (body, correspondence_cached) = cached_correspondence(source, target, &markers, &job.options.correspondence)?;
     crate::error::check_finite_points("correspondence", &format!("{} vertex", source.name), &body.positions)?; // robustness (issue 8): NaN where it first appears
     lap("correspondence", &mut timings);
 
@@ -178,7 +178,8 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
     }
 
     let solver = backend_guard.finish(&backend);
-    let report = report(&scale, &body, &under_garments, timings, now_ms() - start, iterations, metrics, solver);
+    let mut report = report(&scale, &body, &under_garments, timings, now_ms() - start, iterations, metrics, solver);
+    report["correspondence"]["cached"] = json!(correspondence_cached);
     progress("done");
     Ok(TransferResult { garments: fitted, garment_uvs, deformed_body: body.positions, deformed_body_flipped: body.flipped, under_garments, report })
 }
