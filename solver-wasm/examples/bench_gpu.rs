@@ -4,7 +4,8 @@
 //! BVH. Medians of `--runs` (default 3; the largest sizes run once), iterations, and the crossover:
 //! the smallest size at which the GPU PCG's total beat the best CPU PCG's.
 //!
-//! `cargo run --release --features gpu --example bench_gpu [-- --runs N --max-triangles N --json FILE]`
+//! `cargo run --release --features gpu --example bench_gpu [-- --runs N --max-triangles N --json FILE
+//! --closest-only | --memory TRIANGLES]`
 //! (`GPU_BENCH_MAX_TRIANGLES` also caps the sizes). On a software adapter (lavapipe, SwiftShader)
 //! the GPU figures are a CPU emulating a GPU: they show correctness, not GPU speed.
 
@@ -78,6 +79,10 @@ fn main() {
     for mesh in &sizes {
         let runs = if mesh.triangle_count() > 400_000 { 1 } else { runs };
         println!("== body {} triangles, {} vertices ==", mesh.triangle_count(), mesh.vertex_count());
+        if args.iter().any(|a| a == "--closest-only") {
+            rows.push(bench_closest(&context, mesh, runs));
+            continue;
+        }
         let started = Instant::now();
         let mut systems = vec![
             scale_field_system(mesh, true).expect("laplacian system"),
@@ -187,8 +192,11 @@ fn bench_system(context: &GpuContext, system: &BenchSystem, triangles: usize, ru
     if n <= 50_000 && !hard {
         cpu_kinds.push(PreconditionerKind::Jacobi);
     }
-    if n <= ic0_limit {
+    if n <= ic0_limit && !hard {
         cpu_kinds.push(PreconditionerKind::IncompleteCholesky);
+    }
+    if hard {
+        println!("    (Jacobi / IC(0) on this system: the first section of npm run bench; 7,400 / 1,300 and 20,000 / 5,600 iterations)");
     }
     cpu_kinds.push(PreconditionerKind::Cholesky);
     for kind in cpu_kinds {
@@ -295,22 +303,27 @@ fn bench_closest(context: &GpuContext, mesh: &Mesh, runs: usize) -> Value {
         }
     };
     let (gpu_ms, got) = time(runs, || gpu.closest_points_blocking(&queries, None, f64::INFINITY));
-    let (mut same, mut ties, mut differ) = (0, 0, 0);
+    let (mut same, mut ties, mut differ, mut tie_gap) = (0, 0, 0, 0.0f64);
     if let Ok(got) = &got {
         for (c, g) in cpu.iter().zip(got) {
             match compare(c.as_ref(), g.as_ref(), tie_tolerance(d), f64::INFINITY) {
                 Agreement::Same => same += 1,
-                Agreement::Tie => ties += 1,
+                Agreement::Tie => {
+                    ties += 1;
+                    if let (Some(c), Some(g)) = (c, g) {
+                        tie_gap = tie_gap.max(c.position.distance(g.position) / d);
+                    }
+                }
                 Agreement::Differ => differ += 1,
             }
         }
     }
     println!(
-        "  closest points, {} queries: BVH build {build_ms:.1} ms; CPU {cpu_ms:.1} ms; GPU {gpu_ms:.1} ms (+ {upload_ms:.1} ms upload); {same} same face, {ties} ties, {differ} different{}\n",
+        "  closest points, {} queries: BVH build {build_ms:.1} ms; CPU {cpu_ms:.1} ms; GPU {gpu_ms:.1} ms (+ {upload_ms:.1} ms upload); {same} same face, {ties} ties (points up to {tie_gap:.1e} D apart), {differ} different{}\n",
         queries.len(),
         got.as_ref().err().map(|e| format!(" (GPU failed: {e})")).unwrap_or_default()
     );
-    json!({"closest_points": queries.len(), "triangles": mesh.triangle_count(), "bvh_build_ms": build_ms, "cpu_ms": cpu_ms, "gpu_ms": gpu_ms, "gpu_upload_ms": upload_ms, "same": same, "ties": ties, "differ": differ})
+    json!({"closest_points": queries.len(), "triangles": mesh.triangle_count(), "bvh_build_ms": build_ms, "cpu_ms": cpu_ms, "gpu_ms": gpu_ms, "gpu_upload_ms": upload_ms, "same": same, "ties": ties, "tie_position_gap_over_diagonal": tie_gap, "differ": differ})
 }
 
 /// Midpoint subdivision: each triangle into four, edge midpoints shared (the surface is unchanged;

@@ -135,7 +135,7 @@ async fn closest_points_match_the_cpu_bvh() {
     let radius = 0.02 * body.diagonal();
     for (label, normals, max_distance) in [("plain", None, f64::INFINITY), ("filtered", Some(query_normals.as_slice()), radius)] {
         let got = gpu.closest_points(&points, normals, max_distance).await.expect("gpu queries");
-        let (mut same, mut ties, mut none) = (0, 0, 0);
+        let (mut same, mut ties, mut none, mut gap) = (0, 0, 0, 0.0f64);
         for (k, (p, g)) in points.iter().zip(&got).enumerate() {
             let expected = match normals {
                 None => bvh.closest_point(*p),
@@ -143,7 +143,14 @@ async fn closest_points_match_the_cpu_bvh() {
             };
             match compare(expected.as_ref(), g.as_ref(), tolerance, max_distance) {
                 Agreement::Same => same += 1,
-                Agreement::Tie => ties += 1,
+                Agreement::Tie => {
+                    ties += 1;
+                    // a tie's two points (equally near within the tolerance): shared edges, coplanar
+                    // neighbours, or two sheets of a thin part; reported, not bounded
+                    if let (Some(e), Some(g)) = (&expected, g) {
+                        gap = gap.max(e.position.distance(g.position) / body.diagonal());
+                    }
+                }
                 Agreement::Differ => panic!("{label} query {k} at {p:?}: CPU {expected:?}, GPU {g:?}"),
             }
             none += usize::from(g.is_none());
@@ -154,7 +161,7 @@ async fn closest_points_match_the_cpu_bvh() {
             let again = bare.closest_points(&points, None, max_distance).await.expect("gpu queries");
             assert!(again == got, "{label}: the BVH without normals answered differently");
         }
-        println!("{label}: {} queries, {same} same face, {ties} ties, {none} none", points.len());
+        println!("{label}: {} queries, {same} same face, {ties} ties (points up to {gap:.1e} D apart), {none} none", points.len());
         // ties are the exact-vertex queries and a few near-equal faces, never the bulk
         assert!(ties * 20 < points.len(), "{label}: {ties} ties");
         if normals.is_some() {
@@ -273,7 +280,8 @@ mod native {
         let solves = gpu["solves"].as_array().expect("solves");
         let on_gpu: Vec<&str> = solves.iter().filter(|s| s["ran_on"] == "gpu").filter_map(|s| s["system"].as_str()).collect();
         println!("{} routed solves, {} on the GPU: {:?}", solves.len(), on_gpu.len(), on_gpu.iter().take(8).collect::<Vec<_>>());
-        assert!(on_gpu.iter().any(|s| s.contains("correspondence")), "{solves:?}");
+        // every SpdSolver solve of the job (scale field, shape transfer, fitting, ...) ran on the GPU
+        assert!(on_gpu.iter().any(|s| s.contains("scale field")) && on_gpu.len() == solves.len(), "{solves:?}");
         // the same garment within the solves' tolerance, amplified a little by the stages' nonlinear steps
         let diagonal = cow.diagonal();
         let worst = results[0].garments[0].iter().zip(&results[1].garments[0]).map(|(a, b)| a.distance(*b)).fold(0.0, f64::max);
