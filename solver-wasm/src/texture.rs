@@ -12,16 +12,28 @@
 //! taken per triangle; an ARAP local step). Its print then is the source's print up to a rotation
 //! and `sigma`. `sigma` is 1 to keep the print's size in world units (`KeepWorldSize`), or the
 //! garment's overall growth `sqrt(area_out / area_src)` to scale the print with it
-//! (`ScaleWithGarment`). Both sides of a UV seam take their target from the same 3D edge at the same
-//! source density, so the seam keeps one texel density (`seam_density_mismatch` measures it).
+//! (`ScaleWithGarment`).
+//!
+//! Seam terms: the two half-edges of a UV seam (one 3D edge, two wedge pairs) weigh `SEAM_WEIGHT`
+//! times the heavier of them, and their target lengths are coupled: `SeamMode::Keep` (default) gives
+//! both the same length change from the source (the geometric mean of what their triangles ask), so
+//! the seam's density ratio stays the source's and an undeformed garment keeps its UVs;
+//! `SeamMode::Match` gives both one length, so both sides take one texel density even where the
+//! source's unwrap differed. `seam_density_change` / `seam_density_mismatch` measure them.
+//!
+//! Weighted region (triangles whose three vertices are brushed): the local step fits a similarity
+//! instead of a rotation (the print's look, free of shear: what `texture_anisotropy` measures), the
+//! per-triangle scales normalised to the region's area-weighted mean (within `REGION_SCALE_LIMIT`),
+//! so the region as a whole keeps the mode's scale.
 //!
 //! Weights: a half-edge's weight is the product of its two vertex weights (`vertex_weights`: 1 plus the
 //! brushed dabs), so a brushed region holds its targets against the pull of the rest. A wedge's
 //! damping weight is `damping` times the weight of the terms that touch it, so the step length is the
-//! same everywhere. The matrix depends only on the weights: it is factored once
-//! (`TextureSolver::new`; Cholesky-preconditioned CG then converges in one step), every iteration
-//! changes only the right-hand side and starts from the previous iterate; new weights refactor on
-//! the same symbolic analysis (`set_weights`).
+//! same everywhere. The matrix depends only on the weights: its pattern and the slot of every term's
+//! entries are built once, it is factored once (`TextureSolver::new`, sparse Cholesky), every
+//! iteration changes only the right-hand side (one block solve for u and v) and starts from the
+//! previous iterate; new weights rewrite the values and refactor on the same symbolic analysis
+//! (`set_weights`). The flip guard's stiffness persists across solves of one solver.
 //!
 //! Start: the source UVs scaled by the garment's growth over `sigma` about the anchor (the weighted
 //! region's UV centroid, or the whole garment's), so the slow global mode is right from the first
@@ -50,15 +62,27 @@
 //! - Weighted region (dab of weight 10, radius 0.6 on the chest, 14 triangles): 1.92 before; 1.14
 //!   with the mean of the vertex weights as edge weight, 1.11 with their product (kept). The rest is
 //!   the region's own curvature on the cow: the flattening of a curved patch cannot be isometric.
+//! - 13 Dec, fitted positions of that morning, chest dab of weight 10 (`examples`-style probe,
+//!   native): seam terms at `SEAM_WEIGHT` 10 took the seam mismatch from 1.53 to 1.17 (max) and the
+//!   mean density change across seams to 0.11 (0.19 at weight 1); on a smooth bend of the shirt the
+//!   change stays under 0.06 (test). The worst seams lie in triangles the fitting crushed to 0.5% of
+//!   their area, where the flip guard, not the seam terms, decides. The similarity fit left the chest
+//!   dab at 1.18 even at weight 1e4 on those positions (per triangle 1.03 to 1.47: the fitted chest is
+//!   crumpled, 3D area ratios 0.021 to 0.036 side by side, and no flattening keeps every triangle's
+//!   shape); on the fitting of 10:00 the same dab reached 1.05. Direct block solves on a fixed pattern
+//!   (no triplet re-assembly, no CG) cut the native solve from 88 to about 60 ms; most of what is
+//!   left is the flip guard's refactorizations (about 100 per solve).
+
+use std::collections::HashMap;
 
 use glam::{DMat2, DVec2, DVec3};
+use nalgebra_sparse::CsrMatrix;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::job::WeightDab;
 use crate::mesh::Mesh;
-use crate::pcg::{PcgOptions, SpdSolver};
-use crate::preconditioner::PreconditionerKind;
+use crate::preconditioner::SparseCholesky;
 use crate::sparse::Triplets;
 
 /// How the print's size follows the garment.
@@ -87,11 +111,26 @@ pub struct TextureOptions {
     /// Damping toward the previous iterate, relative to the spring weights at each wedge (eq. 4's
     /// lambda). Default 0.01.
     pub damping: f64,
+    /// What the seam terms keep across a UV seam. Default `keep`.
+    pub seams: SeamMode,
+}
+
+/// What both sides of a UV seam keep (the seam terms of `TextureSolver`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SeamMode {
+    /// Both sides change their texel density alike: the ratio of their UV lengths stays the
+    /// source's (a garment that did not move keeps its UVs). The default.
+    #[default]
+    Keep,
+    /// Both sides take the same UV length, the same texel density, even where the source's unwrap
+    /// had them differ (moves the UVs of an undeformed garment at such seams).
+    Match,
 }
 
 impl Default for TextureOptions {
     fn default() -> Self {
-        Self { mode: TextureMode::KeepWorldSize, iterations: 200, tolerance: 1e-5, damping: 0.01 }
+        Self { mode: TextureMode::KeepWorldSize, iterations: 200, tolerance: 1e-5, damping: 0.01, seams: SeamMode::Keep }
     }
 }
 
@@ -110,8 +149,8 @@ pub struct TextureSolution {
     pub stiffened: usize,
     /// Wedges the flip guard stepped back to the previous iterate, summed over iterations.
     pub step_backs: usize,
-    /// PCG iterations, summed over the eq. 4 iterations and both columns.
-    pub pcg_iterations: usize,
+    /// Numeric factorizations of the matrix during the solve (flip-guard stiffening).
+    pub factorizations: usize,
     /// The mode's scale `sigma` (1 when keeping the world size).
     pub sigma: f64,
 }
@@ -174,6 +213,13 @@ pub const COLLAPSED_AREA: f64 = 0.05;
 /// The flip guard also acts on a UV triangle whose area falls below this share of its target's.
 pub const CRUSHED_AREA: f64 = 0.1;
 
+/// A half-edge on a UV seam weighs this many times its triangle's other half-edges (the seam terms).
+pub const SEAM_WEIGHT: f64 = 10.0;
+
+/// In the weighted region each triangle's scale may differ from its target's by at most this factor
+/// (either way) around the region's mean.
+pub const REGION_SCALE_LIMIT: f64 = 2.0;
+
 /// The eq. 4 solver of one garment on its transferred positions, prepared once per set of weights.
 #[derive(Debug, Clone)]
 pub struct TextureSolver {
@@ -195,6 +241,10 @@ pub struct TextureSolver {
     out_frames: Vec<DMat2>,
     /// #F x 3 per-half-edge length change over `sigma` (for degenerate triangles).
     ratios: Vec<f64>,
+    /// #F x 3 source UV length of each half-edge.
+    source_lengths: Vec<f64>,
+    /// The UV seams: pairs of half-edges on the same 3D edge with different wedges.
+    seams: Vec<[usize; 2]>,
     /// #V vertex weights.
     weights: Vec<f64>,
     /// #F triangles inside the weighted region (all three vertices heavier than 1).
@@ -211,7 +261,14 @@ pub struct TextureSolver {
     sigma: f64,
     chart_diagonal: f64,
     options: TextureOptions,
-    solver: SpdSolver,
+    /// The matrix: its pattern is fixed at `new`; `slots` (#F x 3: entries aa, bb, ab, ba) and
+    /// `diagonal_slots` (#W) index its values, so a new set of weights only rewrites them.
+    matrix: CsrMatrix<f64>,
+    slots: Vec<[usize; 4]>,
+    diagonal_slots: Vec<usize>,
+    factor: SparseCholesky,
+    /// Numeric factorizations since the last `solve` began (or since `new`).
+    factorizations: usize,
 }
 
 impl TextureSolver {
@@ -272,6 +329,7 @@ impl TextureSolver {
         let mut frame_from_uv = Vec::with_capacity(faces);
         let mut out_frames = Vec::with_capacity(faces);
         let mut ratios = Vec::with_capacity(3 * faces);
+        let mut source_lengths = Vec::with_capacity(3 * faces);
         for f in 0..faces {
             let uv = uv_edges(&garment.uvs, &garment.triangle_uvs[f]);
             let frame = frame_edges(corners(&garment.positions, f));
@@ -283,9 +341,11 @@ impl TextureSolver {
             frame_from_uv.push(if ok { frame * uv.inverse() } else { DMat2::ZERO });
             out_frames.push(if area_ratios[f] < 0.0 { DMat2::ZERO } else { frame_edges(corners(positions, f)) * (1.0 / sigma) });
             let (src, out) = (corners(&garment.positions, f), corners(positions, f));
+            let w = garment.triangle_uvs[f];
             for k in 0..3 {
                 let length = src[(k + 1) % 3].distance(src[k]);
                 ratios.push(if length > 0.0 { out[(k + 1) % 3].distance(out[k]) / length / sigma } else { 1.0 / sigma });
+                source_lengths.push(garment.uvs[w[(k + 1) % 3] as usize].distance(garment.uvs[w[k] as usize]));
             }
         }
         let target_areas = (0..faces)
@@ -294,6 +354,8 @@ impl TextureSolver {
                 if out_frames[f] == DMat2::ZERO { source * (growth / sigma).powi(2) } else { (uv_from_frame[f] * out_frames[f]).determinant().abs() }
             })
             .collect();
+        let seams = seam_half_edges(&garment.triangles, &garment.triangle_uvs);
+        let (matrix, slots, diagonal_slots) = matrix_pattern(&garment.triangle_uvs, garment.uvs.len(), &garment.name)?;
         let (lo, hi) = garment.uvs.iter().fold((DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
         let mut solver = Self {
             name: garment.name.clone(),
@@ -305,6 +367,8 @@ impl TextureSolver {
             frame_from_uv,
             out_frames,
             ratios,
+            source_lengths,
+            seams,
             target_areas,
             weights: Vec::new(),
             heavy: Vec::new(),
@@ -315,14 +379,17 @@ impl TextureSolver {
             sigma,
             chart_diagonal: (hi - lo).length().max(f64::MIN_POSITIVE),
             options: options.clone(),
-            solver: SpdSolver::new(identity(1)?, PreconditionerKind::Jacobi)?,
+            factor: SparseCholesky::new(&identity(1)?)?,
+            matrix,
+            slots,
+            diagonal_slots,
+            factorizations: 0,
         };
         solver.check_weights(weights)?;
         solver.weights = weights.to_vec();
-        let matrix = solver.assemble()?;
-        solver.solver = SpdSolver::new(matrix, PreconditionerKind::Cholesky)?
-            .named(format!("{}: texture (eq. 4)", garment.name))
-            .with_options(PcgOptions { tolerance: 1e-12, max_iterations: 100 });
+        solver.assemble();
+        solver.factor = SparseCholesky::new(&solver.matrix).map_err(|e| solver.named_error(e))?;
+        solver.factorizations = 1;
         Ok(solver)
     }
 
@@ -333,8 +400,7 @@ impl TextureSolver {
     pub fn set_weights(&mut self, weights: &[f64]) -> Result<()> {
         self.check_weights(weights)?;
         self.weights = weights.to_vec();
-        let matrix = self.assemble()?;
-        self.solver.refactor(matrix)
+        self.refactor()
     }
 
     /// #V vertex weights in use.
@@ -357,6 +423,12 @@ impl TextureSolver {
         self.growth
     }
 
+    /// The UV seams: pairs of half-edges (`3 * triangle + corner`, the edge from that corner to the
+    /// next) on one 3D edge with different wedges.
+    pub fn seams(&self) -> &[[usize; 2]] {
+        &self.seams
+    }
+
     fn check_weights(&self, weights: &[f64]) -> Result<()> {
         let vertices = self.triangles.iter().flatten().map(|&v| v as usize + 1).max().unwrap_or(0);
         if weights.len() < vertices {
@@ -368,32 +440,56 @@ impl TextureSolver {
         Ok(())
     }
 
-    fn assemble(&mut self) -> Result<nalgebra_sparse::CsrMatrix<f64>> {
+    fn named_error(&self, error: Error) -> Error {
+        match error {
+            Error::Input(message) => Error::input(format!("{}: texture (eq. 4): {message}", self.name)),
+            other => other,
+        }
+    }
+
+    /// Writes the matrix values for the current weights and stiffness (the pattern is fixed).
+    fn assemble(&mut self) {
         let weights = &self.weights;
         self.heavy = self.triangles.iter().map(|t| t.iter().all(|&v| weights[v as usize] > HEAVY_WEIGHT)).collect();
         let n = self.source_uvs.len();
-        let mut triplets = Triplets::with_capacity(n, n, 12 * self.triangles.len() + n);
         let mut touching = vec![0.0; n];
         self.term_weights.clear();
-        for (f, (tri, wedges)) in self.triangles.iter().zip(&self.wedges).enumerate() {
+        let values = self.matrix.values_mut();
+        values.fill(0.0);
+        for (f, tri) in self.triangles.iter().enumerate() {
             for k in 0..3 {
                 let (i, j) = (tri[k] as usize, tri[(k + 1) % 3] as usize);
-                let (a, b) = (wedges[k] as usize, wedges[(k + 1) % 3] as usize);
-                let w = weights[i] * weights[j] * self.stiffness[f];
-                triplets.push(a, a, w);
-                triplets.push(b, b, w);
-                triplets.push(a, b, -w);
-                triplets.push(b, a, -w);
-                touching[a] += w;
-                touching[b] += w;
-                self.term_weights.push(w);
+                self.term_weights.push(weights[i] * weights[j] * self.stiffness[f]);
             }
         }
-        self.damping = touching.iter().map(|t| self.options.damping * t.max(1.0)).collect();
-        for (w, d) in self.damping.iter().enumerate() {
-            triplets.push(w, w, *d);
+        // both sides of a seam weigh alike: SEAM_WEIGHT times the heavier side
+        for &[h1, h2] in &self.seams {
+            let w = SEAM_WEIGHT * self.term_weights[h1].max(self.term_weights[h2]);
+            self.term_weights[h1] = w;
+            self.term_weights[h2] = w;
         }
-        triplets.to_csr(&format!("{}: texture (eq. 4)", self.name))
+        for (h, &w) in self.term_weights.iter().enumerate() {
+            let wedges = &self.wedges[h / 3];
+            let (a, b) = (wedges[h % 3] as usize, wedges[(h % 3 + 1) % 3] as usize);
+            let [aa, bb, ab, ba] = self.slots[h];
+            values[aa] += w;
+            values[bb] += w;
+            values[ab] -= w;
+            values[ba] -= w;
+            touching[a] += w;
+            touching[b] += w;
+        }
+        self.damping = touching.iter().map(|t| self.options.damping * t.max(1.0)).collect();
+        for (slot, d) in self.diagonal_slots.iter().zip(&self.damping) {
+            values[*slot] += d;
+        }
+    }
+
+    fn refactor(&mut self) -> Result<()> {
+        self.assemble();
+        self.factor.refactor(&self.matrix).map_err(|e| self.named_error(e))?;
+        self.factorizations += 1;
+        Ok(())
     }
 
     /// Solves for the UVs, starting from `warm_start` (#W, e.g. the previous solution before a new
@@ -407,6 +503,7 @@ impl TextureSolver {
         if warm_start.is_some_and(|w| w.len() != n) {
             return Err(Error::input(format!("{}: a warm start of {:?} UVs for {n} wedges", self.name, warm_start.map(<[DVec2]>::len))));
         }
+        let factorizations_before = self.factorizations;
         let anchor_source = self.anchor_centroid(&self.source_uvs);
         let start_scale = self.growth / self.sigma;
         let mut current: Vec<DVec2> = match warm_start {
@@ -414,28 +511,28 @@ impl TextureSolver {
             None => self.source_uvs.iter().map(|&uv| anchor_source + (uv - anchor_source) * start_scale).collect(),
         };
         let chart = self.chart_diagonal * start_scale;
-        let (mut iterations, mut final_change, mut step_backs, mut pcg_iterations, mut stiffening, mut redo) = (0, f64::INFINITY, 0, 0, 0, 0);
+        let (mut iterations, mut final_change, mut step_backs, mut stiffening, mut redo) = (0, f64::INFINITY, 0, 0, 0);
         let mut targets = vec![DVec2::ZERO; 3 * self.triangles.len()];
+        let mut block = vec![0.0; 2 * n];
         while iterations < self.options.iterations && redo < MAX_REDO {
             iterations += 1;
             self.targets(&current, &mut targets);
-            let mut rhs = [vec![0.0; n], vec![0.0; n]];
+            // right-hand sides x | y in one column-major block, solved by one sweep of the factor
+            block.fill(0.0);
             for (h, (t, w)) in targets.iter().zip(&self.term_weights).enumerate() {
                 let wedges = &self.wedges[h / 3];
                 let (a, b) = (wedges[h % 3] as usize, wedges[(h % 3 + 1) % 3] as usize);
-                for c in 0..2 {
-                    rhs[c][b] += w * t[c];
-                    rhs[c][a] -= w * t[c];
-                }
+                block[b] += w * t.x;
+                block[a] -= w * t.x;
+                block[n + b] += w * t.y;
+                block[n + a] -= w * t.y;
             }
             for (w, (uv, d)) in current.iter().zip(&self.damping).enumerate() {
-                rhs[0][w] += d * uv.x;
-                rhs[1][w] += d * uv.y;
+                block[w] += d * uv.x;
+                block[n + w] += d * uv.y;
             }
-            let warm = [current.iter().map(|p| p.x).collect::<Vec<_>>(), current.iter().map(|p| p.y).collect::<Vec<_>>()];
-            let solved = self.solver.solve_many(&rhs, Some(&warm))?;
-            pcg_iterations += solved.iter().map(|s| s.iterations).sum::<usize>();
-            let mut next: Vec<DVec2> = (0..n).map(|w| DVec2::new(solved[0].x[w], solved[1].x[w])).collect();
+            self.factor.solve_block_in_place(&mut block, 2);
+            let mut next: Vec<DVec2> = (0..n).map(|w| DVec2::new(block[w], block[n + w])).collect();
             let flipped = self.flipped_triangles(&next);
             if !flipped.is_empty() {
                 if stiffening < MAX_STIFFENING {
@@ -443,8 +540,7 @@ impl TextureSolver {
                     for &f in &flipped {
                         self.stiffness[f] *= 4.0;
                     }
-                    let matrix = self.assemble()?;
-                    self.solver.refactor(matrix)?;
+                    self.refactor()?;
                     iterations -= 1;
                     redo += 1;
                     continue;
@@ -475,13 +571,16 @@ impl TextureSolver {
             converged: final_change <= self.options.tolerance,
             stiffened: self.stiffness.iter().filter(|&&s| s > 1.0).count(),
             step_backs,
-            pcg_iterations,
+            factorizations: self.factorizations - factorizations_before,
             sigma: self.sigma,
         })
     }
 
     /// The half-edge targets (#F x 3) at the iterate `current`.
     fn targets(&self, current: &[DVec2], targets: &mut [DVec2]) {
+        // weighted region: (triangle, log of its best-fit scale, target area)
+        let mut region: Vec<(usize, f64, f64)> = Vec::new();
+        let mut shapes = vec![DMat2::ZERO; self.wedges.len()];
         for (f, wedges) in self.wedges.iter().enumerate() {
             if self.orientation[f] != 0.0 {
                 // Fit the rotation in the source triangle's 3D frame: the output triangle against the
@@ -489,9 +588,29 @@ impl TextureSolver {
                 let x = self.frame_from_uv[f] * uv_edges(current, wedges);
                 let y = if self.out_frames[f] == DMat2::ZERO { self.frame_from_uv[f] * uv_edges(&self.source_uvs, wedges) * (self.growth / self.sigma) } else { self.out_frames[f] };
                 let m = y * x.transpose();
-                let angle = (m.y_axis.x - m.x_axis.y).atan2(m.x_axis.x + m.y_axis.y);
-                let target = self.uv_from_frame[f] * DMat2::from_angle(angle) * y;
-                let (e01, e02) = (target.x_axis, target.y_axis);
+                let (c, s) = (m.x_axis.x + m.y_axis.y, m.y_axis.x - m.x_axis.y);
+                let r = c.hypot(s);
+                let rotation = if r > 0.0 { DMat2::from_cols(DVec2::new(c / r, s / r), DVec2::new(-s / r, c / r)) } else { DMat2::IDENTITY };
+                shapes[f] = self.uv_from_frame[f] * rotation * y;
+                let size = y.x_axis.length_squared() + y.y_axis.length_squared();
+                if self.heavy[f] && r > 0.0 && size > 0.0 {
+                    region.push((f, (r / size).ln(), self.target_areas[f]));
+                }
+            }
+        }
+        // The weighted region fits a similarity per triangle (the print's look, free of shear),
+        // its scales normalised to the region's mean so the region keeps the mode's scale.
+        let total: f64 = region.iter().map(|r| r.2).sum();
+        if total > 0.0 {
+            let mean = region.iter().map(|r| r.1 * r.2).sum::<f64>() / total;
+            let limit = REGION_SCALE_LIMIT.ln();
+            for &(f, log_scale, _) in &region {
+                shapes[f] *= (log_scale - mean).clamp(-limit, limit).exp();
+            }
+        }
+        for (f, wedges) in self.wedges.iter().enumerate() {
+            if self.orientation[f] != 0.0 {
+                let (e01, e02) = (shapes[f].x_axis, shapes[f].y_axis);
                 targets[3 * f] = e01;
                 targets[3 * f + 1] = e02 - e01;
                 targets[3 * f + 2] = -e02;
@@ -503,6 +622,27 @@ impl TextureSolver {
                     targets[3 * f + k] = direction * (source.length() * self.ratios[3 * f + k]);
                 }
             }
+        }
+        // Seam terms: both sides of a seam take one length change (`keep`: their lengths keep the
+        // source's ratio) or one length (`match`), the geometric mean of what their triangles ask.
+        for &[h1, h2] in &self.seams {
+            let (l1, l2) = (targets[h1].length(), targets[h2].length());
+            let (s1, s2) = (self.source_lengths[h1], self.source_lengths[h2]);
+            if !(l1 > 0.0 && l2 > 0.0 && s1 > 0.0 && s2 > 0.0) {
+                continue;
+            }
+            let (want1, want2) = match self.options.seams {
+                SeamMode::Keep => {
+                    let change = ((l1 / s1) * (l2 / s2)).sqrt();
+                    (change * s1, change * s2)
+                }
+                SeamMode::Match => {
+                    let length = (l1 * l2).sqrt();
+                    (length, length)
+                }
+            };
+            targets[h1] *= want1 / l1;
+            targets[h2] *= want2 / l2;
         }
     }
 
@@ -558,6 +698,52 @@ impl TextureSolver {
     }
 }
 
+/// The UV seams of a mesh: pairs of half-edges (`3 * triangle + corner`) on the same 3D edge whose
+/// wedges differ (edges with more than two sides, non-manifold, are left out).
+pub fn seam_half_edges(triangles: &[[u32; 3]], triangle_uvs: &[[u32; 3]]) -> Vec<[usize; 2]> {
+    let mut sides: HashMap<[u32; 2], Vec<(usize, [u32; 2])>> = HashMap::new();
+    for (f, (tri, wedges)) in triangles.iter().zip(triangle_uvs).enumerate() {
+        for k in 0..3 {
+            let (i, j) = (tri[k], tri[(k + 1) % 3]);
+            let (a, b) = (wedges[k], wedges[(k + 1) % 3]);
+            sides.entry([i.min(j), i.max(j)]).or_default().push((3 * f + k, if i < j { [a, b] } else { [b, a] }));
+        }
+    }
+    let mut seams: Vec<[usize; 2]> = sides.values().filter(|s| s.len() == 2 && s[0].1 != s[1].1).map(|s| [s[0].0.min(s[1].0), s[0].0.max(s[1].0)]).collect();
+    seams.sort_unstable();
+    seams
+}
+
+/// The eq. 4 matrix's pattern for `wedges` (#F wedge triangles) over `n` wedges, with the value
+/// slots of each half-edge's four entries (aa, bb, ab, ba) and of each wedge's diagonal.
+fn matrix_pattern(wedges: &[[u32; 3]], n: usize, name: &str) -> Result<(CsrMatrix<f64>, Vec<[usize; 4]>, Vec<usize>)> {
+    let mut triplets = Triplets::with_capacity(n, n, 12 * wedges.len() + n);
+    for w in wedges {
+        for k in 0..3 {
+            let (a, b) = (w[k] as usize, w[(k + 1) % 3] as usize);
+            triplets.push(a, b, 1.0);
+            triplets.push(b, a, 1.0);
+        }
+    }
+    for w in 0..n {
+        triplets.push(w, w, 1.0);
+    }
+    let matrix = triplets.to_csr(&format!("{name}: texture (eq. 4)"))?;
+    let slot = |row: usize, col: usize| -> Result<usize> {
+        let (start, end) = (matrix.row_offsets()[row], matrix.row_offsets()[row + 1]);
+        matrix.col_indices()[start..end].binary_search(&col).map(|k| start + k).map_err(|_| Error::internal(format!("{name}: texture matrix lacks entry ({row}, {col})")))
+    };
+    let mut slots = Vec::with_capacity(3 * wedges.len());
+    for w in wedges {
+        for k in 0..3 {
+            let (a, b) = (w[k] as usize, w[(k + 1) % 3] as usize);
+            slots.push([slot(a, a)?, slot(b, b)?, slot(a, b)?, slot(b, a)?]);
+        }
+    }
+    let diagonal = (0..n).map(|w| slot(w, w)).collect::<Result<_>>()?;
+    Ok((matrix, slots, diagonal))
+}
+
 /// Columns `uv_1 - uv_0`, `uv_2 - uv_0` of a triangle's wedges.
 pub fn uv_edges(uvs: &[DVec2], wedges: &[u32; 3]) -> DMat2 {
     let [a, b, c] = wedges.map(|w| uvs[w as usize]);
@@ -573,7 +759,7 @@ pub fn frame_edges([a, b, c]: [DVec3; 3]) -> DMat2 {
     DMat2::from_cols(DVec2::new(e1.length(), 0.0), DVec2::new(e2.dot(x), e2.dot(y)))
 }
 
-fn identity(n: usize) -> Result<nalgebra_sparse::CsrMatrix<f64>> {
+fn identity(n: usize) -> Result<CsrMatrix<f64>> {
     let mut t = Triplets::new(n, n);
     for i in 0..n {
         t.push(i, i, 1.0);

@@ -9,6 +9,9 @@
 //! - `uv_flips`: triangles whose UV orientation differs from the source's.
 //! - `seam_density_mismatch` (ours): over 3D edges cut by a UV seam, the largest `|log(l_1 / l_2)|`
 //!   of the two sides' UV lengths: 0 = both sides of every seam have the same texel density.
+//! - `seam_density_change` (ours): the same over the two sides' UV length changes from the source,
+//!   `|log((l_1 / s_1) / (l_2 / s_2))|`: 0 = the solve changed both sides' texel density alike (the
+//!   seam shows no more than on the source); `seam_density_change_mean` its mean over the seams.
 //!
 //! Triangles degenerate in UV or in 3D (source or result) have no `J` and are left out of the
 //! means, and counted in `degenerate`.
@@ -30,6 +33,8 @@ pub struct TextureFigures {
     pub texture_scale_spread: f64,
     pub uv_flips: usize,
     pub seam_density_mismatch: f64,
+    pub seam_density_change: f64,
+    pub seam_density_change_mean: f64,
     /// Triangles left out of the means (zero area in UV or 3D).
     pub degenerate: usize,
 }
@@ -124,8 +129,18 @@ pub fn texture_figures(input: &TextureInput) -> Result<TextureFigures> {
     let variance = log_scales.iter().map(|(a, s)| a * (s - mean).powi(2)).sum::<f64>() / area_sum.max(f64::MIN_POSITIVE);
     let texture_scale_spread = variance.sqrt();
     let seam_density_mismatch = seam_mismatch(input.uvs, input.triangles, input.triangle_uvs);
-    let figures = TextureFigures { texture_anisotropy, texture_anisotropy_weighted, texture_scale_spread, uv_flips, seam_density_mismatch, degenerate };
-    let values = [texture_anisotropy, texture_scale_spread, seam_density_mismatch, texture_anisotropy_weighted.unwrap_or(1.0)];
+    let (seam_density_change, seam_density_change_mean) = seam_change(input.source_uvs, input.uvs, input.triangles, input.triangle_uvs);
+    let figures = TextureFigures {
+        texture_anisotropy,
+        texture_anisotropy_weighted,
+        texture_scale_spread,
+        uv_flips,
+        seam_density_mismatch,
+        seam_density_change,
+        seam_density_change_mean,
+        degenerate,
+    };
+    let values = [texture_anisotropy, texture_scale_spread, seam_density_mismatch, seam_density_change, seam_density_change_mean, texture_anisotropy_weighted.unwrap_or(1.0)];
     if values.iter().any(|v| !v.is_finite()) {
         return Err(Error::NonFinite { what: format!("texture figures: {figures:?}") });
     }
@@ -156,4 +171,22 @@ pub fn seam_mismatch(uvs: &[DVec2], triangles: &[[u32; 3]], triangle_uvs: &[[u32
         }
     }
     worst
+}
+
+/// Largest and mean `|log((l_1 / s_1) / (l_2 / s_2))|` over the UV seams (`texture::seam_half_edges`),
+/// `l` the UV lengths of the two sides in `uvs`, `s` in `source_uvs`; zeros without seams.
+pub fn seam_change(source_uvs: &[DVec2], uvs: &[DVec2], triangles: &[[u32; 3]], triangle_uvs: &[[u32; 3]]) -> (f64, f64) {
+    let length = |u: &[DVec2], h: usize| {
+        let w = &triangle_uvs[h / 3];
+        u[w[(h % 3 + 1) % 3] as usize].distance(u[w[h % 3] as usize])
+    };
+    let changes: Vec<f64> = crate::texture::seam_half_edges(triangles, triangle_uvs)
+        .iter()
+        .filter_map(|&[h1, h2]| {
+            let (l1, l2, s1, s2) = (length(uvs, h1), length(uvs, h2), length(source_uvs, h1), length(source_uvs, h2));
+            (l1 > 0.0 && l2 > 0.0 && s1 > 0.0 && s2 > 0.0).then(|| ((l1 / s1) / (l2 / s2)).ln().abs())
+        })
+        .collect();
+    let worst = changes.iter().copied().fold(0.0, f64::max);
+    (worst, changes.iter().sum::<f64>() / changes.len().max(1) as f64)
 }
