@@ -57,7 +57,8 @@ fn scale_stage_on_the_cow_preset_stays_within_the_ratios() {
     let ratios: Vec<f64> = stage.loops.iter().map(|l| l.ratio).collect();
     for l in &stage.loops {
         println!("loop {}: source {:.3} dm, target {:.3}, ratio {:.4}", l.name, l.source_length, l.target_length, l.ratio);
-        assert!(l.source_length > 5.0 && l.source_length < 40.0, "a human torso girth in decimetres: {}", l.source_length);
+        // a human girth in decimetres: the neck about 3, the torso 7 to 10
+        assert!(l.source_length > 2.0 && l.source_length < 40.0, "a human girth in decimetres: {}", l.source_length);
         assert!(l.ratio > 0.02 && l.ratio < 1.0, "the cow is about a tenth of the human's units: {}", l.ratio);
     }
     let (lo, hi) = ratios.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &r| (a.min(r), b.max(r)));
