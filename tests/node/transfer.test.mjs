@@ -39,7 +39,7 @@ test('the shirt moves onto the cow: a valid .glb, a complete finite report, noth
   const r = JSON.parse(fs.readFileSync(report, 'utf8'));
   assert.ok(allFinite(r), 'every figure is finite');
   for (const key of ['timings_ms', 'solver', 'loops', 'scale', 'correspondence', 'metrics']) assert.ok(key in r, key);
-  assert.equal(r.loops.length, 3);
+  assert.equal(r.loops.length, preset.loops.length);
   for (const l of r.loops) assert.ok(l.ratio > 0 && l.source_length > 0 && l.target_length > 0);
   assert.ok(r.scale.min >= Math.min(...r.loops.map((l) => l.ratio)) * 0.98);
   assert.ok(r.scale.max <= Math.max(...r.loops.map((l) => l.ratio)) * 1.02);
