@@ -12,20 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-
-def read_obj(path):
-    vs, fs = [], []
-    for line in open(path):
-        t = line.split()
-        if not t:
-            continue
-        if t[0] == "v":
-            vs.append([float(x) for x in t[1:4]])
-        elif t[0] == "f":
-            idx = [int(x.split("/")[0]) - 1 for x in t[1:]]
-            for k in range(1, len(idx) - 1):
-                fs.append([idx[0], idx[k], idx[k + 1]])
-    return np.array(vs), np.array(fs)
+from objfile import read_obj
 
 
 VIEWS = {"side": (0, -90), "front": (0, 0), "back": (0, 180), "top": (90, -90), "three": (20, -50)}

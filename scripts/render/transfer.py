@@ -14,19 +14,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 from matplotlib.collections import PolyCollection
 
+from objfile import read_obj
+
 COLORS = [(0.25, 0.45, 0.85), (0.85, 0.45, 0.2), (0.3, 0.7, 0.4)]
-
-
-def read_obj(path):
-    vs, fs = [], []
-    for line in open(path):
-        t = line.split()
-        if t and t[0] == "v":
-            vs.append([float(x) for x in t[1:4]])
-        elif t and t[0] == "f":
-            idx = [int(x.split("/")[0]) - 1 for x in t[1:]]
-            fs += [[idx[0], idx[k], idx[k + 1]] for k in range(1, len(idx) - 1)]
-    return np.array(vs), np.array(fs)
 
 
 def project(v, view):
