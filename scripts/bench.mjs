@@ -183,3 +183,19 @@ if (only !== 'wasm' && process.env.GPU_BENCH !== '0') {
   }
   process.exitCode = failed ? 1 : 0;
 }
+
+// ==== 6. large meshes (issue 7): the whole transfer onto a 1M-triangle target, memory per stage ====
+// scripts/bench-large.mjs: makehuman_base Loop-subdivided to 1.71M triangles (made here, never
+// stored), the female preset's shirt and trousers, in Node (wasm), with the heap peak, the heap held
+// and the wasm linear memory after each stage. LARGE_BENCH=0 skips it (about a minute on 2 cores).
+if (only !== 'native' && process.env.LARGE_BENCH !== '0') {
+  const { makeLargeTarget, runLarge, printLarge } = await import('./bench-large.mjs');
+  try {
+    const made = makeLargeTarget('base', 1_000_000);
+    printLarge('base', made, runLarge('base', made));
+  } catch (error) {
+    console.error(`bench: the large-mesh benchmark failed: ${error.message}`);
+    process.exitCode = 1;
+  }
+}
+// ==== end large meshes ============================================================================

@@ -615,6 +615,20 @@ pub fn mesh_limits() -> String {
     .to_string()
 }
 
+// ---- large meshes (issue 7): the heap's figures, for the memory-per-stage benchmarks ----
+
+/// `{live_bytes, peak_bytes, linear_memory_bytes}` as JSON (`memory_stats.rs`); `reset` starts a
+/// new peak at the bytes live now, after reading.
+#[wasm_bindgen]
+pub fn memory_stats(reset: bool) -> String {
+    let stats = crate::memory_stats::memory_stats();
+    if reset {
+        crate::memory_stats::reset_peak();
+    }
+    serde_json::to_string(&stats).unwrap_or_default()
+}
+// ---- end large meshes ----
+
 /// Test hook (issue 8): panics inside the module, so the app's recovery from a crashed solver can be
 /// tested end to end. The page sends it only when opened with `?debug-faults`.
 #[wasm_bindgen]

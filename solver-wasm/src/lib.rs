@@ -63,3 +63,5 @@ pub mod skin_fit;
 pub mod rigging;
 #[cfg(feature = "gpu")]
 pub mod gpu;
+// large meshes (issue 7): heap counters on wasm32
+pub mod memory_stats;
