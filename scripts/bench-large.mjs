@@ -70,13 +70,18 @@ export function runLarge(target, made) {
   return { stages, report, glb_bytes: glbBytes, total_ms: performance.now() - started, before_mib: before.live_bytes / MiB, after_mib: after.live_bytes / MiB, linear_mib: after.linear_memory_bytes / MiB };
 }
 
-export function printLarge(target, made, run) {
-  console.log(`== whole transfer onto a ${made.triangles.toLocaleString('en-US')}-triangle target (${target === 'base' ? 'makehuman_base' : 'makehuman_female'} Loop-subdivided ${made.levels}x, ${made.vertices.toLocaleString('en-US')} vertices, OBJ ${(made.bytes.length / 1e6).toFixed(1)} MB, made in ${(made.ms / 1000).toFixed(1)} s), shirt and trousers, Node (wasm) ==`);
+/** Prints the per-stage rows ({stage, ms, peak_mib, held_mib, linear_mib}); returns the largest peak. */
+export function printStages(stages) {
   console.log(`  ${'stage'.padEnd(58)}${'s'.padStart(7)}${'peak MiB'.padStart(10)}${'held MiB'.padStart(10)}${'linear MiB'.padStart(12)}`);
-  for (const s of run.stages) {
+  for (const s of stages) {
     console.log(`  ${s.stage.slice(0, 57).padEnd(58)}${(s.ms / 1000).toFixed(1).padStart(7)}${s.peak_mib.toFixed(0).padStart(10)}${s.held_mib.toFixed(0).padStart(10)}${s.linear_mib.toFixed(0).padStart(12)}`);
   }
-  const peak = Math.max(...run.stages.map((s) => s.peak_mib));
+  return Math.max(...stages.map((s) => s.peak_mib));
+}
+
+export function printLarge(target, made, run) {
+  console.log(`== whole transfer onto a ${made.triangles.toLocaleString('en-US')}-triangle target (${target === 'base' ? 'makehuman_base' : 'makehuman_female'} Loop-subdivided ${made.levels}x, ${made.vertices.toLocaleString('en-US')} vertices, OBJ ${(made.bytes.length / 1e6).toFixed(1)} MB, made in ${(made.ms / 1000).toFixed(1)} s), shirt and trousers, Node (wasm) ==`);
+  const peak = printStages(run.stages);
   console.log(`  whole job ${(run.total_ms / 1000).toFixed(1)} s; heap peak ${peak.toFixed(0)} MiB; wasm linear memory ${run.linear_mib.toFixed(0)} MiB of wasm32's 4,096; held after free ${run.after_mib.toFixed(0)} MiB (before ${run.before_mib.toFixed(0)})`);
   const figures = (x) => `${x.garment} penetration ${(100 * x.penetration_rate).toFixed(2)}%, edge stretch ${x.edge_stretch.toFixed(2)}`;
   const c = run.report.correspondence;

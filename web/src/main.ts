@@ -14,6 +14,7 @@ import { AppState, SIDES, type SideId } from './state';
 import { LOOP_NAMES } from './tools/loop-tool';
 import { ErrorList } from './ui/errors';
 import { type PanelDom, renderLoops, renderMarkers, renderSlots, renderTransfer } from './ui/panels';
+import { mountBackendSetting } from './ui/backend';
 import { type Shortcut, installShortcuts, keys, renderHelp, shortcut } from './ui/shortcuts';
 import { Viewport } from './viewport/viewport';
 
@@ -393,6 +394,11 @@ element('#loop-finish').addEventListener('click', () => {
   app.setTool('loop');
   app.loopTool.finish();
 });
+
+// ---- solver backend (issue 7): auto / CPU / GPU in the job's options.backend --------------------
+
+const reflectBackend = mountBackendSetting(element<HTMLSelectElement>('#backend-select'), element('#backend-note'), app);
+app.history.subscribe(() => reflectBackend());
 
 // ---- texture, brush and view toggles --------------------------------------------------------
 

@@ -120,10 +120,20 @@ export type TextureEditReply =
   | { type: 'texture'; id: number; ok: false; error: WireError };
 
 export type TransferReply =
-  | { type: 'progress'; line: string; atMs: number }
+  | { type: 'progress'; line: string; atMs: number; memory?: HeapFigures }
   /** `glb`: the garments; `glbWithBody`: the same with the target body as a last node (the download's option). */
   | { type: 'done'; glb: Uint8Array; glbWithBody?: Uint8Array; report: string; deformedBodyGlb: Uint8Array; totalMs: number }
   | { type: 'error'; error: WireError };
+
+/** The wasm heap at a progress line, in bytes (the solver's `memory_stats`; issue 7). */
+export interface HeapFigures {
+  /** The most the heap held since the previous line. */
+  peak_bytes: number;
+  /** Held now. */
+  live_bytes: number;
+  /** The wasm linear memory's size (it never shrinks). */
+  linear_memory_bytes: number;
+}
 
 export type ResultOf<R extends Request> = R['op'] extends 'load'
   ? LoadedMesh

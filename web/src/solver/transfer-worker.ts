@@ -6,10 +6,10 @@
 // After a transfer the worker keeps the first garment's `TextureEditor` (the only state it holds):
 // a brush stroke re-solves the UVs there, warm-started, without running the transfer again. A
 // cancelled (terminated) worker loses it, and the app then runs the whole transfer instead.
-import { type TextureEditor, transfer_job } from '../../../solver-wasm/pkg/garment_solver.js';
+import { type TextureEditor, memory_stats, transfer_job } from '../../../solver-wasm/pkg/garment_solver.js';
 import { extensionOf } from './dependencies';
 import { withoutNode } from './glb';
-import type { TextureEditReply, TextureEditRequest, TransferReply, TransferRequest, TransferWarmUp } from './protocol';
+import type { HeapFigures, TextureEditReply, TextureEditRequest, TransferReply, TransferRequest, TransferWarmUp } from './protocol';
 import { WorkerError, callCore, fetchBytes, fetchSideFiles, initSolver, toWire } from './worker-common';
 
 interface TransferScope {
@@ -58,7 +58,7 @@ async function run(request: TransferRequest): Promise<void> {
           request.jobText,
           request.jobName,
           (uri: string) => files.get(uri),
-          (line: string) => post({ type: 'progress', line, atMs: performance.now() - started }),
+          (line: string) => post({ type: 'progress', line, atMs: performance.now() - started, memory: heapFigures() }),
           true,
         ),
       'input',
@@ -83,6 +83,18 @@ async function run(request: TransferRequest): Promise<void> {
     post({ type: 'done', glb, glbWithBody, report, deformedBodyGlb, totalMs: performance.now() - started }, [glb.buffer, glbWithBody.buffer, deformedBodyGlb.buffer]);
   } catch (error) {
     post({ type: 'error', error: toWire(error) });
+  }
+}
+
+/**
+ * Large meshes (issue 7): the wasm heap at a progress line (the peak since the last line, what is
+ * held, the linear memory), for scripts/bench-large-browser.mjs; the peak restarts at each line.
+ */
+function heapFigures(): HeapFigures | undefined {
+  try {
+    return JSON.parse(memory_stats(true)) as HeapFigures;
+  } catch {
+    return undefined;
   }
 }
 

@@ -7,6 +7,8 @@ export interface ReportSection {
   rows: [label: string, value: string][];
 }
 
+import { solverSection } from './backend';
+
 const decimal = new Intl.NumberFormat('en-US', { maximumSignificantDigits: 4 });
 const integer = new Intl.NumberFormat('en-US', { maximumFractionDigits: 0 });
 
@@ -107,6 +109,8 @@ export function reportSections(report: Record<string, unknown>): ReportSection[]
     }
     sections.push({ title: `Garment: ${String(garment.garment ?? '?')}`, rows });
   }
+  const solver = solverSection(report); // issue 7: which backend ran and why, first (under the setting)
+  if (solver) sections.unshift(solver);
   return sections;
 }
 
