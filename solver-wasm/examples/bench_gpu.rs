@@ -108,6 +108,7 @@ fn main() {
         }
         rows.push(bench_closest(&context, mesh, runs));
     }
+    print_summary(&rows);
     let crossover_text = match crossover {
         Some(t) => format!("the GPU PCG first beat the best CPU PCG at {t} triangles"),
         None => "none: the GPU PCG did not beat the best CPU PCG at any size measured".to_string(),
@@ -127,6 +128,45 @@ fn main() {
             std::process::exit(1);
         }
     }
+}
+
+/// One line per system and size: the direct baseline, the fastest CPU PCG and the fastest GPU PCG
+/// (total = setup + solve, medians), with iterations, and GPU over CPU.
+fn print_summary(rows: &[Value]) {
+    let best = |entries: &[Value], prefix: &str| {
+        entries
+            .iter()
+            .filter(|e| e["solver"].as_str().is_some_and(|s| s.starts_with(prefix)) && e["total_ms"].is_number())
+            .min_by(|a, b| a["total_ms"].as_f64().unwrap_or(f64::INFINITY).total_cmp(&b["total_ms"].as_f64().unwrap_or(f64::INFINITY)))
+            .cloned()
+    };
+    let cell = |e: &Option<Value>| {
+        e.as_ref().map_or("-".to_string(), |e| {
+            format!("{:.0} ms ({}, {} it)", e["total_ms"].as_f64().unwrap_or(f64::NAN), e["solver"].as_str().unwrap_or("?"), e["iterations"].as_u64().unwrap_or(0))
+        })
+    };
+    println!("== summary (medians; total = setup + solve) ==");
+    println!("{:>10} {:<32} {:>9} {:>10}  {:<40} {:<44} {:>8}", "triangles", "system", "unknowns", "direct", "best CPU PCG", "best GPU PCG", "GPU/CPU");
+    for row in rows.iter().filter(|r| r["system"].is_string()) {
+        let entries = row["entries"].as_array().map_or(&[][..], Vec::as_slice);
+        let direct = best(entries, "direct").and_then(|e| e["total_ms"].as_f64()).map_or("-".to_string(), |t| format!("{t:.0} ms"));
+        let (cpu, gpu) = (best(entries, "cpu-"), best(entries, "gpu pcg"));
+        let ratio = match (row["best_cpu_ms"].as_f64(), row["best_gpu_ms"].as_f64()) {
+            (Some(c), Some(g)) => format!("{:.2}x", g / c),
+            _ => "-".into(),
+        };
+        println!(
+            "{:>10} {:<32} {:>9} {:>10}  {:<40} {:<44} {:>8}",
+            row["triangles"].as_u64().unwrap_or(0),
+            row["system"].as_str().unwrap_or("?"),
+            row["unknowns"].as_u64().unwrap_or(0),
+            direct,
+            cell(&cpu),
+            cell(&gpu),
+            ratio
+        );
+    }
+    println!();
 }
 
 fn median(mut values: Vec<f64>) -> f64 {
