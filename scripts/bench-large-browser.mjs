@@ -10,7 +10,7 @@
 // the stage, what it holds at the end, the wasm linear memory); the session worker, which holds the
 // meshes shown, is read once the target is loaded. Writes docs/gpu/large-target.png.
 //
-//   node scripts/bench-large-browser.mjs [--target female|base] [--triangles N] [--json FILE]
+//   node scripts/bench-large-browser.mjs [--target female|base] [--triangles N] [--json FILE] [--screenshot PNG]
 
 import fs from 'node:fs';
 import path from 'node:path';
@@ -100,8 +100,9 @@ try {
   const progress = await page.evaluate(() => window.__progress);
   const shown = await page.evaluate(() => window.garmentApp.app.lastResult?.report ?? null);
   const report = typeof shown === 'string' ? JSON.parse(shown) : shown;
-  fs.mkdirSync(path.join(ROOT, 'docs', 'gpu'), { recursive: true });
-  await page.screenshot({ path: path.join(ROOT, 'docs', 'gpu', 'large-target.png') });
+  const shot = path.resolve(arg('--screenshot', path.join(ROOT, 'docs', 'gpu', 'large-target.png')));
+  fs.mkdirSync(path.dirname(shot), { recursive: true });
+  await page.screenshot({ path: shot });
 
   console.log(`== the app in headless Chromium: ${made.triangles.toLocaleString('en-US')}-triangle target (${target} Loop-subdivided ${made.levels}x, OBJ ${(made.bytes.length / 1e6).toFixed(1)} MB), shirt and trousers ==`);
   console.log(`  drop to shown, loops measured: ${(loadMs / 1000).toFixed(1)} s; target figures: ${figures.replace(/\s+/g, ' ').slice(0, 160)}`);
