@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 use crate::garment_metrics::signed_distances;
 use crate::mesh::Mesh;
 use crate::skin::{skin_positions, BodyRig, VertexSkin};
-use crate::skin_fit::{clearance_offsets, fit_to_clips, MotionFit, MotionFitOptions};
+use crate::skin_fit::{fit_to_clips, rest_offsets, MotionFit, MotionFitOptions};
 use crate::skin_weights::{garment_skin, GarmentSkin, GarmentSkinOptions};
 
 /// Frames sampled per clip for the report (first and last key included).
@@ -74,7 +74,7 @@ pub struct RiggedGarments {
     /// Per garment: the weights refined against the body's clips (`skin_fit`): the ones to use.
     pub fitted: Vec<MotionFit>,
     /// Per garment: the rigged rest positions (#Vg): the fitted garment, moved out where the body's
-    /// skinning folds over it (`skin_fit::clearance_offsets`).
+    /// skinning folds over it (`skin_fit::rest_offsets`).
     pub positions: Vec<Vec<DVec3>>,
     pub report: Value,
 }
@@ -92,25 +92,12 @@ pub fn rig_garments(body: &Mesh, body_rig: &BodyRig, garments: &[(&[DVec3], &[[u
     for (p, t) in garments {
         let first = garment_skin(body, &bvh, &body_rig.skin, p, t, &options)?;
         let first_fit = fit_to_clips(body, body_rig, &bvh, p, &first.skin, &fit_options)?;
-        // Where the body folds over the garment, move it out at rest: three rounds with these
-        // weights (each moves out what the last left inside), at most
-        // `max_offset_relative` of the diagonal from the transferred shape in all.
-        let cap = fit_options.max_offset_relative * body.diagonal();
-        let mut moved = p.to_vec();
-        let mut count = 0;
-        for _ in 0..3 {
-            let (next, _, moved_now) = clearance_offsets(body, body_rig, &bvh, &moved, t, &first_fit.skin, &fit_options)?;
-            if moved_now == 0 {
-                break;
-            }
-            count = count.max(moved_now);
-            moved = next.iter().zip(p.iter()).map(|(&q, &o)| o + (q - o).clamp_length_max(cap)).collect();
-        }
-        let max_offset = moved.iter().zip(p.iter()).map(|(a, b)| a.distance(*b)).fold(0.0, f64::max);
+        // Where the body folds over the garment, move it out at rest (solved over every key pose).
+        let offset = rest_offsets(body, body_rig, p, t, &first_fit.skin, &fit_options)?;
         skins.push(first);
         fitted.push(first_fit);
-        positions.push(moved);
-        offsets.push((max_offset, count));
+        positions.push(offset.positions.clone());
+        offsets.push(offset);
     }
     let posed_inputs: Vec<(&[DVec3], &VertexSkin)> = positions.iter().zip(&fitted).map(|(p, s)| (p.as_slice(), &s.skin)).collect();
     let (rest, _) = pose_figures(body, body_rig, &posed_inputs, None, 0.0)?;
@@ -145,7 +132,7 @@ pub fn rig_garments(body: &Mesh, body_rig: &BodyRig, garments: &[(&[DVec3], &[[u
                 "normal_disagrees": s.normal_disagrees,
                 "closest_point_jumps": s.jumps,
                 "max_influences": fit.skin.weights.iter().map(|w| w.iter().filter(|&&x| x > 0.0).count()).max().unwrap_or(0),
-                "rest_offset": { "vertices": offset.1, "max": offset.0 },
+                "rest_offset": { "vertices": offset.vertices, "max": offset.max, "frames": offset.frames, "rounds": offset.rounds, "remaining": offset.remaining },
                 "motion_fit": { "frames": fit.frames, "rms_before": fit.rms_before, "rms_after": fit.rms_after },
             })
         })

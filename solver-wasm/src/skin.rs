@@ -239,6 +239,7 @@ pub fn read_body_rig(bytes: &[u8], name: &str, resolve: &dyn Fn(&str) -> Option<
             if primitive.get(&gltf::Semantic::Joints(1)).is_some() {
                 warnings.push(format!("{name}: JOINTS_1/WEIGHTS_1 (more than 4 influences) are ignored; the 4 of set 0 are renormalised"));
             }
+            check_skin_accessors(&primitive, name, &node_label)?;
             let joints: Vec<[u16; 4]> = reader
                 .read_joints(0)
                 .map(|j| j.into_u16().collect())
@@ -301,6 +302,37 @@ pub fn read_body_rig(bytes: &[u8], name: &str, resolve: &dyn Fn(&str) -> Option<
     let skin = document.skins().nth(skin_index).ok_or_else(|| Error::internal("skin index"))?;
     let rig = read_rig(document, &skin, &buffers, name, bind_from_import.unwrap_or(DMat4::IDENTITY), &mut warnings)?;
     Ok(Some(BodyRig { rig, skin: skin_data, warnings }))
+}
+
+/// JOINTS_0 and WEIGHTS_0 of a primitive are of a type glTF allows (JOINTS_0: VEC4 unsigned byte or
+/// short; WEIGHTS_0: VEC4 float, or normalised unsigned byte or short) and their buffer views' strides
+/// hold an element: the `gltf` crate's reader hits `unreachable!()` on other component types and
+/// slices past an element on a short stride.
+///
+/// # Errors
+/// `Error::Input` naming the file, the mesh node, the attribute and its accessor.
+fn check_skin_accessors(primitive: &gltf::Primitive, name: &str, node_label: &str) -> Result<()> {
+    use gltf::accessor::{DataType, Dimensions};
+    for (semantic, label) in [(gltf::Semantic::Joints(0), "JOINTS_0"), (gltf::Semantic::Weights(0), "WEIGHTS_0")] {
+        let Some(accessor) = primitive.get(&semantic) else { continue };
+        let (kind, dimensions, normalized) = (accessor.data_type(), accessor.dimensions(), accessor.normalized());
+        let allowed = if label == "JOINTS_0" {
+            matches!(kind, DataType::U8 | DataType::U16) && !normalized
+        } else {
+            kind == DataType::F32 && !normalized || matches!(kind, DataType::U8 | DataType::U16) && normalized
+        };
+        let what = |why: String| Error::input(format!("{name}: mesh node {node_label}: {label} (accessor {}) {why}", accessor.index()));
+        if !allowed || dimensions != Dimensions::Vec4 {
+            let allows = if label == "JOINTS_0" { "VEC4 of unsigned byte or unsigned short" } else { "VEC4 of float, or of normalised unsigned byte or unsigned short" };
+            return Err(what(format!("is {dimensions:?} {kind:?}{}; glTF allows {allows}", if normalized { " normalised" } else { "" })));
+        }
+        for view in [accessor.view()].into_iter().chain(accessor.sparse().map(|s| Some(s.values().view()))).flatten() {
+            if view.stride().is_some_and(|stride| stride < accessor.size()) {
+                return Err(what(format!("has elements of {} bytes but buffer view {} has a stride of {}", accessor.size(), view.index(), view.stride().unwrap_or(0))));
+            }
+        }
+    }
+    Ok(())
 }
 
 fn add(influences: &mut Vec<(u16, f64)>, joint: u16, weight: f64) {

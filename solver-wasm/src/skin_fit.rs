@@ -42,13 +42,39 @@ pub struct MotionFitOptions {
     pub margin_relative: f64,
     /// Weight of a pushed target against 1 for the others. Default 10.
     pub pushed_weight: f64,
-    /// The largest rest offset `clearance_offsets` applies, as a share of the diagonal. Default 0.03.
+    /// The largest rest offset `rest_offsets` applies, as a share of the diagonal. Default 0.035.
     pub max_offset_relative: f64,
+    /// `rest_offsets` keeps every posed vertex this share of the diagonal outside the posed body.
+    /// Default 0.002 (twice SPEC's penetration depth).
+    pub offset_margin_relative: f64,
+    /// Rounds of `rest_offsets`. Default 24.
+    pub offset_rounds: usize,
+    /// Laplacian smoothing sweeps per round of `rest_offsets`. Default 2.
+    pub smoothing_sweeps: usize,
+    /// `rest_offsets` keeps each posed vertex within `1 + far_ratio` times the farthest rest vertex's
+    /// distance from the posed body. Default 0.25.
+    pub far_ratio: f64,
+    /// Weight of the rest pose's half-space in `rest_offsets` against 1 for a clip's. Default 100.
+    pub rest_weight: f64,
+    /// At most this many poses per clip for `rest_offsets` (key times and midpoints). Default 128.
+    pub max_frames_per_clip: usize,
 }
 
 impl Default for MotionFitOptions {
     fn default() -> Self {
-        MotionFitOptions { frames_per_clip: 16, regularization: 1e-4, margin_relative: 0.004, pushed_weight: 10.0, max_offset_relative: 0.03 }
+        MotionFitOptions {
+            frames_per_clip: 16,
+            regularization: 1e-4,
+            margin_relative: 0.004,
+            pushed_weight: 10.0,
+            max_offset_relative: 0.035,
+            offset_margin_relative: 0.002,
+            offset_rounds: 24,
+            smoothing_sweeps: 2,
+            far_ratio: 0.25,
+            rest_weight: 100.0,
+            max_frames_per_clip: 128,
+        }
     }
 }
 
@@ -210,65 +236,221 @@ fn fit_frames(body_rig: &BodyRig, options: &MotionFitOptions) -> Result<Vec<Vec<
     Ok(frames)
 }
 
-/// Where the body's own skinning folds its surface over the garment, no weights keep the garment out
-/// (the fitted targets above are pushed out, but linear blending cannot follow them all): those
-/// vertices are moved out at rest, along the body's normal at their closest point, by the deepest
-/// they go inside the posed body at any fitted frame plus `margin_relative`, at most
-/// `max_offset_relative` of the diagonal; the offsets are then spread to the neighbours (two passes
-/// of `max(own, half the neighbours' mean)`) so the garment bulges smoothly rather than in spikes.
-/// Returns the moved positions (#Vg), the largest offset and how many vertices moved.
+/// Where the rest offsets come from and how well they did.
+#[derive(Debug, Clone)]
+pub struct RestOffsets {
+    /// #Vg rigged rest positions: the garment moved by its offsets.
+    pub positions: Vec<DVec3>,
+    /// The largest offset, in the body's units.
+    pub max: f64,
+    /// Vertices that moved.
+    pub vertices: usize,
+    /// Body poses the offsets were solved over (the rest pose, every key time of every clip and the
+    /// midpoints between keys).
+    pub frames: usize,
+    /// Rounds of (constraints, projection, smoothing) run.
+    pub rounds: usize,
+    /// (vertex, frame) pairs still closer than the margin to the posed body (or inside it) after the
+    /// last round.
+    pub remaining: usize,
+}
+
+/// Where the body's own skinning folds its surface over the garment (an upper leg swinging into the
+/// chest, the armpit closing), no convex weights keep the garment out. Those vertices are moved at
+/// rest by a per-vertex offset `o_v`, solved over every body pose of `pose_frames` as a small
+/// constrained least-norm problem. Linear-blend skinning is affine in the rest position:
+/// `p_f(g + o) = p_f(g) + A_f o` with `A_f = sum_k w_k L_kf` (`L_kf` the linear part of joint `k`'s
+/// skinning matrix at frame `f`), so keeping the posed vertex `offset_margin_relative` outside the posed
+/// body at its closest point (outward normal `n_f`, signed distance `d_f`) is, to first order, the
+/// half-space `(A_f^T n_f) . o >= margin - d_f` in rest space; likewise no vertex should fly off:
+/// `d_f <= (1 + far_ratio)` times the farthest vertex's distance at rest (the opposite half-space: a
+/// vertex whose blended joints lag behind the body,
+/// e.g. on the chest between two swinging legs, would otherwise hang off it). Each round
+/// 1. poses the garment at every frame and collects those half-spaces (the rest pose included) for
+///    every vertex closer than the margin in some frame: from every frame where it is closer than
+///    `margin + max offset`, so that a step out of one pose's body does not go into another's;
+/// 2. moves each such vertex by the least-norm step into the intersection of its half-spaces, or
+///    where they do not meet the step that balances their violations, the rest pose's weighted
+///    `rest_weight` times (`offset_step`);
+/// 3. smooths the offset field with `smoothing_sweeps` Jacobi sweeps of the uniform Laplacian
+///    (`o <- (o + mean of the neighbours') / 2`) so a bulge spreads over the surrounding garment instead
+///    of one vertex spiking out (a crumple); the next round's projection restores what smoothing took
+///    from the constrained vertices.
+///
+/// This alternates projections onto the non-penetration set and onto smooth fields; the last
+/// `offset_rounds / 4` rounds only project, so what is left is feasible where it can be. Offsets are
+/// capped at `max_offset_relative` of the diagonal. Re-linearising every round handles the normals
+/// and closest points that change as the vertex moves.
 ///
 /// # Errors
 /// As `fit_to_clips`.
-pub fn clearance_offsets(body: &Mesh, body_rig: &BodyRig, bvh: &Bvh, positions: &[DVec3], triangles: &[[u32; 3]], skin: &VertexSkin, options: &MotionFitOptions) -> Result<(Vec<DVec3>, f64, usize)> {
+pub fn rest_offsets(body: &Mesh, body_rig: &BodyRig, positions: &[DVec3], triangles: &[[u32; 3]], skin: &VertexSkin, options: &MotionFitOptions) -> Result<RestOffsets> {
     let n = positions.len();
-    let margin = options.margin_relative * body.diagonal();
+    if skin.len() != n {
+        return Err(Error::input(format!("rest offsets: {} weights for {n} garment vertices", skin.len())));
+    }
+    let margin = options.offset_margin_relative * body.diagonal();
     let cap = options.max_offset_relative * body.diagonal();
-    let mut need = vec![0.0f64; n];
-    for matrices in fit_frames(body_rig, options)? {
-        let mut posed = body.clone();
-        posed.positions = skin_positions(&body.positions, &body_rig.skin, &matrices)?;
-        let posed_bvh = Bvh::new(&posed);
-        let moved = skin_positions(positions, skin, &matrices)?;
-        for (v, d) in signed_distances(&moved, &posed, &posed_bvh)?.into_iter().enumerate() {
-            if d < 0.0 {
-                need[v] = need[v].max((margin - d).min(cap));
+    let frames = pose_frames(body_rig, options.max_frames_per_clip)?;
+    let posed_bodies: Vec<(Mesh, Bvh)> = frames
+        .iter()
+        .map(|matrices| {
+            let mut posed = body.clone();
+            posed.positions = skin_positions(&body.positions, &body_rig.skin, matrices)?;
+            let bvh = Bvh::new(&posed);
+            Ok((posed, bvh))
+        })
+        .collect::<Result<_>>()?;
+    let normals: Vec<(Vec<DVec3>, Vec<DVec3>)> = posed_bodies.iter().map(|(m, _)| (m.face_normals(), m.vertex_normals())).collect();
+    let neighbours = vertex_neighbours(n, triangles);
+    let mut offset = vec![DVec3::ZERO; n];
+    let project_only = options.offset_rounds / 4;
+    let (mut rounds, mut remaining) = (0, 0);
+    for round in 0..options.offset_rounds {
+        rounds = round + 1;
+        let current: Vec<DVec3> = positions.iter().zip(&offset).map(|(p, o)| *p + *o).collect();
+        let mut constraints: Vec<Vec<(DVec3, f64, f64)>> = vec![Vec::new(); n];
+        // No vertex farther from the posed body than `1 + far_ratio` times the farthest at rest.
+        let mut limit = f64::INFINITY;
+        for (f, (((posed, bvh), matrices), (face_normals, vertex_normals))) in posed_bodies.iter().zip(&frames).zip(&normals).enumerate() {
+            let moved = skin_positions(&current, skin, matrices)?;
+            let signed = signed_distances(&moved, posed, bvh)?;
+            if f == 0 {
+                limit = (1.0 + options.far_ratio) * signed.iter().copied().fold(0.0, f64::max);
+            }
+            for v in 0..n {
+                let (near, far) = (signed[v] < margin + cap, signed[v] > limit - cap);
+                if !near && !far {
+                    continue;
+                }
+                let Some(hit) = bvh.closest_point(moved[v]) else { continue };
+                let tri = posed.triangles[hit.point.face as usize];
+                let normal = surface_normal(face_normals[hit.point.face as usize], tri.map(|c| vertex_normals[c as usize]), hit.point.barycentric);
+                let blend = (0..4).filter(|&k| skin.weights[v][k] > 0.0).fold(DMat3::ZERO, |a, k| a + DMat3::from_mat4(matrices[skin.joints[v][k] as usize]) * skin.weights[v][k] as f64);
+                let direction = blend.transpose() * normal;
+                if direction.length_squared() == 0.0 {
+                    continue;
+                }
+                if near {
+                    constraints[v].push((direction, margin - signed[v], if f == 0 { options.rest_weight } else { 1.0 }));
+                }
+                if far {
+                    constraints[v].push((-direction, signed[v] - limit, 1.0));
+                }
+            }
+        }
+        let violated: Vec<bool> = constraints.iter().map(|c| c.iter().any(|(_, b, _)| *b > 0.0)).collect();
+        remaining = constraints.iter().flatten().filter(|(_, b, _)| *b > 0.0).count();
+        if remaining == 0 {
+            break;
+        }
+        for v in 0..n {
+            if violated[v] {
+                let mut step = (offset[v] + offset_step(&constraints[v])).clamp_length_max(cap) - offset[v];
+                // Capped, the step may no longer keep the rest pose out: that half-space comes first.
+                if let Some(&(a, b, _)) = constraints[v].iter().find(|c| c.2 == options.rest_weight) {
+                    if a.dot(step) < b {
+                        step += a * ((b - a.dot(step)) / a.length_squared());
+                    }
+                }
+                offset[v] = (offset[v] + step).clamp_length_max(cap);
+            }
+        }
+        if round + project_only < options.offset_rounds {
+            for _ in 0..options.smoothing_sweeps {
+                offset = (0..n)
+                    .map(|v| {
+                        let around = &neighbours[v];
+                        if around.is_empty() {
+                            return offset[v];
+                        }
+                        let mean = around.iter().map(|&u| offset[u]).sum::<DVec3>() / around.len() as f64;
+                        ((offset[v] + mean) * 0.5).clamp_length_max(cap)
+                    })
+                    .collect();
             }
         }
     }
+    let moved: Vec<DVec3> = positions.iter().zip(&offset).map(|(p, o)| *p + *o).collect();
+    let lengths: Vec<f64> = offset.iter().map(|o| o.length()).collect();
+    Ok(RestOffsets {
+        positions: moved,
+        max: lengths.iter().copied().fold(0.0, f64::max),
+        vertices: lengths.iter().filter(|&&l| l > 1e-9 * body.diagonal()).count(),
+        frames: frames.len(),
+        rounds,
+        remaining,
+    })
+}
+
+/// The step `x` into the half-spaces `a . x >= b` of `halfspaces` (`(a, b, weight)`): the minimiser
+/// of `sum_i weight_i max(0, b_i - a_i . x)^2 + eps |x|^2` (`eps` 1e-6 of the mean `|a|^2`), by
+/// Newton steps on the active set (the violated half-spaces; a 3 x 3 solve each, 30 at most). Where the
+/// half-spaces meet this is their least-norm point to within `eps`; where they cannot all hold (a vertex
+/// squeezed between two parts of the body in one pose) it balances the violations by weight, so the
+/// rest pose, weighted up, is kept first.
+fn offset_step(halfspaces: &[(DVec3, f64, f64)]) -> DVec3 {
+    let eps = 1e-6 * halfspaces.iter().map(|(a, _, _)| a.length_squared()).sum::<f64>() / halfspaces.len().max(1) as f64;
+    let mut x = DVec3::ZERO;
+    let mut active: Vec<bool> = vec![false; halfspaces.len()];
+    for _ in 0..30 {
+        let now: Vec<bool> = halfspaces.iter().map(|(a, b, _)| a.dot(x) < *b).collect();
+        if now == active {
+            break;
+        }
+        active = now;
+        let (mut h, mut g) = (DMat3::from_diagonal(DVec3::splat(eps)), DVec3::ZERO);
+        for ((a, b, w), _) in halfspaces.iter().zip(&active).filter(|(_, &on)| on) {
+            h += DMat3::from_cols(*a * a.x, *a * a.y, *a * a.z) * *w;
+            g += *a * (*b * *w);
+        }
+        if h.determinant().abs() <= f64::MIN_POSITIVE {
+            break;
+        }
+        x = h.inverse() * g;
+    }
+    x
+}
+
+/// Each vertex's neighbours over the edges of `triangles`.
+fn vertex_neighbours(n: usize, triangles: &[[u32; 3]]) -> Vec<Vec<usize>> {
     let mut neighbours = vec![Vec::new(); n];
     for t in triangles {
         for k in 0..3 {
             let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
-            if a < n && b < n && !neighbours[a].contains(&b) {
+            if a < n && b < n && a != b && !neighbours[a].contains(&b) {
                 neighbours[a].push(b);
                 neighbours[b].push(a);
             }
         }
     }
-    for _ in 0..2 {
-        need = (0..n)
-            .map(|v| {
-                let around = &neighbours[v];
-                let mean = if around.is_empty() { 0.0 } else { around.iter().map(|&u| need[u]).sum::<f64>() / around.len() as f64 };
-                need[v].max(0.5 * mean)
-            })
-            .collect();
-    }
-    let face_normals = body.face_normals();
-    let vertex_normals = body.vertex_normals();
-    let mut out = positions.to_vec();
-    let mut count = 0;
-    for v in 0..n {
-        if need[v] > 0.0 {
-            let hit = bvh.closest_point(positions[v]).ok_or_else(|| Error::input(format!("{}: the body has no triangles", body.name)))?;
-            let tri = body.triangles[hit.point.face as usize];
-            let normal = surface_normal(face_normals[hit.point.face as usize], tri.map(|c| vertex_normals[c as usize]), hit.point.barycentric);
-            out[v] += normal * need[v];
-            count += 1;
+    neighbours
+}
+
+/// Skinning matrices of the rest pose and, per clip, every key time and the midpoint between
+/// consecutive keys (at most `max_per_clip` per clip, evenly subsampled): between two keys every
+/// channel interpolates, so a pose sampled anywhere lies between two of these.
+fn pose_frames(body_rig: &BodyRig, max_per_clip: usize) -> Result<Vec<Vec<DMat4>>> {
+    let rig = &body_rig.rig;
+    let mut frames: Vec<Vec<DMat4>> = vec![rig.skinning_matrices(None, 0.0)?];
+    for (c, clip) in rig.clips.iter().enumerate() {
+        let mut keys: Vec<f64> = clip.channels.iter().flat_map(|ch| ch.times.iter().map(|&t| f64::from(t))).collect();
+        keys.push(0.0);
+        keys.sort_by(f64::total_cmp);
+        keys.dedup_by(|a, b| (*a - *b).abs() <= 1e-6);
+        let mut times: Vec<f64> = Vec::with_capacity(2 * keys.len());
+        for (k, &t) in keys.iter().enumerate() {
+            times.push(t);
+            if let Some(&next) = keys.get(k + 1) {
+                times.push(0.5 * (t + next));
+            }
+        }
+        let step = times.len().div_ceil(max_per_clip.max(1)).max(1);
+        for t in times.into_iter().step_by(step) {
+            frames.push(rig.skinning_matrices(Some(c), t)?);
         }
     }
-    Ok((out, need.iter().copied().fold(0.0, f64::max), count))
+    Ok(frames)
 }
 
 /// Orthonormal frame (first edge, in-plane perpendicular, normal) of a triangle; `None` if degenerate.

@@ -8,6 +8,7 @@ use garment_solver::job::Job;
 use garment_solver::mesh::Mesh;
 use garment_solver::rigging::{pose_figures, rig_garments, sampled_times};
 use garment_solver::skin::{read_body_rig, skin_positions, BodyRig, VertexSkin};
+use garment_solver::skin_fit::MotionFitOptions;
 use garment_solver::skin_weights::{garment_skin, GarmentSkinOptions};
 use garment_solver::transfer::run_transfer;
 use glam::DVec3;
@@ -94,11 +95,17 @@ fn a_shell_around_the_fox_takes_its_weights_and_moves_with_it() {
     // Rigged (weights refined on the clips, moved out where the body folds), the shell stays out.
     let rigged = rig_garments(&mesh, &body, &[(&shell, &mesh.triangles)], &["shell".to_owned()]).unwrap();
     assert_valid(&rigged.fitted[0].skin, 24, "rigged shell");
-    let walk = body.rig.clip_named("Walk").unwrap();
-    let (figures, _) = pose_figures(&mesh, &body, &[(&rigged.positions[0], &rigged.fitted[0].skin)], Some(walk), 0.4).unwrap();
-    assert!(figures.penetration_rate[0] <= 0.02, "{figures:?}");
-    // The shell is 0.005 D out, and may be moved out by up to 0.03 D where the body folds.
-    assert!(figures.max_distance[0] < 0.04 * mesh.diagonal(), "{figures:?}");
+    let cap = MotionFitOptions::default().max_offset_relative * mesh.diagonal();
+    let (rest, _) = pose_figures(&mesh, &body, &[(&rigged.positions[0], &rigged.fitted[0].skin)], None, 0.0).unwrap();
+    for (c, clip) in body.rig.clips.iter().enumerate() {
+        for t in sampled_times(clip.duration, 9) {
+            let (figures, _) = pose_figures(&mesh, &body, &[(&rigged.positions[0], &rigged.fitted[0].skin)], Some(c), t).unwrap();
+            println!("shell {} {t:.3} s: {:?} {:?}", clip.name, figures.penetration_rate, figures.max_distance);
+            assert!(figures.penetration_rate[0] <= 0.02, "{figures:?}");
+            // The shell is 0.005 D out, and may be moved out by up to the offset cap where the body folds.
+            assert!(figures.max_distance[0] < 0.005 * mesh.diagonal() + cap && figures.max_distance[0] <= 1.5 * rest.max_distance[0], "{figures:?} (rest {rest:?})");
+        }
+    }
 }
 
 #[wasm_bindgen_test(unsupported = test)]
@@ -135,7 +142,7 @@ fn the_shirt_on_the_fox_follows_every_clip() {
     let fitted = &rigged.positions[0];
     // The rigged rest shape is the transferred one, moved out a little where the body folds over it.
     let offset = fitted.iter().zip(transferred).map(|(a, b)| a.distance(*b)).fold(0.0, f64::max);
-    assert!(offset <= 0.03 * fox_mesh.diagonal() + 1e-9, "rest offset {offset}");
+    assert!(offset <= MotionFitOptions::default().max_offset_relative * fox_mesh.diagonal() + 1e-9, "rest offset {offset}");
     assert_valid(skin, 24, "shirt");
     println!("rigging report: {}", rigged.report);
 
@@ -147,19 +154,23 @@ fn the_shirt_on_the_fox_follows_every_clip() {
             let (pose, posed) = pose_figures(&fox_mesh, &body, &[(fitted, skin)], Some(c), t).unwrap();
             println!("{} {:.3} s: penetration {:.4}, max distance {:.3}", clip.name, t, pose.penetration_rate[0], pose.max_distance[0]);
             assert!(posed[0].iter().all(|p| p.is_finite()));
-            // SPEC's penetration figure on the skinned meshes. The issue asks for at most 2% at every
-            // frame; measured (this test's output): 0-0.6% through Survey, up to 2.3% in Walk and 4.0%
-            // in Run (the sleeves at the elbows and armpits, where the fox's own skinning folds its
-            // surface over them). Pure closest-point weights reach 8.8%. So: 2% through Survey, 5% in
-            // every frame, and no vertex farther from the body than 1.5x the rest pose's farthest.
-            let limit = if clip.name == "Survey" { 0.02 } else { 0.05 };
-            if pose.penetration_rate[0] > limit || pose.max_distance[0] > 1.5 * rest.max_distance[0] {
+            // SPEC's penetration figure on the skinned meshes: at most 2% at every frame of every
+            // clip, and no vertex farther from the posed body than 1.5x the rest pose's farthest.
+            if pose.penetration_rate[0] > 0.02 || pose.max_distance[0] > 1.5 * rest.max_distance[0] {
                 failures.push(format!("{} at {t:.3} s: {pose:?}", clip.name));
             }
         }
     }
 
     assert!(failures.is_empty(), "frames over the penetration limit or 1.5x the rest pose's distance (rest {rest:?}):\n{}", failures.join("\n"));
+    // The check bites: the closest-point (inpainted) weights on the transferred shape, without the
+    // motion fit and the rest offsets, go over 2% in some frame of Run.
+    let run = body.rig.clip_named("Run").unwrap();
+    let unfitted = sampled_times(body.rig.clips[run].duration, 12)
+        .into_iter()
+        .map(|t| pose_figures(&fox_mesh, &body, &[(transferred, &rigged.skins[0].skin)], Some(run), t).unwrap().0.penetration_rate[0])
+        .fold(0.0, f64::max);
+    assert!(unfitted > 0.02, "closest-point weights alone stay within 2% in Run ({unfitted})");
 
     // The rigged export holds the skeleton, the skin and the three clips, and parses back.
     let items = vec![
@@ -178,4 +189,107 @@ fn the_shirt_on_the_fox_follows_every_clip() {
     let back_rig = read_body_rig(&glb, "rigged.glb", &|_| None, &back).unwrap().expect("skinned");
     assert_eq!(back_rig.rig.clips.len(), 3);
     assert_valid(&back_rig.skin, 24, "read back");
+}
+
+/// A one-triangle skinned .glb (two joints, no inverse bind matrices) whose JOINTS_0 and WEIGHTS_0
+/// accessors have the given glTF component types (`joints`, `weights`: 5121 u8, 5123 u16, 5126 f32,
+/// 5122 i16), dimensions and `normalized` flags. Every vertex weighs 0.2 on joint 0 and 0.8 on joint 1.
+fn skinned_triangle(joints: (u32, &str, bool), weights: (u32, &str, bool)) -> Vec<u8> {
+    let mut bin: Vec<u8> = Vec::new();
+    let mut views = Vec::new();
+    let mut push_view = |bin: &mut Vec<u8>, bytes: Vec<u8>| {
+        while bin.len() % 4 != 0 {
+            bin.push(0);
+        }
+        views.push(format!(r#"{{"buffer":0,"byteOffset":{},"byteLength":{}}}"#, bin.len(), bytes.len()));
+        bin.extend(bytes);
+    };
+    let positions: [[f32; 3]; 3] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    push_view(&mut bin, positions.iter().flatten().flat_map(|x| x.to_le_bytes()).collect());
+    push_view(&mut bin, [0u16, 1, 2].iter().flat_map(|x| x.to_le_bytes()).collect());
+    let width = |dims: &str| if dims == "VEC4" { 4 } else { 3 };
+    // One value per component: `x` as the component type stores it (normalised integers scaled).
+    let encode = |kind: u32, normalized: bool, x: f64| -> Vec<u8> {
+        match kind {
+            5121 => vec![if normalized { (x * 255.0).round() as u8 } else { x as u8 }],
+            5123 => (if normalized { (x * 65535.0).round() as u16 } else { x as u16 }).to_le_bytes().to_vec(),
+            5122 => (if normalized { (x * 32767.0).round() as i16 } else { x as i16 }).to_le_bytes().to_vec(),
+            _ => (x as f32).to_le_bytes().to_vec(),
+        }
+    };
+    let joint_values = [0.0, 1.0, 0.0, 0.0];
+    let weight_values = [0.2, 0.8, 0.0, 0.0];
+    let column = |(kind, dims, normalized): (u32, &str, bool), values: [f64; 4]| -> Vec<u8> {
+        (0..3).flat_map(|_| values[..width(dims)].iter().flat_map(|&x| encode(kind, normalized, x)).collect::<Vec<u8>>()).collect()
+    };
+    push_view(&mut bin, column(joints, joint_values));
+    push_view(&mut bin, column(weights, weight_values));
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let accessor = |view: usize, (kind, dims, normalized): (u32, &str, bool)| format!(r#"{{"bufferView":{view},"componentType":{kind},"count":3,"type":"{dims}","normalized":{normalized}}}"#);
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0,1]}}],
+        "nodes":[{{"mesh":0,"skin":0}},{{"name":"a","children":[2]}},{{"name":"b","translation":[0,1,0]}}],
+        "skins":[{{"joints":[1,2]}}],
+        "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"JOINTS_0":2,"WEIGHTS_0":3}},"indices":1}}]}}],
+        "accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}},
+          {{"bufferView":1,"componentType":5123,"count":3,"type":"SCALAR"}},{},{}],
+        "bufferViews":[{}],"buffers":[{{"byteLength":{}}}]}}"#,
+        accessor(2, joints),
+        accessor(3, weights),
+        views.join(","),
+        bin.len()
+    );
+    let mut json = json.into_bytes();
+    while json.len() % 4 != 0 {
+        json.push(b' ');
+    }
+    let total = 12 + 8 + json.len() + 8 + bin.len();
+    let mut glb = Vec::with_capacity(total);
+    glb.extend(b"glTF");
+    glb.extend(2u32.to_le_bytes());
+    glb.extend((total as u32).to_le_bytes());
+    glb.extend((json.len() as u32).to_le_bytes());
+    glb.extend(b"JSON");
+    glb.extend(json);
+    glb.extend((bin.len() as u32).to_le_bytes());
+    glb.extend(b"BIN\0");
+    glb.extend(bin);
+    glb
+}
+
+#[wasm_bindgen_test(unsupported = test)]
+fn every_joints_and_weights_type_gltf_allows_is_read_and_others_are_refused() {
+    for joints in [(5121, "VEC4", false), (5123, "VEC4", false)] {
+        for weights in [(5126, "VEC4", false), (5121, "VEC4", true), (5123, "VEC4", true)] {
+            let glb = skinned_triangle(joints, weights);
+            let mesh = read_mesh("t.glb", &glb, &|_| None).unwrap_or_else(|e| panic!("{joints:?} {weights:?}: {e}"));
+            let rig = read_body_rig(&glb, "t.glb", &|_| None, &mesh).unwrap_or_else(|e| panic!("{joints:?} {weights:?}: {e}")).expect("skinned");
+            assert_eq!(rig.skin.len(), 3);
+            for (j, w) in rig.skin.joints.iter().zip(&rig.skin.weights) {
+                assert_eq!(j[..2], [1, 0], "{joints:?} {weights:?}");
+                assert!((w[0] - 0.8).abs() < 1e-4 && (w[1] - 0.2).abs() < 1e-4 && w[2] == 0.0, "{joints:?} {weights:?}: {w:?}");
+            }
+        }
+    }
+    // Types glTF does not allow: a clear error naming the attribute and its accessor, never a panic.
+    let refused = [
+        ((5126, "VEC4", false), (5126, "VEC4", false), "JOINTS_0 (accessor 2)"),
+        ((5121, "VEC4", true), (5126, "VEC4", false), "JOINTS_0 (accessor 2)"),
+        ((5123, "VEC3", false), (5126, "VEC4", false), "JOINTS_0 (accessor 2)"),
+        ((5122, "VEC4", false), (5126, "VEC4", false), "JOINTS_0 (accessor 2)"),
+        ((5121, "VEC4", false), (5121, "VEC4", false), "WEIGHTS_0 (accessor 3)"),
+        ((5121, "VEC4", false), (5123, "VEC4", false), "WEIGHTS_0 (accessor 3)"),
+        ((5121, "VEC4", false), (5122, "VEC4", true), "WEIGHTS_0 (accessor 3)"),
+        ((5121, "VEC4", false), (5126, "VEC3", false), "WEIGHTS_0 (accessor 3)"),
+        ((5121, "VEC4", false), (5126, "VEC4", true), "WEIGHTS_0 (accessor 3)"),
+    ];
+    for (joints, weights, named) in refused {
+        let glb = skinned_triangle(joints, weights);
+        let mesh = read_mesh("t.glb", &glb, &|_| None).unwrap_or_else(|e| panic!("{joints:?} {weights:?}: the importer (no skin) refused: {e}"));
+        let error = read_body_rig(&glb, "t.glb", &|_| None, &mesh).map(|_| ()).expect_err(&format!("{joints:?} {weights:?} was read"));
+        let text = error.to_string();
+        assert!(text.starts_with("t.glb: mesh node 0: ") && text.contains(named) && text.contains("glTF allows"), "{joints:?} {weights:?}: {text}");
+    }
 }
