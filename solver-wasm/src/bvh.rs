@@ -12,6 +12,8 @@ use glam::DVec3;
 use crate::mesh::{Mesh, SurfacePoint};
 
 const LEAF_SIZE: usize = 4;
+/// Room for a descent of any tree of up to 2^62 triangles.
+const STACK_DEPTH: usize = 64;
 
 /// One node: an axis-aligned box and either two children or a range of `order`.
 #[derive(Debug, Clone, Copy)]
@@ -62,17 +64,36 @@ impl Bvh {
         self.closest_point_filtered(query, f64::INFINITY, &|_| true)
     }
 
+    /// The closest point of the mesh to `query`, searched starting from face `hint` (for example the
+    /// answer for a nearby query): the hint's distance bounds the search from the start, so most of
+    /// the tree is pruned at once. The answer is the closest point all the same (on a tie, the hint).
+    pub fn closest_point_near(&self, query: DVec3, hint: u32) -> Option<ClosestPoint> {
+        let Some(&[a, b, c]) = self.corners.get(hint as usize) else {
+            return self.closest_point(query);
+        };
+        let (position, barycentric) = closest_point_on_triangle(query, a, b, c);
+        let start = ClosestPoint { point: SurfacePoint { face: hint, barycentric }, position, distance: position.distance(query) };
+        self.search(query, Some(start), start.distance * start.distance, &|_| true)
+    }
+
     /// The closest point to `query` among triangles for which `accept(face)` holds and within
     /// `max_distance`; `None` when there is none.
     pub fn closest_point_filtered(&self, query: DVec3, max_distance: f64, accept: &dyn Fn(u32) -> bool) -> Option<ClosestPoint> {
+        self.search(query, None, max_distance * max_distance, accept)
+    }
+
+    fn search(&self, query: DVec3, mut best: Option<ClosestPoint>, mut best_squared: f64, accept: &dyn Fn(u32) -> bool) -> Option<ClosestPoint> {
         if self.nodes.is_empty() {
             return None;
         }
-        let mut best: Option<ClosestPoint> = None;
-        let mut best_squared = max_distance * max_distance;
-        let mut stack: Vec<(u32, f64)> = Vec::with_capacity(64);
-        stack.push((0, box_distance_squared(&self.nodes[0], query)));
-        while let Some((index, box_squared)) = stack.pop() {
+        // Median splits keep the tree balanced (depth <= log2 F + 1) and a descent holds at most one
+        // entry per level plus one: a fixed stack on the call stack, no allocation per query.
+        let mut stack = [(0u32, 0.0f64); STACK_DEPTH];
+        let mut len = 1;
+        stack[0] = (0, box_distance_squared(&self.nodes[0], query));
+        while len > 0 {
+            len -= 1;
+            let (index, box_squared) = stack[len];
             if box_squared > best_squared {
                 continue;
             }
@@ -92,13 +113,10 @@ impl Bvh {
                 let dl = box_distance_squared(&self.nodes[left as usize], query);
                 let dr = box_distance_squared(&self.nodes[right as usize], query);
                 // Push the farther child first so the nearer one is searched first.
-                if dl < dr {
-                    stack.push((right, dr));
-                    stack.push((left, dl));
-                } else {
-                    stack.push((left, dl));
-                    stack.push((right, dr));
-                }
+                let (near, far) = if dl < dr { ((left, dl), (right, dr)) } else { ((right, dr), (left, dl)) };
+                stack[len] = far;
+                stack[len + 1] = near;
+                len += 2;
             }
         }
         best

@@ -102,13 +102,12 @@ pub struct CorrespondenceFigures {
     pub area_ratio: f64,
 }
 
-/// What one step of the schedule did.
+/// What one step of the schedule did. (The flip and distance figures need a closest-point query per
+/// triangle and vertex, as dear as the step's terms, so they are measured once, on the result.)
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StepReport {
     pub closest_point_weight: f64,
-    pub flipped_share: f64,
     pub collapsed_share: f64,
-    pub distance_mean: f64,
     pub accepted: bool,
     pub pcg_iterations: usize,
 }
@@ -126,6 +125,24 @@ pub struct Correspondence {
     pub alignment: Similarity,
     /// What the fold relaxation after the schedule did.
     pub relaxation: FoldRelaxation,
+    /// Where the time went, in milliseconds of the clock given.
+    pub phases_ms: Phases,
+}
+
+/// The correspondence's time by phase (milliseconds), for the report and the benchmark.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Phases {
+    /// Alignment, operators and normal matrices, BVH of the target.
+    pub setup: f64,
+    /// Closest-point terms (forward and reverse queries) of every round.
+    pub matches: f64,
+    /// Numeric Cholesky factorizations.
+    pub factorizations: f64,
+    /// Triangular solves (three right-hand sides a round).
+    pub solves: f64,
+    pub fold_relaxation: f64,
+    /// The SPEC section 5 figures of the result.
+    pub evaluation: f64,
 }
 
 thread_local! {
@@ -140,12 +157,12 @@ thread_local! {
 ///
 /// # Errors
 /// As `correspondence`.
-pub fn cached_correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options: &CorrespondenceOptions) -> Result<(Correspondence, bool)> {
+pub fn cached_correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options: &CorrespondenceOptions, now_ms: &dyn Fn() -> f64) -> Result<(Correspondence, bool)> {
     let key = correspondence_key(source, target, markers, options);
     if let Some(hit) = LAST.with(|last| last.borrow().as_ref().filter(|(k, _)| *k == key).map(|(_, c)| c.clone())) {
         return Ok((hit, true));
     }
-    let fresh = correspondence(source, target, markers, options)?;
+    let fresh = correspondence(source, target, markers, options, now_ms)?;
     LAST.with(|last| *last.borrow_mut() = Some((key, fresh.clone())));
     Ok((fresh, false))
 }
@@ -180,8 +197,15 @@ pub fn snap_to_vertex(source: &Mesh, bvh: &Bvh, position: DVec3) -> Option<u32> 
 /// # Errors
 /// `Error::Input` for fewer than 3 markers, two markers on one source vertex, markers on one line, or
 /// a source triangle of zero area; solver errors as `SpdSolver`.
-pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options: &CorrespondenceOptions) -> Result<Correspondence> {
+pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options: &CorrespondenceOptions, now_ms: &dyn Fn() -> f64) -> Result<Correspondence> {
     check_markers(source, markers)?;
+    let mut phases = Phases::default();
+    let mut mark = now_ms();
+    let mut lap = |slot: &mut f64| {
+        let t = now_ms();
+        *slot += t - mark;
+        mark = t;
+    };
     let alignment = fit_similarity(
         &markers.iter().map(|m| source.positions[m.source_vertex as usize]).collect::<Vec<_>>(),
         &markers.iter().map(|m| m.target).collect::<Vec<_>>(),
@@ -220,33 +244,21 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
     let mut x = positions_with_fourth_vertices(&rest, &source.triangles)?;
     let mut system = System::new(&base, &fixed)?;
     let mut steps = Vec::new();
-    let iterations = system.solve(&base, &Triplets::new(unknowns, unknowns), &base_rhs, &fixed_values, &mut x)?;
-    let mut state = evaluate(&x[..n], source, &rest_areas, target_area, &target_bvh, &target_normals);
-    steps.push(StepReport {
-        closest_point_weight: 0.0,
-        flipped_share: state.flipped_share,
-        collapsed_share: state.collapsed_share,
-        distance_mean: state.distance_mean,
-        accepted: true,
-        pcg_iterations: iterations,
-    });
+    lap(&mut phases.setup);
+    let iterations = system.solve(&Triplets::new(unknowns, unknowns), &base_rhs, &fixed_values, &mut x, &mut phases, &mut lap)?;
+    let mut state = area_check(&x[..n], source, &rest_areas);
+    steps.push(StepReport { closest_point_weight: 0.0, collapsed_share: state.collapsed_share, accepted: true, pcg_iterations: iterations });
 
     'schedule: for &weight in &options.closest_point_weights {
         for _ in 0..options.iterations_per_step.max(1) {
             let before = x.clone();
             let (extra, extra_rhs) = closest_point_terms(&x[..n], source, &work_target, &target_bvh, &target_normals, &target_vertex_normals, weight, options);
             let rhs: Vec<Vec<f64>> = (0..3).map(|r| base_rhs[r].iter().zip(&extra_rhs[r]).map(|(a, b)| a + b).collect()).collect();
-            let iterations = system.solve(&base, &extra, &rhs, &fixed_values, &mut x)?;
-            let next = evaluate(&x[..n], source, &rest_areas, target_area, &target_bvh, &target_normals);
+            lap(&mut phases.matches);
+            let iterations = system.solve(&extra, &rhs, &fixed_values, &mut x, &mut phases, &mut lap)?;
+            let next = area_check(&x[..n], source, &rest_areas);
             let accepted = next.collapsed_share <= options.max_collapsed_share.max(state.collapsed_share);
-            steps.push(StepReport {
-                closest_point_weight: weight,
-                flipped_share: next.flipped_share,
-                collapsed_share: next.collapsed_share,
-                distance_mean: next.distance_mean,
-                accepted,
-                pcg_iterations: iterations,
-            });
+            steps.push(StepReport { closest_point_weight: weight, collapsed_share: next.collapsed_share, accepted, pcg_iterations: iterations });
             if !accepted {
                 x = before;
                 break 'schedule;
@@ -254,6 +266,7 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
             state = next;
         }
     }
+    lap(&mut phases.matches);
 
     // Fold relaxation: iron out what the schedule folded (see `fold_relaxation`).
     let relaxation = if options.fold_relaxation_sweeps > 0 {
@@ -263,25 +276,24 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
             fixed[m.source_vertex as usize] = true;
         }
         let area_scale = state.area_scale;
-        let folded = |p: &[DVec3], f: usize| {
-            let [a, b, c] = source.triangles[f].map(|v| p[v as usize]);
-            let cross = (b - a).cross(c - a);
-            // The target's normal interpolated from its vertex normals: continuous across its edges,
-            // so the weight is a continuous function of the positions.
-            let smooth_normal = |hit: crate::bvh::ClosestPoint| {
-                let corners = work_target.triangles[hit.point.face as usize];
-                (0..3).map(|k| hit.point.barycentric[k] * target_vertex_normals[corners[k] as usize]).sum::<DVec3>().normalize_or_zero()
-            };
-            let cosine = target_bvh.closest_point((a + b + c) / 3.0).map_or(1.0, |hit| cross.normalize_or_zero().dot(smooth_normal(hit)));
-            foldedness(cosine, 0.5 * cross.length() / (rest_areas[f] * area_scale).max(f64::MIN_POSITIVE))
+        let meter = FoldMeter::new(&source.triangles, &rest_areas, &work_target, &target_bvh, &target_vertex_normals);
+        let folded = |p: &[DVec3], f: usize| meter.fold(p, f, area_scale);
+        // Each projection starts from the face the same vertex found last time (the answer is the
+        // same closest point, found with most of the tree pruned at once).
+        let vertex_hints = std::cell::RefCell::new(vec![u32::MAX; n]);
+        let project = |v: usize, p: DVec3| {
+            let hit = target_bvh.closest_point_near(p, vertex_hints.borrow()[v]);
+            hit.map_or(p, |hit| {
+                vertex_hints.borrow_mut()[v] = hit.point.face;
+                hit.position
+            })
         };
-        let project = |p: DVec3| target_bvh.closest_point(p).map_or(p, |hit| hit.position);
-        let relaxation = relax_folds(&mut x[..n], &source.triangles, &topology, &fixed, &folded, &project, &FoldRelaxationOptions { sweeps: options.fold_relaxation_sweeps, ..Default::default() });
-        state = evaluate(&x[..n], source, &rest_areas, target_area, &target_bvh, &target_normals);
-        relaxation
+        relax_folds(&mut x[..n], &source.triangles, &topology, &fixed, &folded, &project, &FoldRelaxationOptions { sweeps: options.fold_relaxation_sweeps, ..Default::default() })
     } else {
         FoldRelaxation::default()
     };
+    lap(&mut phases.fold_relaxation);
+    let state = evaluate(&x[..n], source, &rest_areas, target_area, &target_bvh, &target_normals);
 
     let positions: Vec<DVec3> = x[..n].iter().map(|&p| p * unit + centre).collect();
     let marker_residual_max = markers.iter().map(|m| positions[m.source_vertex as usize].distance(m.target)).fold(0.0, f64::max) / target.diagonal().max(f64::MIN_POSITIVE);
@@ -298,6 +310,10 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
         steps,
         alignment,
         relaxation,
+        phases_ms: {
+            lap(&mut phases.evaluation);
+            phases
+        },
     })
 }
 
@@ -321,25 +337,47 @@ fn check_markers(source: &Mesh, markers: &[Marker]) -> Result<()> {
 }
 
 /// The reduced system with its factorization, kept across steps.
+///
+/// The closest-point terms add to the diagonal and to the corners of one face, entries the gradient
+/// rows already couple, so the pattern of `base + extra` is the pattern of `base`: the split into free
+/// and fixed unknowns is made once, and each step only copies the base values and adds the extra
+/// ones in place (an entry outside the pattern, which the terms never make, is an internal error).
 struct System {
     split: FixedSplit,
+    base_free: Vec<f64>,
+    base_coupling: Vec<f64>,
+    /// Per unknown: its index among the free ones, or among the fixed ones.
+    slot: Vec<std::result::Result<usize, usize>>,
     solver: Option<SpdSolver>,
-    fixed: Vec<usize>,
 }
 
 impl System {
     fn new(base: &CsrMatrix<f64>, fixed: &[usize]) -> Result<Self> {
-        Ok(Self { split: FixedSplit::new(base, fixed)?, solver: None, fixed: fixed.to_vec() })
+        let split = FixedSplit::new(base, fixed)?;
+        let mut slot = vec![Ok(usize::MAX); base.nrows()];
+        for (k, &i) in split.free.iter().enumerate() {
+            slot[i] = Ok(k);
+        }
+        for (k, &i) in split.fixed.iter().enumerate() {
+            slot[i] = Err(k);
+        }
+        Ok(Self { base_free: split.free_matrix.values().to_vec(), base_coupling: split.coupling.values().to_vec(), split, slot, solver: None })
     }
 
     /// Solves `(base + extra) x = rhs` with the fixed unknowns; writes the result into `x`.
-    fn solve(&mut self, base: &CsrMatrix<f64>, extra: &Triplets, rhs: &[Vec<f64>], fixed_values: &[Vec<f64>; 3], x: &mut [DVec3]) -> Result<usize> {
-        let mut all = Triplets::with_capacity(base.nrows(), base.ncols(), base.nnz() + extra.len());
-        for (r, c, &v) in base.triplet_iter() {
-            all.push(r, c, v);
+    fn solve(&mut self, extra: &Triplets, rhs: &[Vec<f64>], fixed_values: &[Vec<f64>; 3], x: &mut [DVec3], phases: &mut Phases, lap: &mut dyn FnMut(&mut f64)) -> Result<usize> {
+        self.split.free_matrix.values_mut().copy_from_slice(&self.base_free);
+        self.split.coupling.values_mut().copy_from_slice(&self.base_coupling);
+        for (r, c, v) in extra.iter() {
+            let Ok(row) = self.slot[r] else { continue };
+            let added = match self.slot[c] {
+                Ok(col) => add_at(&mut self.split.free_matrix, row, col, v),
+                Err(col) => add_at(&mut self.split.coupling, row, col, v),
+            };
+            if !added {
+                return Err(Error::internal(format!("correspondence system: closest-point entry ({r}, {c}) lies outside the gradient pattern")));
+            }
         }
-        all.extend(extra);
-        self.split = FixedSplit::new(&all.to_csr("correspondence system")?, &self.fixed)?;
         let matrix = self.split.free_matrix.clone();
         // A new numeric factorization per solve (the symbolic analysis is kept). Keeping the factor of
         // the round before as a preconditioner within one weight step was measured no faster here
@@ -348,6 +386,7 @@ impl System {
             Some(solver) => solver.refactor(matrix)?,
             None => self.solver = Some(SpdSolver::new(matrix, PreconditionerKind::Cholesky)?.named("correspondence")),
         }
+        lap(&mut phases.factorizations);
         let solver = self.solver.as_ref().ok_or_else(|| Error::internal("correspondence solver missing"))?;
         let reduced: Vec<Vec<f64>> = (0..3).map(|r| self.split.reduced_rhs(&rhs[r], &fixed_values[r])).collect::<Result<_>>()?;
         let warm: Vec<Vec<f64>> = (0..3).map(|r| self.split.free.iter().map(|&i| x[i][r]).collect()).collect();
@@ -359,7 +398,21 @@ impl System {
         if let Some(i) = x.iter().position(|p| !p.is_finite()) {
             return Err(Error::NonFinite { what: format!("correspondence, unknown {i}") });
         }
+        lap(&mut phases.solves);
         Ok(solutions.iter().map(|s| s.iterations).max().unwrap_or(0))
+    }
+}
+
+/// Adds `value` to the stored entry `(row, col)` of `matrix`; false when the pattern lacks it.
+fn add_at(matrix: &mut CsrMatrix<f64>, row: usize, col: usize, value: f64) -> bool {
+    let (offsets, columns, values) = matrix.csr_data_mut();
+    let range = offsets[row]..offsets[row + 1];
+    match columns[range.clone()].binary_search(&col) {
+        Ok(k) => {
+            values[range.start + k] += value;
+            true
+        }
+        Err(_) => false,
     }
 }
 
@@ -412,12 +465,61 @@ fn closest_point_terms(
     (t, rhs)
 }
 
-struct Evaluation {
-    flipped: Vec<bool>,
+/// How folded each triangle of the deformed source is (`foldedness`): the turn of its normal from the
+/// target's normal interpolated from the target's vertex normals (continuous across the target's
+/// edges, so the measure is a continuous function of the positions) and its area over its fair share.
+/// Each query starts from the target face the same triangle found last time.
+struct FoldMeter<'a> {
+    triangles: &'a [[u32; 3]],
+    rest_areas: &'a [f64],
+    target: &'a Mesh,
+    target_bvh: &'a Bvh,
+    target_vertex_normals: &'a [DVec3],
+    hints: std::cell::RefCell<Vec<u32>>,
+}
+
+impl<'a> FoldMeter<'a> {
+    fn new(triangles: &'a [[u32; 3]], rest_areas: &'a [f64], target: &'a Mesh, target_bvh: &'a Bvh, target_vertex_normals: &'a [DVec3]) -> Self {
+        Self { triangles, rest_areas, target, target_bvh, target_vertex_normals, hints: std::cell::RefCell::new(vec![u32::MAX; triangles.len()]) }
+    }
+
+    /// Triangle `f`'s foldedness at `positions`, areas judged against `area_scale` times the rest.
+    fn fold(&self, positions: &[DVec3], f: usize, area_scale: f64) -> f64 {
+        let [a, b, c] = self.triangles[f].map(|v| positions[v as usize]);
+        let cross = (b - a).cross(c - a);
+        let hint = self.hints.borrow()[f];
+        let cosine = self.target_bvh.closest_point_near((a + b + c) / 3.0, hint).map_or(1.0, |hit| {
+            self.hints.borrow_mut()[f] = hit.point.face;
+            let corners = self.target.triangles[hit.point.face as usize];
+            let normal = (0..3).map(|k| hit.point.barycentric[k] * self.target_vertex_normals[corners[k] as usize]).sum::<DVec3>().normalize_or_zero();
+            cross.normalize_or_zero().dot(normal)
+        });
+        foldedness(cosine, 0.5 * cross.length() / (self.rest_areas[f] * area_scale).max(f64::MIN_POSITIVE))
+    }
+}
+
+/// The triangle areas against their rest areas: what the schedule's guard needs, with no queries.
+struct AreaCheck {
     /// Total area over the source's (rest) total area.
     area_scale: f64,
-    flipped_share: f64,
+    /// Per triangle: area below 1% of its rest area, scaled by `area_scale`.
+    collapsed: Vec<bool>,
     collapsed_share: f64,
+}
+
+fn area_check(deformed: &[DVec3], source: &Mesh, rest_areas: &[f64]) -> AreaCheck {
+    let areas: Vec<f64> = source.triangles.iter().map(|t| triangle_area(t.map(|v| deformed[v as usize]))).collect();
+    let total: f64 = areas.iter().sum();
+    let rest_total: f64 = rest_areas.iter().sum();
+    let area_scale = if rest_total > 0.0 { total / rest_total } else { 1.0 };
+    let collapsed: Vec<bool> = (0..areas.len()).map(|f| areas[f] < 0.01 * rest_areas[f] * area_scale).collect();
+    let collapsed_share = collapsed.iter().filter(|&&f| f).count() as f64 / collapsed.len().max(1) as f64;
+    AreaCheck { area_scale, collapsed, collapsed_share }
+}
+
+struct Evaluation {
+    flipped: Vec<bool>,
+    flipped_share: f64,
     distance_mean: f64,
     distance_p95: f64,
     area_ratio: f64,
@@ -425,25 +527,20 @@ struct Evaluation {
 
 /// SPEC section 5 figures of a deformed body in work coordinates (target size 1).
 fn evaluate(deformed: &[DVec3], source: &Mesh, rest_areas: &[f64], target_area: f64, target_bvh: &Bvh, target_normals: &[DVec3]) -> Evaluation {
-    let areas: Vec<f64> = source.triangles.iter().map(|t| triangle_area(t.map(|v| deformed[v as usize]))).collect();
-    let total: f64 = areas.iter().sum();
-    let rest_total: f64 = rest_areas.iter().sum();
-    let area_scale = if rest_total > 0.0 { total / rest_total } else { 1.0 };
-    let collapsed: Vec<bool> = (0..areas.len()).map(|f| areas[f] < 0.01 * rest_areas[f] * area_scale).collect();
+    let areas = area_check(deformed, source, rest_areas);
     let flipped: Vec<bool> = source
         .triangles
         .iter()
         .enumerate()
-        .map(|(f, t)| collapsed[f] || triangle_turned(t.map(|v| deformed[v as usize]), target_bvh, target_normals))
+        .map(|(f, t)| areas.collapsed[f] || triangle_turned(t.map(|v| deformed[v as usize]), target_bvh, target_normals))
         .collect();
     let mut distances: Vec<f64> = deformed.iter().map(|&p| target_bvh.closest_point(p).map_or(0.0, |hit| hit.distance)).collect();
     distances.sort_by(f64::total_cmp);
     let distance_mean = distances.iter().sum::<f64>() / distances.len().max(1) as f64;
     let distance_p95 = distances.get(((distances.len() as f64 * 0.95) as usize).min(distances.len().saturating_sub(1))).copied().unwrap_or(0.0);
+    let total = areas.area_scale * rest_areas.iter().sum::<f64>();
     Evaluation {
-        area_scale,
         flipped_share: flipped.iter().filter(|&&f| f).count() as f64 / flipped.len().max(1) as f64,
-        collapsed_share: collapsed.iter().filter(|&&f| f).count() as f64 / collapsed.len().max(1) as f64,
         flipped,
         distance_mean,
         distance_p95,

@@ -56,6 +56,11 @@ impl Triplets {
         self.values.len()
     }
 
+    /// Every entry pushed so far, `(row, col, value)`, duplicates separate.
+    pub fn iter(&self) -> impl Iterator<Item = (usize, usize, f64)> + '_ {
+        self.rows.iter().zip(&self.cols).zip(&self.values).map(|((&r, &c), &v)| (r, c, v))
+    }
+
     /// True when nothing was pushed.
     pub fn is_empty(&self) -> bool {
         self.values.is_empty()

@@ -73,7 +73,7 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
 
     progress("correspondence: deforming the source body into the target's shape");
     let markers = snap_markers(job, &source_body, &target_body)?;
-    let (body, correspondence_cached) = cached_correspondence(source, target, &markers, &job.options.correspondence)?;
+    let (body, correspondence_cached) = cached_correspondence(source, target, &markers, &job.options.correspondence, now_ms)?;
     crate::error::check_finite_points("correspondence", &format!("{} vertex", source.name), &body.positions)?; // robustness (issue 8): NaN where it first appears
     lap("correspondence", &mut timings);
 
@@ -237,6 +237,7 @@ fn report(scale: &ScaleStage, body: &Correspondence, under_garments: &[bool], mu
     solver["iterations"] = iterations;
     solver["residuals"] = json!({});
     solver["correspondence_steps"] = json!(body.steps);
+    solver["correspondence_phases_ms"] = json!(body.phases_ms);
     let f = &body.figures;
     json!({
         "timings_ms": timings,

@@ -62,15 +62,15 @@ fn smoothstep(edge0: f64, edge1: f64, x: f64) -> f64 {
 }
 
 /// Irons folds out of `positions` (a map of a mesh with `triangles` and `topology` onto a surface).
-/// `folded(positions, f)` is triangle `f`'s `foldedness`; `project(p)` is the closest point of the
-/// surface; `fixed` vertices stay.
+/// `folded(positions, f)` is triangle `f`'s `foldedness`; `project(v, p)` is the closest point of the
+/// surface to `p`, the new place of vertex `v`; `fixed` vertices stay.
 pub fn relax_folds(
     positions: &mut [DVec3],
     triangles: &[[u32; 3]],
     topology: &Topology,
     fixed: &[bool],
     folded: &dyn Fn(&[DVec3], usize) -> f64,
-    project: &dyn Fn(DVec3) -> DVec3,
+    project: &dyn Fn(usize, DVec3) -> DVec3,
     options: &FoldRelaxationOptions,
 ) -> FoldRelaxation {
     let n = positions.len();
@@ -120,7 +120,7 @@ pub fn relax_folds(
             .map(|&v| {
                 let ring = topology.one_ring(v as u32);
                 let mean = ring.iter().map(|&u| positions[u as usize]).sum::<DVec3>() / ring.len().max(1) as f64;
-                positions[v].lerp(project(mean), weight[v])
+                positions[v].lerp(project(v, mean), weight[v])
             })
             .collect();
         for (&v, p) in moving.iter().zip(moved) {
