@@ -7,8 +7,9 @@
 //      as the baseline measured in the same run, natively (cargo, release) and in Node (wasm).
 //   2. scale stage on makehuman_base with the cow preset's 3 loops: loops, precompute, solve, and the
 //      re-solve after one loop point moves (natively and in Node); the paper's figure is 10 s.
-//   3. the whole transfer of the shirt onto the cow (Node, wasm), stage medians from the reports;
-//      the paper's figure for transformation is 0.441 s.
+//   3. the whole transfer of the shirt onto the cow in Node (wasm) and natively, stage medians from the
+//      reports, the correspondence's phases, iterations and residuals; the paper's figure for
+//      transformation is 0.441 s.
 //   5. startup of the browser app (scripts/bench-startup.mjs): navigation -> interactive demo on
 //      localhost in headless Chromium, and the wasm, JS and CSS sizes gzipped.
 //
@@ -120,17 +121,40 @@ if (only !== 'native') {
   const resolve = (uri) => { try { return new Uint8Array(fs.readFileSync(path.resolve(folder, uri))); } catch { return undefined; } };
   const reports = [];
   for (let r = 0; r < runs; r++) {
+    // every run solves the correspondence: the cache would answer the repeats in 1 ms
+    solver.forget_cached_correspondence();
     const out = solver.transfer_job(fs.readFileSync(presetFile, 'utf8'), 'shirt-human-to-cow.job.json', resolve, undefined, false);
     reports.push(JSON.parse(out.report()));
     out.free();
   }
-  const stage = (k) => median(reports.map((rep) => rep.timings_ms[k]));
-  console.log(`== transfer, shirt human to cow, Node (wasm), median of ${runs} ==`);
-  for (const k of ['scale', 'correspondence', 'shape_transfer', 'fitting', 'total']) console.log(`  ${k.padEnd(16)}${padStart(ms(stage(k)), 8)} ms`);
+  transferTable(reports, 'Node (wasm)');
+}
+if (only !== 'wasm') {
+  const native = spawnSync('cargo', ['run', '--quiet', '--release', '--example', 'bench_transfer', '--', '--runs', String(runs)], {
+    cwd: path.join(ROOT, 'solver-wasm'), encoding: 'utf8', stdio: ['ignore', 'pipe', 'inherit'],
+  });
+  if (native.status === 0) transferTable(JSON.parse(native.stdout), 'native');
+  else { console.error('bench: the native transfer benchmark failed'); failed = true; }
+}
+
+/** Stage medians of the shirt-to-cow transfer reports, the correspondence's phases, iterations and residuals. */
+function transferTable(reports, title) {
+  const med = (get) => median(reports.map(get));
+  const stage = (k) => med((rep) => rep.timings_ms[k]);
+  console.log(`== transfer, shirt human to cow, ${title}, median of ${reports.length} (correspondence solved every run) ==`);
+  for (const k of ['scale', 'correspondence', 'shape_transfer', 'fitting', 'texture', 'total']) console.log(`  ${k.padEnd(16)}${padStart(ms(stage(k)), 8)} ms`);
+  const phases = reports[0].solver.correspondence_phases_ms;
+  console.log(`  correspondence phases: ${Object.keys(phases).map((k) => `${k.replace('_', ' ')} ${ms(med((rep) => rep.solver.correspondence_phases_ms[k]))}`).join(', ')} ms`);
+  const corr = stage('correspondence');
+  console.log(`  correspondence ${ms(corr)} ms (goal: below 3,000 ms; the public SP04 implementation the issue measured: 16,000 ms, ${(16000 / corr).toFixed(1)}x)`);
   const transformation = stage('shape_transfer') + stage('fitting');
-  console.log(`  shape transfer + fitting ${ms(transformation)} ms (paper's transformation: 441 ms, ${(441 / transformation).toFixed(1)}x)`);
+  console.log(`  shape transfer + fitting ${ms(transformation)} ms (goal: below 150 ms; paper's transformation: 441 ms, ${(441 / transformation).toFixed(1)}x)`);
+  const { iterations, residuals, correspondence_steps: steps } = reports[0].solver;
+  const worst = (v) => (Array.isArray(v) ? Math.max(...v) : v);
+  console.log(`  correspondence: ${steps.length} solves, PCG iterations ${steps.map((s) => s.pcg_iterations).join('/')}, largest relative residual ${worst(residuals.correspondence).toExponential(1)}`);
+  console.log(`  shape transfer: PCG iterations ${iterations.shape_transfer_0.join('/')}, residual ${worst(residuals.shape_transfer_0).toExponential(1)}; fitting: ${iterations.fitting_0.length} solves, iterations ${iterations.fitting_0.join('/')}, largest residual ${worst(residuals.fitting_0).toExponential(1)}`);
   const c = reports[0].correspondence;
-  console.log(`  correspondence: distance mean ${c.distance_mean.toExponential(2)} D, p95 ${c.distance_p95.toExponential(2)} D, flipped ${(100 * c.flipped_triangles).toFixed(1)}%, under garments ${(100 * c.flipped_under_garments).toFixed(1)}%, area ratio ${c.area_ratio.toFixed(2)}\n`);
+  console.log(`  correspondence figures: distance mean ${c.distance_mean.toExponential(2)} D, p95 ${c.distance_p95.toExponential(2)} D, flipped ${(100 * c.flipped_triangles).toFixed(1)}%, under garments ${(100 * c.flipped_under_garments).toFixed(1)}%, area ratio ${c.area_ratio.toFixed(2)}\n`);
 }
 
 process.exitCode = failed ? 1 : 0;

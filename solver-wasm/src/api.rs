@@ -244,6 +244,13 @@ impl TransferOutput {
 
 /// Runs a job file (SPEC section 2). `resolve(uri) -> Uint8Array | undefined` returns the bytes of a
 /// file the job names, relative to the job; `progress(line)` receives one line per stage.
+/// Empties the correspondence cache of this thread, so that the next transfer solves it again (for
+/// the benchmark, which times the solve itself).
+#[wasm_bindgen]
+pub fn forget_cached_correspondence() {
+    crate::correspondence::forget_cached_correspondence();
+}
+
 #[wasm_bindgen]
 pub fn transfer_job(job_text: &str, job_name: &str, resolve: &Function, progress: Option<Function>, with_body: bool) -> Result<TransferOutput, JsError> {
     let fetch = |uri: &str| -> Option<Vec<u8>> {

@@ -68,18 +68,27 @@ impl Bvh {
     /// answer for a nearby query): the hint's distance bounds the search from the start, so most of
     /// the tree is pruned at once. The answer is the closest point all the same (on a tie, the hint).
     pub fn closest_point_near(&self, query: DVec3, hint: u32) -> Option<ClosestPoint> {
-        let Some(&[a, b, c]) = self.corners.get(hint as usize) else {
-            return self.closest_point(query);
-        };
-        let (position, barycentric) = closest_point_on_triangle(query, a, b, c);
-        let start = ClosestPoint { point: SurfacePoint { face: hint, barycentric }, position, distance: position.distance(query) };
-        self.search(query, Some(start), start.distance * start.distance, &|_| true)
+        self.closest_point_filtered_near(query, f64::INFINITY, &|_| true, hint)
     }
 
     /// The closest point to `query` among triangles for which `accept(face)` holds and within
     /// `max_distance`; `None` when there is none.
     pub fn closest_point_filtered(&self, query: DVec3, max_distance: f64, accept: &dyn Fn(u32) -> bool) -> Option<ClosestPoint> {
         self.search(query, None, max_distance * max_distance, accept)
+    }
+
+    /// `closest_point_filtered`, searched starting from face `hint` when it is accepted and within
+    /// `max_distance` (the same answer, found faster when the hint is near it).
+    pub fn closest_point_filtered_near(&self, query: DVec3, max_distance: f64, accept: &dyn Fn(u32) -> bool, hint: u32) -> Option<ClosestPoint> {
+        if let Some(&[a, b, c]) = self.corners.get(hint as usize) {
+            let (position, barycentric) = closest_point_on_triangle(query, a, b, c);
+            let squared = position.distance_squared(query);
+            if squared <= max_distance * max_distance && accept(hint) {
+                let start = ClosestPoint { point: SurfacePoint { face: hint, barycentric }, position, distance: squared.sqrt() };
+                return self.search(query, Some(start), squared, accept);
+            }
+        }
+        self.closest_point_filtered(query, max_distance, accept)
     }
 
     fn search(&self, query: DVec3, mut best: Option<ClosestPoint>, mut best_squared: f64, accept: &dyn Fn(u32) -> bool) -> Option<ClosestPoint> {

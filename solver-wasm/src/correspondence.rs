@@ -110,6 +110,8 @@ pub struct StepReport {
     pub collapsed_share: f64,
     pub accepted: bool,
     pub pcg_iterations: usize,
+    /// Largest final relative residual of the three coordinate solves.
+    pub relative_residual: f64,
 }
 
 /// The deformed source body and how it was reached.
@@ -165,6 +167,12 @@ pub fn cached_correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], o
     let fresh = correspondence(source, target, markers, options, now_ms)?;
     LAST.with(|last| *last.borrow_mut() = Some((key, fresh.clone())));
     Ok((fresh, false))
+}
+
+/// Empties this thread's correspondence cache (the benchmark times the solve itself; a user never needs
+/// this: the cache key covers everything the result depends on).
+pub fn forget_cached_correspondence() {
+    LAST.with(|last| *last.borrow_mut() = None);
 }
 
 /// A hash of everything the correspondence depends on (bit patterns of the positions, the
@@ -245,20 +253,22 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
     let mut system = System::new(&base, &fixed)?;
     let mut steps = Vec::new();
     lap(&mut phases.setup);
-    let iterations = system.solve(&Triplets::new(unknowns, unknowns), &base_rhs, &fixed_values, &mut x, &mut phases, &mut lap)?;
+    let (iterations, relative_residual) = system.solve(&Triplets::new(unknowns, unknowns), &base_rhs, &fixed_values, &mut x, &mut phases, &mut lap)?;
     let mut state = area_check(&x[..n], source, &rest_areas);
-    steps.push(StepReport { closest_point_weight: 0.0, collapsed_share: state.collapsed_share, accepted: true, pcg_iterations: iterations });
+    steps.push(StepReport { closest_point_weight: 0.0, collapsed_share: state.collapsed_share, accepted: true, pcg_iterations: iterations, relative_residual });
 
+    // The faces each forward and reverse query matched last round: the next round's queries start there.
+    let mut hints = MatchHints { forward: vec![u32::MAX; n], reverse: vec![u32::MAX; work_target.vertex_count()] };
     'schedule: for &weight in &options.closest_point_weights {
         for _ in 0..options.iterations_per_step.max(1) {
             let before = x.clone();
-            let (extra, extra_rhs) = closest_point_terms(&x[..n], source, &work_target, &target_bvh, &target_normals, &target_vertex_normals, weight, options);
+            let (extra, extra_rhs) = closest_point_terms(&x[..n], &mut hints, source, &work_target, &target_bvh, &target_normals, &target_vertex_normals, weight, options);
             let rhs: Vec<Vec<f64>> = (0..3).map(|r| base_rhs[r].iter().zip(&extra_rhs[r]).map(|(a, b)| a + b).collect()).collect();
             lap(&mut phases.matches);
-            let iterations = system.solve(&extra, &rhs, &fixed_values, &mut x, &mut phases, &mut lap)?;
+            let (iterations, relative_residual) = system.solve(&extra, &rhs, &fixed_values, &mut x, &mut phases, &mut lap)?;
             let next = area_check(&x[..n], source, &rest_areas);
             let accepted = next.collapsed_share <= options.max_collapsed_share.max(state.collapsed_share);
-            steps.push(StepReport { closest_point_weight: weight, collapsed_share: next.collapsed_share, accepted, pcg_iterations: iterations });
+            steps.push(StepReport { closest_point_weight: weight, collapsed_share: next.collapsed_share, accepted, pcg_iterations: iterations, relative_residual });
             if !accepted {
                 x = before;
                 break 'schedule;
@@ -365,7 +375,8 @@ impl System {
     }
 
     /// Solves `(base + extra) x = rhs` with the fixed unknowns; writes the result into `x`.
-    fn solve(&mut self, extra: &Triplets, rhs: &[Vec<f64>], fixed_values: &[Vec<f64>; 3], x: &mut [DVec3], phases: &mut Phases, lap: &mut dyn FnMut(&mut f64)) -> Result<usize> {
+    /// Returns the PCG iterations and the largest relative residual of the three coordinates.
+    fn solve(&mut self, extra: &Triplets, rhs: &[Vec<f64>], fixed_values: &[Vec<f64>; 3], x: &mut [DVec3], phases: &mut Phases, lap: &mut dyn FnMut(&mut f64)) -> Result<(usize, f64)> {
         self.split.free_matrix.values_mut().copy_from_slice(&self.base_free);
         self.split.coupling.values_mut().copy_from_slice(&self.base_coupling);
         for (r, c, v) in extra.iter() {
@@ -399,7 +410,7 @@ impl System {
             return Err(Error::NonFinite { what: format!("correspondence, unknown {i}") });
         }
         lap(&mut phases.solves);
-        Ok(solutions.iter().map(|s| s.iterations).max().unwrap_or(0))
+        Ok((solutions.iter().map(|s| s.iterations).max().unwrap_or(0), solutions.iter().map(|s| s.relative_residual).fold(0.0, f64::max)))
     }
 }
 
@@ -416,10 +427,17 @@ fn add_at(matrix: &mut CsrMatrix<f64>, row: usize, col: usize, value: f64) -> bo
     }
 }
 
+/// Per forward query (source vertex) and reverse query (target vertex), the face it matched last.
+struct MatchHints {
+    forward: Vec<u32>,
+    reverse: Vec<u32>,
+}
+
 /// Forward (source vertex to target surface) and reverse (target vertex to deformed source) terms.
 #[allow(clippy::too_many_arguments)]
 fn closest_point_terms(
     deformed: &[DVec3],
+    hints: &mut MatchHints,
     source: &Mesh,
     target: &Mesh,
     target_bvh: &Bvh,
@@ -433,8 +451,9 @@ fn closest_point_terms(
     let mut rhs = [vec![0.0; unknowns], vec![0.0; unknowns], vec![0.0; unknowns]];
     let normals = vertex_normals(deformed, &source.triangles);
     for (i, (&p, &normal)) in deformed.iter().zip(&normals).enumerate() {
-        let hit = target_bvh.closest_point_filtered(p, options.max_match_distance, &|f| target_normals[f as usize].dot(normal) > 0.0);
+        let hit = target_bvh.closest_point_filtered_near(p, options.max_match_distance, &|f| target_normals[f as usize].dot(normal) > 0.0, hints.forward[i]);
         if let Some(hit) = hit {
+            hints.forward[i] = hit.point.face;
             t.push(i, i, weight);
             for r in 0..3 {
                 rhs[r][i] += weight * hit.position[r];
@@ -446,10 +465,11 @@ fn closest_point_terms(
         let source_bvh = Bvh::new(&deformed_mesh);
         let face_normals = deformed_mesh.face_normals();
         let w = weight * options.reverse_weight * deformed.len() as f64 / target.vertex_count().max(1) as f64;
-        for (&q, &normal) in target.positions.iter().zip(target_vertex_normals) {
-            let Some(hit) = source_bvh.closest_point_filtered(q, options.max_match_distance, &|f| face_normals[f as usize].dot(normal) > 0.0) else {
+        for (j, (&q, &normal)) in target.positions.iter().zip(target_vertex_normals).enumerate() {
+            let Some(hit) = source_bvh.closest_point_filtered_near(q, options.max_match_distance, &|f| face_normals[f as usize].dot(normal) > 0.0, hints.reverse[j]) else {
                 continue;
             };
+            hints.reverse[j] = hit.point.face;
             let tri = source.triangles[hit.point.face as usize];
             let b = hit.point.barycentric;
             for a in 0..3 {

@@ -304,6 +304,8 @@ pub struct FittedGarment {
     pub solves: usize,
     /// PCG iterations of each solve.
     pub pcg_iterations: Vec<usize>,
+    /// Final relative residual of each solve.
+    pub pcg_residuals: Vec<f64>,
     /// Vertices constrained by a push-out round.
     pub pushed_out: usize,
     /// Vertices projected out at the end.
@@ -505,6 +507,7 @@ impl Fitting {
         let mut y = transferred.to_vec();
         let mut constrained = vec![false; n];
         let mut pcg_iterations = Vec::new();
+        let mut pcg_residuals = Vec::new();
         let rounds = options.iterations + options.push_out_rounds;
         for round in 0..rounds {
             let hits = garment_hits(&y, &self.triangles, facing_sign, surface)?;
@@ -560,6 +563,7 @@ impl Fitting {
             self.solver = Some(solver);
             let solution = solution?;
             pcg_iterations.push(solution.iterations);
+            pcg_residuals.push(solution.relative_residual);
             for i in 0..n {
                 y[i] = DVec3::new(solution.x[3 * i], solution.x[3 * i + 1], solution.x[3 * i + 2]);
             }
@@ -581,6 +585,7 @@ impl Fitting {
             positions: y,
             solves: pcg_iterations.len(),
             pcg_iterations,
+            pcg_residuals,
             pushed_out: constrained.iter().filter(|c| **c).count(),
             projected,
         })

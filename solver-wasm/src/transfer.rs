@@ -81,6 +81,9 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
     let mut metrics = Vec::with_capacity(garments.len());
     let mut under_garments = vec![false; source.triangle_count()];
     let mut iterations = json!({});
+    // SPEC section 4: the final relative residual of each stage's solves (largest over its right-hand
+    // sides; the texture stage's is its last iteration's change, eq. 4 being a fixed-point iteration).
+    let mut residuals = json!({});
     let mut garment_uvs: Vec<Vec<DVec2>> = Vec::with_capacity(garments.len());
     for (k, garment) in garments.iter().enumerate() {
         progress(&format!("garment {} of {} ({}): shape transfer", k + 1, garments.len(), garment.name));
@@ -125,6 +128,8 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
         metrics.push(entry);
         iterations[format!("shape_transfer_{k}")] = json!(transferred.iterations);
         iterations[format!("fitting_{k}")] = json!(result.pcg_iterations);
+        residuals[format!("shape_transfer_{k}")] = json!(transferred.relative_residual);
+        residuals[format!("fitting_{k}")] = json!(result.pcg_residuals);
 
         // texture stage (eq. 4)
         let dabs: Vec<(usize, &crate::job::WeightDab)> = job.texture_weights.iter().enumerate().filter(|(_, d)| d.garment == k).collect();
@@ -164,6 +169,7 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
                 "growth": texture.growth(),
             });
             iterations[format!("texture_{k}")] = json!(solution.iterations);
+            residuals[format!("texture_{k}")] = json!(solution.final_change);
             garment_uvs.push(solution.uvs);
         } else if wants_texture {
             return Err(Error::input(format!(
@@ -178,7 +184,7 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
     }
 
     let solver = backend_guard.finish(&backend);
-    let mut report = report(&scale, &body, &under_garments, timings, now_ms() - start, iterations, metrics, solver);
+    let mut report = report(&scale, &body, &under_garments, timings, now_ms() - start, [iterations, residuals], metrics, solver);
     report["correspondence"]["cached"] = json!(correspondence_cached);
     progress("done");
     Ok(TransferResult { garments: fitted, garment_uvs, deformed_body: body.positions, deformed_body_flipped: body.flipped, under_garments, report })
@@ -226,7 +232,7 @@ fn check_garment_on_body(garment: &Mesh, body: &PreparedBody) -> Result<()> {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn report(scale: &ScaleStage, body: &Correspondence, under_garments: &[bool], mut timings: serde_json::Map<String, Value>, total_ms: f64, iterations: Value, metrics: Vec<Value>, mut solver: Value) -> Value {
+fn report(scale: &ScaleStage, body: &Correspondence, under_garments: &[bool], mut timings: serde_json::Map<String, Value>, total_ms: f64, [iterations, mut residuals]: [Value; 2], metrics: Vec<Value>, mut solver: Value) -> Value {
     let under: Vec<bool> = body.flipped.iter().zip(under_garments).filter(|(_, &u)| u).map(|(&f, _)| f).collect();
     let flipped_under = under.iter().filter(|&&f| f).count() as f64 / under.len().max(1) as f64;
     for stage in ["load", "scale", "correspondence", "shape_transfer", "fitting", "texture"] {
@@ -235,7 +241,8 @@ fn report(scale: &ScaleStage, body: &Correspondence, under_garments: &[bool], mu
     timings.insert("total".into(), json!(total_ms));
     // solver: backend, why, requested, adapter, solves (BackendGuard::finish) and the counts
     solver["iterations"] = iterations;
-    solver["residuals"] = json!({});
+    residuals["correspondence"] = json!(body.steps.iter().map(|s| s.relative_residual).fold(0.0, f64::max));
+    solver["residuals"] = residuals;
     solver["correspondence_steps"] = json!(body.steps);
     solver["correspondence_phases_ms"] = json!(body.phases_ms);
     let f = &body.figures;
