@@ -25,10 +25,11 @@ use glam::{DMat3, DMat4, DVec3};
 
 use crate::bvh::Bvh;
 use crate::error::{Error, Result};
-use crate::garment_metrics::signed_distances;
+use crate::garment_metrics::{signed_distances, winding_number};
 use crate::mesh::Mesh;
 use crate::shape_transfer::surface_normal;
 use crate::skin::{skin_positions, BodyRig, VertexSkin};
+use crate::topology::Topology;
 
 /// Options of `fit_to_clips`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -267,8 +268,9 @@ pub struct RestOffsets {
 /// vertex whose blended joints lag behind the body,
 /// e.g. on the chest between two swinging legs, would otherwise hang off it). Each round
 /// 1. poses the garment at every frame and collects those half-spaces (the rest pose included) for
-///    every vertex closer than the margin in some frame: from every frame where it is closer than
-///    `margin + max offset`, so that a step out of one pose's body does not go into another's;
+///    every vertex closer than the margin in some frame: from every frame where it is within a
+///    quarter of the largest offset of a bound, so that a step out of one pose's body does not go
+///    into another's;
 /// 2. moves each such vertex by the least-norm step into the intersection of its half-spaces, or
 ///    where they do not meet the step that balances their violations, the rest pose's weighted
 ///    `rest_weight` times (`offset_step`);
@@ -304,38 +306,62 @@ pub fn rest_offsets(body: &Mesh, body_rig: &BodyRig, positions: &[DVec3], triang
     let normals: Vec<(Vec<DVec3>, Vec<DVec3>)> = posed_bodies.iter().map(|(m, _)| (m.face_normals(), m.vertex_normals())).collect();
     let neighbours = vertex_neighbours(n, triangles);
     let mut offset = vec![DVec3::ZERO; n];
+    // Half-spaces are taken from the poses where a vertex is within `band` of a bound; a vertex
+    // farther than that from both in a pose is looked at again only once its offset has moved enough
+    // to get there (`stretch`: the largest joint's Frobenius norm bounds how far a rest displacement
+    // moves the posed vertex, and the distance to the body changes by at most that much).
+    let band = 0.25 * cap;
+    let closed = Topology::new(body).is_closed();
+    let stretch: Vec<f64> = frames.iter().map(|m| m.iter().map(|x| DMat3::from_mat4(*x).to_cols_array().iter().map(|e| e * e).sum::<f64>().sqrt()).fold(0.0, f64::max)).collect();
+    let mut last: Vec<Vec<(f64, DVec3)>> = vec![vec![(f64::NAN, DVec3::ZERO); n]; frames.len()];
+    let mut limit = f64::INFINITY;
     let project_only = options.offset_rounds / 4;
     let (mut rounds, mut remaining) = (0, 0);
     for round in 0..options.offset_rounds {
         rounds = round + 1;
-        let current: Vec<DVec3> = positions.iter().zip(&offset).map(|(p, o)| *p + *o).collect();
         let mut constraints: Vec<Vec<(DVec3, f64, f64)>> = vec![Vec::new(); n];
-        // No vertex farther from the posed body than `1 + far_ratio` times the farthest at rest.
-        let mut limit = f64::INFINITY;
         for (f, (((posed, bvh), matrices), (face_normals, vertex_normals))) in posed_bodies.iter().zip(&frames).zip(&normals).enumerate() {
-            let moved = skin_positions(&current, skin, matrices)?;
-            let signed = signed_distances(&moved, posed, bvh)?;
-            if f == 0 {
-                limit = (1.0 + options.far_ratio) * signed.iter().copied().fold(0.0, f64::max);
-            }
+            // (vertex, signed distance, outward normal, blended linear part) of the vertices this frame
+            // needs: all at rest; elsewhere those that can have come within a band since last seen.
+            let mut seen = Vec::new();
             for v in 0..n {
-                let (near, far) = (signed[v] < margin + cap, signed[v] > limit - cap);
-                if !near && !far {
+                let (d_last, o_last) = last[f][v];
+                let reach = stretch[f] * offset[v].distance(o_last);
+                if f > 0 && !d_last.is_nan() && d_last - reach >= margin + band && d_last + reach <= limit - band {
                     continue;
                 }
-                let Some(hit) = bvh.closest_point(moved[v]) else { continue };
+                let rest = positions[v] + offset[v];
+                let (mut moved, mut blend) = (DVec3::ZERO, DMat3::ZERO);
+                for k in (0..4).filter(|&k| skin.weights[v][k] > 0.0) {
+                    let m = matrices.get(skin.joints[v][k] as usize).ok_or_else(|| Error::input(format!("rest offsets: vertex {v} names joint {} of {}", skin.joints[v][k], matrices.len())))?;
+                    let w = f64::from(skin.weights[v][k]);
+                    moved += m.transform_point3(rest) * w;
+                    blend += DMat3::from_mat4(*m) * w;
+                }
+                let hit = bvh.closest_point(moved).ok_or_else(|| Error::input(format!("{}: the body has no triangles", body.name)))?;
                 let tri = posed.triangles[hit.point.face as usize];
                 let normal = surface_normal(face_normals[hit.point.face as usize], tri.map(|c| vertex_normals[c as usize]), hit.point.barycentric);
-                let blend = (0..4).filter(|&k| skin.weights[v][k] > 0.0).fold(DMat3::ZERO, |a, k| a + DMat3::from_mat4(matrices[skin.joints[v][k] as usize]) * skin.weights[v][k] as f64);
+                // Inside as `garment_metrics::signed_distances` tells it (the SPEC figure's test).
+                let inside = if closed { (moved - hit.position).dot(normal) < 0.0 } else { winding_number(moved, posed) > 0.5 };
+                let d = if inside { -hit.distance } else { hit.distance };
+                last[f][v] = (d, offset[v]);
+                seen.push((v, d, normal, blend));
+            }
+            if f == 0 {
+                // No vertex farther from the posed body than `1 + far_ratio` times the farthest at rest.
+                limit = (1.0 + options.far_ratio) * seen.iter().map(|s| s.1).fold(0.0, f64::max);
+            }
+            for (v, d, normal, blend) in seen {
+                let (near, far) = (d < margin + band, d > limit - band);
                 let direction = blend.transpose() * normal;
-                if direction.length_squared() == 0.0 {
+                if (!near && !far) || direction.length_squared() == 0.0 {
                     continue;
                 }
                 if near {
-                    constraints[v].push((direction, margin - signed[v], if f == 0 { options.rest_weight } else { 1.0 }));
+                    constraints[v].push((direction, margin - d, if f == 0 { options.rest_weight } else { 1.0 }));
                 }
                 if far {
-                    constraints[v].push((-direction, signed[v] - limit, 1.0));
+                    constraints[v].push((-direction, d - limit, 1.0));
                 }
             }
         }

@@ -49,9 +49,16 @@ test('the shirt on the fox: a rigged .glb with the fox and its clips, valid, wei
   assert.equal(r.rigging.garments[0].garment, 'shirt');
   assert.ok(r.rigging.garments[0].max_influences <= 4);
   assert.deepEqual(r.rigging.clips.map((c) => c.name), ['Survey', 'Walk', 'Run']);
+  // The issue's figures at the report's sampled frames of every clip, on the skinned meshes: at most 2%
+  // of the shirt inside the posed fox, no vertex farther than 1.5x the rest pose's farthest.
+  assert.ok(r.rigging.rest.penetration_rate[0] <= 0.02, `rest: ${r.rigging.rest.penetration_rate}`);
   for (const clip of r.rigging.clips) {
+    assert.ok(clip.frames_sampled >= 9, `${clip.name}: ${clip.frames_sampled} frames`);
+    assert.ok(clip.worst_penetration_rate[0] <= 0.02, `${clip.name}: penetration ${clip.worst_penetration_rate}`);
     assert.ok(clip.worst_max_distance[0] <= 1.5 * r.rigging.rest.max_distance[0], `${clip.name}: ${clip.worst_max_distance}`);
   }
+  // The warnings the validator has about the rigged file (errors fail above) are none.
+  assert.equal(result.issues.numWarnings, 0, JSON.stringify(result.issues.messages.slice(0, 5)));
 });
 
 test('without --with-body the shirt is still bound to the skeleton (nodes after it), and a static target is not rigged', async () => {
