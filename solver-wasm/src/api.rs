@@ -443,7 +443,7 @@ impl Session {
 //
 //   const editor = output.texture_editor(0);          // garment index in the job
 //   editor.set_dabs(JSON.stringify(job.texture_weights)); // SPEC section 2 dabs, garment space
-//   const figures = JSON.parse(editor.solve());        // warm-started eq. 4 re-solve
+//   const figures = JSON.parse(editor.solve());        // eq. 4 re-solve (cold start, see solve)
 //   geometry.attributes.uv.array.set(editor.uvs());   // #R x 2, the glb primitive's vertex order
 //   const overlay = editor.weights();                   // #R vertex weights (1 = unbrushed)
 //
@@ -548,10 +548,13 @@ impl TextureEditor {
         Ok(())
     }
 
-    /// Re-solves the UVs (eq. 4) from the current ones; returns the JSON of the block comment.
+    /// Re-solves the UVs (eq. 4) for the current dabs; returns the JSON of the block comment.
+    /// Cold start (the source UVs at the garment's growth), so the result is the one a whole
+    /// transfer with these dabs gives: a warm start from the previous UVs stalled at once wherever a
+    /// triangle sat on the flip guard's barrier, leaving the new dab unapplied (see `texture.rs`).
     pub fn solve(&mut self) -> Result<String, JsError> {
         let start = now_ms();
-        let solution = self.solver.solve(Some(&self.uvs)).map_err(to_js)?;
+        let solution = self.solver.solve(None).map_err(to_js)?;
         let ms = now_ms() - start;
         self.uvs = solution.uvs;
         let heavy = self.solver.heavy_triangles();

@@ -33,7 +33,7 @@
 //! entries are built once, it is factored once (`TextureSolver::new`, sparse Cholesky), every
 //! iteration changes only the right-hand side (one block solve for u and v) and starts from the
 //! previous iterate; new weights rewrite the values and refactor on the same symbolic analysis
-//! (`set_weights`). The flip guard's stiffness persists across solves of one solver.
+//! (`set_weights`).
 //!
 //! Start: the source UVs scaled by the garment's growth over `sigma` about the anchor (the weighted
 //! region's UV centroid, or the whole garment's), so the slow global mode is right from the first
@@ -44,9 +44,24 @@
 //!
 //! Flip guard: a triangle whose UV orientation after a solve differs from the source's, or whose UV
 //! area fell below `CRUSHED_AREA` of its target's, gets 4x the weight (and so the damping: the
-//! paper's "more damping", made local), the matrix is refactored on its kept symbolic analysis and
-//! the iteration redone (`MAX_STIFFENING` times); if a flip remains, the whole step is halved back
-//! toward the previous iterate (which had none) until none does. No result ever has a flip.
+//! paper's "more damping", made local; at most `MAX_STIFFNESS`), the matrix is refactored on its kept
+//! symbolic analysis and the iteration redone (`MAX_STIFFENING` times); if a flip remains, the whole
+//! step is halved back toward the previous iterate (which had none) until none does. No result ever
+//! has a flip. The stiffness belongs to one solve: every solve starts from 1.
+//!
+//! Convergence is that of this guarded iteration: the accepted move is below the tolerance. A step
+//! the guard halved counts too, so a solve that starts where a triangle sits on the guard's barrier
+//! (area just above `CRUSHED_AREA`, as the solution of a crumpled garment has) halves every step to
+//! nothing and stops at once, unchanged. That is why a warm start from the previous solution does not
+//! work for a new dab (13 Dec, the app's editor: every warm re-solve "converged" in one iteration
+//! without applying the dab, while the stiffness, then kept across solves, grew 4^6 per solve until
+//! the matrix lost positive definiteness after 12 to 14 dabs). The editor solves from the cold start.
+//! Measured then (native probe, shirt on the cow): asking for an unhalved last step, the cold solve
+//! does not converge either (it ends at the redo limit after 104 iterations); with the guard off the
+//! iteration still moves 1.5e-4 of the chart per iteration after 200. A guard that holds back only
+//! the refused triangles' wedges, a barrier stiffness, or freezing refused shapes all left it
+//! unconverged in 200 to 400 iterations. A real fix needs a faster iteration (acceleration) and a
+//! guard that does not stall it. Not done.
 //! Triangles folded over in 3D by the fitting, or crushed below `COLLAPSED_AREA` of the median area
 //! change, have no shape to keep: their target is their source UV shape at the garment's growth.
 //!
@@ -202,6 +217,8 @@ pub fn vertex_weights(positions: &[DVec3], garment_name: &str, dabs: &[(usize, &
 
 /// Stiffening rounds per solve before the flip guard steps back instead.
 pub const MAX_STIFFENING: usize = 6;
+/// The flip guard's largest stiffness (the matrix stays well conditioned).
+pub const MAX_STIFFNESS: f64 = 1e6;
 /// Iterations redone after stiffening, per solve, at most.
 pub const MAX_REDO: usize = 400;
 
@@ -511,7 +528,14 @@ impl TextureSolver {
             None => self.source_uvs.iter().map(|&uv| anchor_source + (uv - anchor_source) * start_scale).collect(),
         };
         let chart = self.chart_diagonal * start_scale;
+        // the guard's stiffness belongs to one solve (it grew without bound across the editor's
+        // re-solves until the matrix lost positive definiteness)
+        if self.stiffness.iter().any(|&s| s != 1.0) {
+            self.stiffness.fill(1.0);
+            self.refactor()?;
+        }
         let (mut iterations, mut final_change, mut step_backs, mut stiffening, mut redo) = (0, f64::INFINITY, 0, 0, 0);
+        let mut converged = false;
         let mut targets = vec![DVec2::ZERO; 3 * self.triangles.len()];
         let mut block = vec![0.0; 2 * n];
         while iterations < self.options.iterations && redo < MAX_REDO {
@@ -538,7 +562,7 @@ impl TextureSolver {
                 if stiffening < MAX_STIFFENING {
                     stiffening += 1;
                     for &f in &flipped {
-                        self.stiffness[f] *= 4.0;
+                        self.stiffness[f] = (self.stiffness[f] * 4.0).min(MAX_STIFFNESS);
                     }
                     self.refactor()?;
                     iterations -= 1;
@@ -554,6 +578,7 @@ impl TextureSolver {
             }
             current = next;
             if final_change <= self.options.tolerance {
+                converged = true;
                 break;
             }
         }
@@ -568,7 +593,7 @@ impl TextureSolver {
             uvs: current,
             iterations,
             final_change,
-            converged: final_change <= self.options.tolerance,
+            converged,
             stiffened: self.stiffness.iter().filter(|&&s| s > 1.0).count(),
             step_backs,
             factorizations: self.factorizations - factorizations_before,
@@ -644,6 +669,14 @@ impl TextureSolver {
             targets[h1] *= want1 / l1;
             targets[h2] *= want2 / l2;
         }
+    }
+
+    /// #F per triangle, its signed UV area in `uvs` over its target's (negative: flipped; 1 for a
+    /// triangle with no target shape).
+    pub fn area_ratios(&self, uvs: &[DVec2]) -> Vec<f64> {
+        (0..self.wedges.len())
+            .map(|f| if self.orientation[f] == 0.0 || self.target_areas[f] <= 0.0 { 1.0 } else { uv_edges(uvs, &self.wedges[f]).determinant() * self.orientation[f] / self.target_areas[f] })
+            .collect()
     }
 
     /// Triangles whose UV orientation differs from the source's, or whose UV area fell below

@@ -1,6 +1,7 @@
 //! Timing of the texture stage (`npm run bench`): on a transferred garment, the whole stage
 //! (weights, prepare, solve) and the re-solve after one more brush dab (new weights refactored on
-//! the kept symbolic analysis, warm start from the previous UVs), medians of `runs`.
+//! the kept symbolic analysis, then the solve as the app's `TextureEditor` runs it: from the cold
+//! start, since a warm start stalls on the flip guard, see `texture.rs`), medians of `runs`.
 
 use glam::DVec3;
 use serde_json::{json, Value};
@@ -36,7 +37,7 @@ pub fn texture_benchmark(job: &Job, source: &Mesh, target: &Mesh, garments: &[Me
         let start = now_ms();
         let weights = vertex_weights(&garment.positions, &garment.name, &more)?;
         solver.set_weights(&weights)?;
-        let again = solver.solve(Some(&first.uvs))?;
+        let again = solver.solve(None)?;
         resolve.push(now_ms() - start);
         resolve_iterations = again.iterations;
     }
@@ -49,6 +50,7 @@ pub fn texture_benchmark(job: &Job, source: &Mesh, target: &Mesh, garments: &[Me
         "stage_iterations": iterations,
         "resolve_ms": median(&mut resolve),
         "resolve_iterations": resolve_iterations,
+        "resolve_start": "cold",
     }))
 }
 

@@ -112,7 +112,8 @@ fn a_new_dab_resolves_from_a_warm_start_with_the_same_figures() {
         texture_figures(&TextureInput { source_positions: &shirt.positions, source_uvs: &shirt.uvs, positions: &bent, uvs, triangles: &shirt.triangles, triangle_uvs: &shirt.triangle_uvs, weighted: Some(solver.heavy_triangles()) }).expect("figures")
     };
     let (w, c) = (figures(&warm.uvs), figures(&cold.uvs));
-    // not identical: the flip guard's stiffness persists from the first solve
+    // not identical: a warm start ends elsewhere than the cold start (the guarded iteration stops
+    // where the flip guard halts it; see texture.rs)
     assert!((w.texture_anisotropy - c.texture_anisotropy).abs() < 1e-2, "{w:?} vs {c:?}");
     assert_eq!(w.uv_flips, 0);
 }

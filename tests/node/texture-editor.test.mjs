@@ -1,7 +1,9 @@
 // The app's texture brushing API (`TransferOutput::texture_editor`, api.rs): after a transfer of the
 // cow preset, the editor's UVs are the exported primitive's TEXCOORD_0 in the same vertex order, a
-// logo dab on the chest re-solves (warm start) to a weighted region that keeps the source's look,
-// the weights overlay shows the dab, and bad dabs are refused with a message naming the dab.
+// logo dab on the chest re-solves to a weighted region that keeps the source's look, the weights
+// overlay shows the dab, bad dabs are refused with a message naming the dab, and a stroke of 24
+// dabs re-solved after each dab converges every time, without a flip, to the UVs that a whole
+// transfer with those dabs exports.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
@@ -72,10 +74,10 @@ test('texture editor: UVs in the glb order, a chest dab re-solves, weights overl
     assert.ok(solved.every(Number.isFinite));
     assert.ok(solved.some((u, k) => Math.abs(u - start[k]) > 1e-4), 'the dab changed the UVs');
 
-    // a second solve from the converged UVs is a warm start: few iterations, same figures
+    // a second solve with the same dabs starts where the first did (cold): the same UVs
     const again = JSON.parse(editor.solve());
-    assert.ok(again.iterations <= 3, `warm re-solve took ${again.iterations} iterations`);
-    assert.ok(Math.abs(again.after.texture_anisotropy - after.texture_anisotropy) < 1e-3);
+    assert.equal(again.iterations, result.iterations);
+    assert.ok(editor.uvs().every((u, k) => u === solved[k]), 'the same dabs give the same UVs');
 
     // refusals name the dab; the previous dabs stay
     const far = { ...CHEST, center: [100, 0, 0] };
@@ -90,6 +92,51 @@ test('texture editor: UVs in the glb order, a chest dab re-solves, weights overl
     editor.set_dabs('[]');
     assert.ok(editor.weights().every((w) => w === 1));
     assert.equal(JSON.parse(editor.solve()).after.uv_flips, 0);
+  } finally {
+    editor.free();
+  }
+});
+
+/** `count` dabs of weight 8 along the shoulders, left to right, on vertices of the source shirt. */
+function shoulderStroke(count) {
+  const obj = fs.readFileSync(path.join(ROOT, 'public', 'assets', 'garments', 'shirt.obj'), 'utf8');
+  const vertices = obj.split('\n').filter((l) => l.startsWith('v ')).map((l) => l.split(/\s+/).slice(1, 4).map(Number));
+  const top = Math.max(...vertices.map((v) => v[1]));
+  const shoulders = vertices.filter((v) => v[1] > top - 0.4);
+  const xs = shoulders.map((v) => v[0]);
+  const [lo, hi] = [Math.min(...xs), Math.max(...xs)];
+  return Array.from({ length: count }, (_, k) => {
+    const x = lo + ((hi - lo) * k) / (count - 1);
+    const nearest = shoulders.reduce((a, v) => (Math.abs(v[0] - x) < Math.abs(a[0] - x) ? v : a));
+    return { garment: 0, center: nearest, radius: 0.4, weight: 8 };
+  });
+}
+
+test('texture editor: 24 dabs one after another, every re-solve converges without a flip, the result is the whole transfer\'s', () => {
+  const job = JSON.parse(fs.readFileSync(PRESET, 'utf8'));
+  job.texture_weights = [];
+  const dabs = shoulderStroke(24);
+  const output = runPreset(job);
+  const editor = output.texture_editor(0);
+  output.free();
+  try {
+    for (let n = 1; n <= dabs.length; n++) {
+      editor.set_dabs(JSON.stringify(dabs.slice(0, n)));
+      const result = JSON.parse(editor.solve());
+      assert.ok(result.converged, `${n} dabs: ${JSON.stringify(result)}`);
+      assert.equal(result.after.uv_flips, 0, `${n} dabs`);
+    }
+    // the same dabs in one whole transfer: its exported UVs (f32) are the editor's
+    const whole = runPreset({ ...job, texture_weights: dabs });
+    try {
+      const exported = texcoords(whole.glb());
+      const uvs = editor.uvs();
+      assert.equal(uvs.length, exported.length);
+      const worst = uvs.reduce((m, u, k) => Math.max(m, Math.abs(u - exported[k])), 0);
+      assert.ok(worst === 0, `the editor's UVs differ from the whole transfer's by ${worst}`);
+    } finally {
+      whole.free();
+    }
   } finally {
     editor.free();
   }
