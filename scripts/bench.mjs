@@ -146,12 +146,12 @@ function transferTable(reports, title) {
   const phases = reports[0].solver.correspondence_phases_ms;
   console.log(`  correspondence phases: ${Object.keys(phases).map((k) => `${k.replace('_', ' ')} ${ms(med((rep) => rep.solver.correspondence_phases_ms[k]))}`).join(', ')} ms`);
   const corr = stage('correspondence');
-  console.log(`  correspondence ${ms(corr)} ms (goal: below 3,000 ms; the public SP04 implementation the issue measured: 16,000 ms, ${(16000 / corr).toFixed(1)}x)`);
+  console.log(`  correspondence ${ms(corr)} ms (goal: below 3,000 ms; the issue measured a public SP04 implementation at 16,000 ms on another machine)`);
   const transformation = stage('shape_transfer') + stage('fitting');
   console.log(`  shape transfer + fitting ${ms(transformation)} ms (goal: below 150 ms; paper's transformation: 441 ms, ${(441 / transformation).toFixed(1)}x)`);
   const { iterations, residuals, correspondence_steps: steps } = reports[0].solver;
   const worst = (v) => (Array.isArray(v) ? Math.max(...v) : v);
-  console.log(`  correspondence: ${steps.length} solves, PCG iterations ${steps.map((s) => s.pcg_iterations).join('/')}, largest relative residual ${worst(residuals.correspondence).toExponential(1)}`);
+  console.log(`  correspondence: ${steps.length} rounds (a factorization per weight step, its repeat rounds preconditioned by it), PCG iterations ${steps.map((s) => s.pcg_iterations).join('/')}, largest relative residual ${worst(residuals.correspondence).toExponential(1)}`);
   console.log(`  shape transfer: PCG iterations ${iterations.shape_transfer_0.join('/')}, residual ${worst(residuals.shape_transfer_0).toExponential(1)}; fitting: ${iterations.fitting_0.length} solves, iterations ${iterations.fitting_0.join('/')}, largest residual ${worst(residuals.fitting_0).toExponential(1)}`);
   const c = reports[0].correspondence;
   console.log(`  correspondence figures: distance mean ${c.distance_mean.toExponential(2)} D, p95 ${c.distance_p95.toExponential(2)} D, flipped ${(100 * c.flipped_triangles).toFixed(1)}%, under garments ${(100 * c.flipped_under_garments).toFixed(1)}%, area ratio ${c.area_ratio.toFixed(2)}\n`);
