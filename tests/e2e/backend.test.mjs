@@ -3,26 +3,14 @@
 // adapter here), the transfer still runs, on the CPU, and the report's Solver section says so; undo
 // puts the setting back.
 import assert from 'node:assert/strict';
-import { after, before, describe, test } from 'node:test';
-import { assertSolverPackageBuilt, launchBrowser, openApp, startVite } from './harness.mjs';
+import { describe, test } from 'node:test';
+import { openApp, withAppServer } from './harness.mjs';
 
 describe('the solver backend setting', { timeout: 300_000 }, () => {
-  let vite;
-  let browser;
-
-  before(async () => {
-    assertSolverPackageBuilt();
-    vite = await startVite();
-    browser = await launchBrowser();
-  });
-
-  after(async () => {
-    await browser?.close();
-    await vite?.stop();
-  });
+  const server = withAppServer();
 
   test('GPU is chosen, explained as unavailable in the browser, and the transfer runs on the CPU saying why', async () => {
-    const { page, ready, errors, problems } = await openApp(browser.context, vite.url);
+    const { page, ready, errors, problems } = await openApp(server.browser.context, server.vite.url);
     assert.equal(ready, 'true', `the app did not get ready: ${errors}`);
     const select = page.locator('#backend-select');
     assert.deepEqual(await select.locator('option').evaluateAll((options) => options.map((o) => o.value)), ['auto', 'cpu', 'gpu']);

@@ -7,6 +7,7 @@ import { createServer } from 'node:http';
 import { createServer as createNetServer } from 'node:net';
 import { tmpdir } from 'node:os';
 import { extname, join, normalize, resolve } from 'node:path';
+import { after, before } from 'node:test';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
 
@@ -132,6 +133,25 @@ export async function launchBrowser() {
       rmSync(profile, { recursive: true, force: true });
     },
   };
+}
+
+/**
+ * Registers `before` / `after` hooks in the calling `describe`: the solver package checked, a Vite
+ * dev server and a browser started before its tests and stopped after. Returns where they are once
+ * started (`vite.url`, `browser.context`).
+ */
+export function withAppServer() {
+  const shared = { vite: null, browser: null };
+  before(async () => {
+    assertSolverPackageBuilt();
+    shared.vite = await startVite();
+    shared.browser = await launchBrowser();
+  });
+  after(async () => {
+    await shared.browser?.close();
+    await shared.vite?.stop();
+  });
+  return shared;
 }
 
 /** Opens `url`, records page errors, and waits until the app says it is ready (or failed). */

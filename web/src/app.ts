@@ -11,7 +11,7 @@ import { type AssetRef, PRESETS, type SideContent, resolveUri, textureChoice } f
 import type { SolverClient } from './solver/client';
 import { FetchError, SolverInternalError } from './solver/errors';
 import type { LoadedMesh, LoopMeasurement, RenderBuffers } from './solver/protocol';
-import { readAttribute, withTexcoords } from './solver/glb';
+import { readAttribute, sceneMeshes, withOnlyMesh, withTexcoords } from './solver/glb';
 import { NoTextureEditor, type TextureSolve, TextureEdits } from './solver/texture-edits';
 import { TransferClient, type TransferResult, isCancelled } from './solver/transfer-client';
 import { type AppState, SIDES, type SideId } from './state';
@@ -121,10 +121,12 @@ export class App implements ToolHost {
   private readonly sideLoads: Record<SideId, Promise<void>> = { source: Promise.resolve(), target: Promise.resolve() };
   private readonly measured = new Map<string, MeasuredLoop>();
   private resultView: MeshView | null = null;
+  /** A layered result's further garments (the first is `resultView`), each with its own texture. */
+  private resultLayers: { view: MeshView; solverId: number }[] = [];
   // ---- rigging (issue 9): the animation timeline of a skinned target (viewport/animation.ts) ----
   private animation: AnimationPlayer | null = null;
   private animationPlayer(): AnimationPlayer {
-    const shown = () => [this.bodyView('target')?.object, this.resultView?.object].filter((o): o is NonNullable<typeof o> => o !== undefined);
+    const shown = () => [this.bodyView('target')?.object, this.resultView?.object, ...this.resultLayers.map((l) => l.view.object)].filter((o): o is NonNullable<typeof o> => o !== undefined);
     this.animation ??= new AnimationPlayer(this.parts.viewports.target, shown);
     return this.animation;
   }
@@ -177,6 +179,7 @@ export class App implements ToolHost {
       }
       this.parts.errors.show(new SolverInternalError('the solver restarted after a crash; your markers, loops, weights and files are kept and the meshes are loading again'));
       this.resultView = null;
+      this.resultLayers = [];
       this.resultSolverId = null;
       this.shown = null;
       this.measured.clear();
@@ -367,21 +370,42 @@ export class App implements ToolHost {
 
   private async showResult(job: Job, result: TransferResult): Promise<void> {
     await Promise.all([this.sideLoads.source, this.sideLoads.target]);
-    // The glb is parsed in the session worker; here only its buffers are wrapped (no copy).
-    const loaded = await this.solver.loadMesh('result.glb', result.glb.slice());
+    // The glb is parsed in the session worker; here only its buffers are wrapped (no copy). A layered
+    // result holds one mesh per garment: each is loaded and drawn on its own, with its own texture;
+    // the first (the innermost) is the one the brush and the toggles work on.
+    const meshes = sceneMeshes(result.glb);
+    const layers = meshes.length > 1 ? meshes.map((mesh) => withOnlyMesh(result.glb, mesh)) : [result.glb.slice()];
+    const loaded = await this.solver.loadMesh('result.glb', layers[0] ?? result.glb.slice());
     const garment = job.garments[0] ?? { uri: 'result.glb' };
     const source = this.sourceGarmentBuffers();
     let corners: Uint32Array | null = null;
     try {
       corners = source ? resultToSourceCorners(loaded.buffers, source) : null;
     } catch {
-      corners = null; // a layered result holds every garment: brush and toggles need the first alone
+      corners = null; // a result whose garment does not match the source's first: no brush, no before/after
     }
     const texture = await this.resultTexture(garment, loaded, source, job);
     const view = new MeshView(loaded, 'garment', texture, texture !== this.resultChecker);
     view.object.name = 'result';
+    const further: { view: MeshView; solverId: number }[] = [];
+    for (let k = 1; k < layers.length; k++) {
+      const layer = await this.solver.loadMesh(`result-${k}.glb`, layers[k] as Uint8Array);
+      const layerTexture = await this.resultTexture(job.garments[k] ?? { uri: `result-${k}.glb` }, layer, null, job, k);
+      const layerView = new MeshView(layer, 'garment', layerTexture, layerTexture !== this.resultChecker);
+      layerView.object.name = `result ${k}`;
+      // a periodic print drawn as dense as on the source's garment k (as applyDisplay does for the first)
+      const sourceLayer = this.parts.viewports.source.contents.filter((v) => v.role === 'garment')[k]?.object.geometry;
+      const sourceUvs = sourceLayer?.getAttribute('uv')?.array as Float32Array | undefined;
+      const sourceIndices = sourceLayer?.getIndex()?.array as Uint32Array | undefined;
+      if (layerTexture && (layerTexture.name === 'checker' || layerTexture.name === 'stripes') && sourceUvs && sourceIndices && layer.buffers.uvs.length > 0) {
+        const density = Math.sqrt(uvArea(sourceUvs, sourceIndices) / Math.max(1e-12, uvArea(layer.buffers.uvs, layer.buffers.indices)));
+        layerTexture.repeat.set(density, density);
+      }
+      further.push({ view: layerView, solverId: layer.id });
+    }
     this.clearResult();
     this.resultView = view;
+    this.resultLayers = further;
     this.resultSolverId = loaded.id;
     const scale = (result.report.scale ?? {}) as { values?: unknown };
     this.shown = {
@@ -398,13 +422,14 @@ export class App implements ToolHost {
     this.liveTexture.liveSolves = 0;
     this.applyDisplay();
     await this.parts.viewports.target.addPrepared(view);
+    for (const layer of further) await this.parts.viewports.target.addPrepared(layer.view);
   }
 
   /** The result's texture: the app's own built-in (as on the source), else the one the glb carries. */
-  private async resultTexture(garment: Job['garments'][number], loaded: LoadedMesh, source: RenderBuffers | null, job: Job): Promise<Texture | null> {
+  private async resultTexture(garment: Job['garments'][number], loaded: LoadedMesh, source: RenderBuffers | null, job: Job, index = 0): Promise<Texture | null> {
     if (!loaded.info.has_uvs) return null;
-    if (garment.texture === 'checker' && this.resultChecker) return this.resultChecker;
-    if (isProcedural(garment.texture)) return this.proceduralTexture(garment.texture, source, job);
+    if (garment.texture === 'checker' && this.resultChecker) return index === 0 ? this.resultChecker : checkerTexture();
+    if (isProcedural(garment.texture)) return this.proceduralTexture(garment.texture, source, job, index);
     try {
       return await this.textureFor({ uri: garment.uri, texture: garment.texture }, loaded);
     } catch (error) {
@@ -413,9 +438,9 @@ export class App implements ToolHost {
     }
   }
 
-  private proceduralTexture(name: 'checker' | 'stripes' | 'logo', garment: RenderBuffers | null, job: Job): Texture {
+  private proceduralTexture(name: 'checker' | 'stripes' | 'logo', garment: RenderBuffers | null, job: Job, index = 0): Texture {
     if (name === 'checker') return checkerTexture();
-    const dab = job.texture_weights.find((d) => d.garment === 0);
+    const dab = job.texture_weights.find((d) => d.garment === index);
     const placement = name === 'logo' && garment && garment.uvs.length > 0 ? logoPlacement(garment, dab) : null;
     return pixelsTexture(proceduralPixels(name, placement), name);
   }
@@ -424,6 +449,11 @@ export class App implements ToolHost {
     this.animation?.clear(); // rigging (issue 9)
     if (this.resultView) this.parts.viewports.target.remove(this.resultView);
     if (this.resultSolverId !== null) void this.solver.freeMesh(this.resultSolverId).catch(() => {});
+    for (const layer of this.resultLayers) {
+      this.parts.viewports.target.remove(layer.view);
+      void this.solver.freeMesh(layer.solverId).catch(() => {});
+    }
+    this.resultLayers = [];
     this.resultView = null;
     this.resultSolverId = null;
     this.shown = null;
@@ -448,6 +478,11 @@ export class App implements ToolHost {
 
   get hasResult(): boolean {
     return this.shown !== null;
+  }
+
+  /** The print each garment of the result is drawn with, in the job's order (null: none). */
+  get resultPrints(): (string | null)[] {
+    return this.resultView ? [this.resultView, ...this.resultLayers.map((l) => l.view)].map((v) => v.currentTexture?.name ?? null) : [];
   }
 
   /** The result's UVs as drawn now (#R x 2), or null without a result. */

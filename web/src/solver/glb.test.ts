@@ -1,8 +1,8 @@
 import { describe, expect, it } from 'vitest';
-import { readAttribute, withTexcoords, withoutNode } from './glb';
+import { sceneMeshes, readAttribute, withOnlyMesh, withTexcoords, withoutNode } from './glb';
 
-/** A one-triangle glb with POSITION and TEXCOORD_0. */
-function triangleGlb(): Uint8Array {
+/** A one-triangle glb with POSITION and TEXCOORD_0; `change` edits its JSON first. */
+function triangleGlb(change: (json: Record<string, unknown>) => void = () => {}): Uint8Array {
   const positions = new Float32Array([0, 0, 0, 1, 0, 0, 0, 1, 0]);
   const uvs = new Float32Array([0, 0, 1, 0, 0, 1]);
   const bin = new Uint8Array(positions.byteLength + uvs.byteLength);
@@ -24,6 +24,7 @@ function triangleGlb(): Uint8Array {
     scenes: [{ nodes: [0, 1] }],
     scene: 0,
   };
+  change(json);
   let text = JSON.stringify(json);
   while (text.length % 4) text += ' ';
   const jsonBytes = new TextEncoder().encode(text);
@@ -62,6 +63,24 @@ describe('glb attributes', () => {
     expect(json.nodes[1].name).toBe('target_body');
     expect([...readAttribute(garments, 'TEXCOORD_0')]).toEqual([...readAttribute(glb, 'TEXCOORD_0')]);
     expect(() => withoutNode(garments, 'target_body')).toThrow(/no node named target_body/);
+  });
+
+  it('keeps one mesh of a layered result in the scene, and the nodes without a mesh', () => {
+    const layered = triangleGlb((json) => {
+      json.meshes = [{ primitives: [{ attributes: { POSITION: 0, TEXCOORD_0: 1 } }] }, { primitives: [{ attributes: { POSITION: 0 } }] }];
+      json.nodes = [{ name: 'pants', mesh: 0 }, { name: 'shirt', mesh: 1 }, { name: 'root_joint' }];
+      json.scenes = [{ nodes: [0, 1, 2] }];
+    });
+    expect(sceneMeshes(layered)).toEqual([0, 1]);
+    expect(sceneMeshes(withoutNode(layered, 'shirt'))).toEqual([0]);
+    const scene = (glb: Uint8Array) => {
+      const view = new DataView(glb.buffer, glb.byteOffset);
+      return JSON.parse(new TextDecoder().decode(glb.subarray(20, 20 + view.getUint32(12, true)))).scenes[0].nodes;
+    };
+    expect(scene(withOnlyMesh(layered, 0))).toEqual([0, 2]);
+    expect(scene(withOnlyMesh(layered, 1))).toEqual([1, 2]);
+    expect([...readAttribute(withOnlyMesh(layered, 1), 'POSITION')]).toEqual([0, 0, 0, 1, 0, 0, 0, 1, 0]);
+    expect(() => withOnlyMesh(layered, 2)).toThrow(/no node drawing mesh 2/);
   });
 
   it('says what is wrong with a glb it cannot patch', () => {

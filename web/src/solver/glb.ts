@@ -22,7 +22,7 @@ const FLOAT = 5126;
 const WIDTH: Record<string, number> = { VEC2: 2, VEC3: 3 };
 
 interface GlbParts {
-  json: GltfJson & { nodes?: { name?: string }[]; scenes?: { nodes?: number[] }[] };
+  json: GltfJson & { nodes?: { name?: string; mesh?: number }[]; scenes?: { nodes?: number[] }[] };
   bin: Uint8Array;
 }
 
@@ -69,6 +69,37 @@ export function withoutNode(glb: Uint8Array, name: string): Uint8Array {
   const scenes = parts.json.scenes ?? [];
   if (index < 0 || !scenes.some((scene) => scene.nodes?.includes(index))) throw new RangeError(`the glb's scene has no node named ${name}`);
   for (const scene of scenes) scene.nodes = (scene.nodes ?? []).filter((node) => node !== index);
+  return join(parts);
+}
+
+/**
+ * The meshes the glb's scenes draw, in the order of their root nodes (the transfer writes one mesh
+ * per garment, in the job's order; a mesh left in the buffer but out of the scene is not counted).
+ */
+export function sceneMeshes(glb: Uint8Array): number[] {
+  const { json } = split(glb);
+  const meshes: number[] = [];
+  for (const scene of json.scenes ?? []) {
+    for (const n of scene.nodes ?? []) {
+      const mesh = json.nodes?.[n]?.mesh;
+      if (mesh !== undefined && !meshes.includes(mesh)) meshes.push(mesh);
+    }
+  }
+  return meshes;
+}
+
+/**
+ * `glb` with only mesh `mesh` in its scenes: root nodes that draw another mesh are taken out (nodes
+ * without a mesh, such as a skeleton's root, stay). A layered transfer's result is one garment per
+ * mesh; this is one garment of it, to be drawn with its own texture.
+ * @throws RangeError when no scene holds a node drawing that mesh.
+ */
+export function withOnlyMesh(glb: Uint8Array, mesh: number): Uint8Array {
+  const parts = split(glb);
+  const nodes = parts.json.nodes ?? [];
+  const scenes = parts.json.scenes ?? [];
+  if (!scenes.some((scene) => scene.nodes?.some((n) => nodes[n]?.mesh === mesh))) throw new RangeError(`the glb's scene has no node drawing mesh ${mesh}`);
+  for (const scene of scenes) scene.nodes = (scene.nodes ?? []).filter((n) => nodes[n]?.mesh === undefined || nodes[n]?.mesh === mesh);
   return join(parts);
 }
 
