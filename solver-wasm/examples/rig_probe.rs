@@ -21,8 +21,18 @@ fn main() {
     let frames: usize = args.get(2).map_or(12, |f| f.parse().expect("frames"));
     let fox = read_mesh("Fox.glb", FOX, &|_| None).unwrap_or_else(|e| panic!("{e}"));
     let body = read_body_rig(FOX, "Fox.glb", &|_| None, &fox).unwrap_or_else(|e| panic!("{e}")).expect("skinned");
-    let bytes = std::fs::read(garment_path).expect("garment");
-    let mut garment = read_mesh("garment.obj", &bytes, &|_| None).unwrap_or_else(|e| panic!("{e}"));
+    let mut garment = if garment_path == "preset" {
+        // The shipped shirt preset, transferred here as tests/skinning.rs does it.
+        let job = garment_solver::job::Job::parse(include_str!("../../public/presets/shirt-human-to-fox.job.json"), "preset").unwrap();
+        let source = read_mesh("makehuman_base.obj", include_bytes!("../../public/assets/human/makehuman_base.obj"), &|_| None).unwrap();
+        let mut shirt = read_mesh("shirt.obj", include_bytes!("../../public/assets/garments/shirt.obj"), &|_| None).unwrap();
+        let result = garment_solver::transfer::run_transfer(&job, &source, &fox, std::slice::from_ref(&shirt), &|| 0.0, &mut |_| {}).unwrap_or_else(|e| panic!("{e}"));
+        shirt.positions = result.garments[0].clone();
+        shirt
+    } else {
+        let bytes = std::fs::read(garment_path).expect("garment");
+        read_mesh("garment.obj", &bytes, &|_| None).unwrap_or_else(|e| panic!("{e}"))
+    };
     // RIG_INFLATE: move the garment along its normals by this many units (a stand-in for another fitting).
     if let Ok(inflate) = std::env::var("RIG_INFLATE") {
         let d: f64 = inflate.parse().expect("RIG_INFLATE");
@@ -36,11 +46,13 @@ fn main() {
             *p += normals[v] * (out * d);
         }
     }
-    // Options from the environment (RIG_ROUNDS, RIG_SWEEPS, RIG_MARGIN, RIG_CAP, RIG_ALTERNATE), defaults otherwise.
+    // Options from the environment (RIG_ROUNDS, RIG_MU, RIG_GROWTH, RIG_POLISH, RIG_MARGIN, RIG_CAP, RIG_ALTERNATE, RIG_INFLATE, RIG_LIST), defaults otherwise.
     let env = |name: &str| std::env::var(name).ok().map(|v| v.parse::<f64>().unwrap_or_else(|e| panic!("{name}: {e}")));
     let mut options = MotionFitOptions::default();
     if let Some(x) = env("RIG_ROUNDS") { options.offset_rounds = x as usize; }
-    if let Some(x) = env("RIG_SWEEPS") { options.smoothing_sweeps = x as usize; }
+    if let Some(x) = env("RIG_MU") { options.smoothness = x; }
+    if let Some(x) = env("RIG_POLISH") { options.polish_rounds = x as usize; }
+    if let Some(x) = env("RIG_GROWTH") { options.penalty_growth = x; }
     if let Some(x) = env("RIG_MARGIN") { options.offset_margin_relative = x; }
     if let Some(x) = env("RIG_CAP") { options.max_offset_relative = x; }
     let alternate = env("RIG_ALTERNATE").unwrap_or(0.0) as usize;
@@ -55,6 +67,20 @@ fn main() {
     }
     println!("rigging {:.1} s; fit rms {:.3} -> {:.3}; offsets max {:.3} on {} vertices, {} rounds, {} vertex-frames left", clock.elapsed().as_secs_f64(), fit.rms_before, fit.rms_after, offsets.max, offsets.vertices, offsets.rounds, offsets.remaining);
     let (positions, skin) = (&offsets.positions, &fit.skin);
+    // Crumpling: triangles whose normal turns by more than 90 degrees from the transferred shape, and
+    // the largest edge stretch or shrink.
+    let normal = |p: &[glam::DVec3], t: &[u32; 3]| (p[t[1] as usize] - p[t[0] as usize]).cross(p[t[2] as usize] - p[t[0] as usize]);
+    let flipped = garment.triangles.iter().filter(|t| normal(&garment.positions, t).dot(normal(positions, t)) < 0.0).count();
+    let turned = garment.triangles.iter().filter(|t| normal(&garment.positions, t).normalize_or_zero().dot(normal(positions, t).normalize_or_zero()) < 0.5).count();
+    let mut stretch = (f64::INFINITY, 0.0f64);
+    for t in &garment.triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
+            let r = positions[a].distance(positions[b]) / garment.positions[a].distance(garment.positions[b]).max(1e-12);
+            stretch = (stretch.0.min(r), stretch.1.max(r));
+        }
+    }
+    println!("crumple: {flipped} of {} triangles flipped, {turned} turned by over 60 degrees; edge length ratio {:.2}..{:.2}", garment.triangles.len(), stretch.0, stretch.1);
     let (rest, _) = pose_figures(&fox, &body, &[(positions, skin)], None, 0.0).unwrap();
     println!("rest: penetration {:.4} max distance {:.3} (D {:.2})", rest.penetration_rate[0], rest.max_distance[0], fox.diagonal());
     {

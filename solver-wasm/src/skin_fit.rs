@@ -30,6 +30,9 @@ use crate::mesh::Mesh;
 use crate::shape_transfer::surface_normal;
 use crate::skin::{skin_positions, BodyRig, VertexSkin};
 use crate::topology::Topology;
+use crate::pcg::SpdSolver;
+use crate::preconditioner::PreconditionerKind;
+use crate::sparse::Triplets;
 
 /// Options of `fit_to_clips`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -50,13 +53,20 @@ pub struct MotionFitOptions {
     pub offset_margin_relative: f64,
     /// Rounds of `rest_offsets`. Default 24.
     pub offset_rounds: usize,
-    /// Laplacian smoothing sweeps per round of `rest_offsets`. Default 2.
-    pub smoothing_sweeps: usize,
+    /// Weight `mu` of the offsets' membrane energy `sum_edges |o_u - o_v|^2` in `rest_offsets`, against
+    /// 1 for a pose's half-space, in the first round of `rest_offsets`. Default 0.5.
+    pub smoothness: f64,
+    /// Each round of `rest_offsets` divides `smoothness` by this (a penalty method's growing penalty:
+    /// the field first spreads smoothly, then meets the half-spaces more and more exactly). Default 1.2.
+    pub penalty_growth: f64,
     /// `rest_offsets` keeps each posed vertex within `1 + far_ratio` times the farthest rest vertex's
     /// distance from the posed body. Default 0.25.
     pub far_ratio: f64,
     /// Weight of the rest pose's half-space in `rest_offsets` against 1 for a clip's. Default 100.
     pub rest_weight: f64,
+    /// The last rounds of `rest_offsets` that meet the half-spaces still violated vertex by vertex
+    /// (least-norm steps) instead of solving the smooth field. Default 2.
+    pub polish_rounds: usize,
     /// At most this many poses per clip for `rest_offsets` (key times and midpoints). Default 128.
     pub max_frames_per_clip: usize,
 }
@@ -71,9 +81,11 @@ impl Default for MotionFitOptions {
             max_offset_relative: 0.035,
             offset_margin_relative: 0.002,
             offset_rounds: 24,
-            smoothing_sweeps: 2,
+            smoothness: 0.5,
+            penalty_growth: 1.2,
             far_ratio: 0.25,
             rest_weight: 100.0,
+            polish_rounds: 2,
             max_frames_per_clip: 128,
         }
     }
@@ -249,7 +261,7 @@ pub struct RestOffsets {
     /// Body poses the offsets were solved over (the rest pose, every key time of every clip and the
     /// midpoints between keys).
     pub frames: usize,
-    /// Rounds of (constraints, projection, smoothing) run.
+    /// Rounds of (half-spaces, field solve) run.
     pub rounds: usize,
     /// (vertex, frame) pairs still closer than the margin to the posed body (or inside it) after the
     /// last round.
@@ -257,32 +269,37 @@ pub struct RestOffsets {
 }
 
 /// Where the body's own skinning folds its surface over the garment (an upper leg swinging into the
-/// chest, the armpit closing), no convex weights keep the garment out. Those vertices are moved at
-/// rest by a per-vertex offset `o_v`, solved over every body pose of `pose_frames` as a small
-/// constrained least-norm problem. Linear-blend skinning is affine in the rest position:
-/// `p_f(g + o) = p_f(g) + A_f o` with `A_f = sum_k w_k L_kf` (`L_kf` the linear part of joint `k`'s
-/// skinning matrix at frame `f`), so keeping the posed vertex `offset_margin_relative` outside the posed
-/// body at its closest point (outward normal `n_f`, signed distance `d_f`) is, to first order, the
-/// half-space `(A_f^T n_f) . o >= margin - d_f` in rest space; likewise no vertex should fly off:
-/// `d_f <= (1 + far_ratio)` times the farthest vertex's distance at rest (the opposite half-space: a
-/// vertex whose blended joints lag behind the body,
-/// e.g. on the chest between two swinging legs, would otherwise hang off it). Each round
-/// 1. poses the garment at every frame and collects those half-spaces (the rest pose included) for
-///    every vertex closer than the margin in some frame: from every frame where it is within a
-///    quarter of the largest offset of a bound, so that a step out of one pose's body does not go
-///    into another's;
-/// 2. moves each such vertex by the least-norm step into the intersection of its half-spaces, or
-///    where they do not meet the step that balances their violations, the rest pose's weighted
-///    `rest_weight` times (`offset_step`);
-/// 3. smooths the offset field with `smoothing_sweeps` Jacobi sweeps of the uniform Laplacian
-///    (`o <- (o + mean of the neighbours') / 2`) so a bulge spreads over the surrounding garment instead
-///    of one vertex spiking out (a crumple); the next round's projection restores what smoothing took
-///    from the constrained vertices.
+/// chest, the armpit closing), no convex weights keep the garment out. There the garment is moved at
+/// rest by an offset field `o` (one vector per vertex), solved over every body pose of `pose_frames`.
+/// Linear-blend skinning is affine in the rest position: `p_f(g + o) = p_f(g) + A_f o` with
+/// `A_f = sum_k w_k L_kf` (`L_kf` the linear part of joint `k`'s skinning matrix at frame `f`), so
+/// keeping the posed vertex `offset_margin_relative` outside the posed body at its closest point
+/// (outward normal `n_f`, signed distance `d_f`) is, to first order, the half-space
+/// `(A_f^T n_f) . o >= margin - d_f` in rest space. Likewise no vertex should fly off: `d_f <=
+/// (1 + far_ratio)` times the farthest vertex's distance at rest, the opposite half-space (a vertex
+/// whose blended joints lag behind the body, e.g. on the chest between two swinging legs, would
+/// otherwise hang off it). Each round
+/// 1. poses the garment at every frame and collects, for each vertex, the half-spaces of the poses
+///    where it is within a quarter of the largest offset of a bound (the rest pose's weighted
+///    `rest_weight` times);
+/// 2. solves for the whole field at once (`smooth_offsets`): the violated half-spaces as squared
+///    penalties, plus `mu` times the membrane energy `sum_edges |o_u - o_v|^2` and a small `|o|^2`,
+///    `mu` starting at `smoothness` and divided by `penalty_growth` every round (a penalty method: the
+///    early rounds spread a smooth bulge, the later ones meet the half-spaces ever more exactly). The
+///    membrane term is why it does not crumple: a vertex pushed out drags its neighbours along instead
+///    of shearing against them. Where the half-spaces of several poses cannot all hold (a vertex
+///    squeezed between two body parts) the penalties balance them.
 ///
-/// This alternates projections onto the non-penetration set and onto smooth fields; the last
-/// `offset_rounds / 4` rounds only project, so what is left is feasible where it can be. Offsets are
-/// capped at `max_offset_relative` of the diagonal. Re-linearising every round handles the normals
-/// and closest points that change as the vertex moves.
+/// A half-space not met after a round is taken again, relative to the new offsets, so its target moves
+/// out until it is met (as in an augmented Lagrangian method); re-linearising every round follows the
+/// normals and closest points that change as the vertex moves. The last `polish_rounds` rounds meet
+/// what is still violated vertex by vertex, by the least-norm step into each vertex's half-spaces
+/// (`offset_step`). Offsets are capped at `max_offset_relative` of the diagonal.
+///
+/// Measured on the shirt moved onto the Fox (examples/rig_probe, 9 frames per clip, 1528 triangles):
+/// vertex-by-vertex steps alone (with Laplacian sweeps between rounds) keep Run under 1.5% but turn
+/// 130-160 triangles over; a fixed `mu` turns 20-40 over but leaves Run at 0.9-2.4%; this schedule
+/// gives 1.1-1.4% in Run and turns 70-100 over, also with the shirt moved 0.5 out or 0.3 in.
 ///
 /// # Errors
 /// As `fit_to_clips`.
@@ -315,7 +332,6 @@ pub fn rest_offsets(body: &Mesh, body_rig: &BodyRig, positions: &[DVec3], triang
     let stretch: Vec<f64> = frames.iter().map(|m| m.iter().map(|x| DMat3::from_mat4(*x).to_cols_array().iter().map(|e| e * e).sum::<f64>().sqrt()).fold(0.0, f64::max)).collect();
     let mut last: Vec<Vec<(f64, DVec3)>> = vec![vec![(f64::NAN, DVec3::ZERO); n]; frames.len()];
     let mut limit = f64::INFINITY;
-    let project_only = options.offset_rounds / 4;
     let (mut rounds, mut remaining) = (0, 0);
     for round in 0..options.offset_rounds {
         rounds = round + 1;
@@ -365,13 +381,18 @@ pub fn rest_offsets(body: &Mesh, body_rig: &BodyRig, positions: &[DVec3], triang
                 }
             }
         }
-        let violated: Vec<bool> = constraints.iter().map(|c| c.iter().any(|(_, b, _)| *b > 0.0)).collect();
         remaining = constraints.iter().flatten().filter(|(_, b, _)| *b > 0.0).count();
         if remaining == 0 {
             break;
         }
+        if round + options.polish_rounds < options.offset_rounds {
+            let mu = options.smoothness / options.penalty_growth.powi(round as i32);
+            offset = smooth_offsets(&offset, &constraints, &neighbours, mu, cap)?;
+            continue;
+        }
+        // Polish: what the penalties left violated (shallow, mostly) is met vertex by vertex.
         for v in 0..n {
-            if violated[v] {
+            if constraints[v].iter().any(|c| c.1 > 0.0) {
                 let mut step = (offset[v] + offset_step(&constraints[v])).clamp_length_max(cap) - offset[v];
                 // Capped, the step may no longer keep the rest pose out: that half-space comes first.
                 if let Some(&(a, b, _)) = constraints[v].iter().find(|c| c.2 == options.rest_weight) {
@@ -380,20 +401,6 @@ pub fn rest_offsets(body: &Mesh, body_rig: &BodyRig, positions: &[DVec3], triang
                     }
                 }
                 offset[v] = (offset[v] + step).clamp_length_max(cap);
-            }
-        }
-        if round + project_only < options.offset_rounds {
-            for _ in 0..options.smoothing_sweeps {
-                offset = (0..n)
-                    .map(|v| {
-                        let around = &neighbours[v];
-                        if around.is_empty() {
-                            return offset[v];
-                        }
-                        let mean = around.iter().map(|&u| offset[u]).sum::<DVec3>() / around.len() as f64;
-                        ((offset[v] + mean) * 0.5).clamp_length_max(cap)
-                    })
-                    .collect();
             }
         }
     }
@@ -436,6 +443,47 @@ fn offset_step(halfspaces: &[(DVec3, f64, f64)]) -> DVec3 {
         x = h.inverse() * g;
     }
     x
+}
+
+/// The offset field of one round: `argmin_o mu sum_edges |o_u - o_v|^2 + eps sum_v |o_v|^2 + sum w_i
+/// (a_i . o_v - b_i - a_i . c_v)^2` over the half-spaces `(a_i, b_i, w_i)` of each vertex `v` that are
+/// violated now (`b_i > 0`; they were taken at the current offsets `c`), `eps` 1e-3; each offset then
+/// capped at `cap`. One sparse SPD system of 3 #Vg unknowns (PCG, Cholesky-preconditioned, warm
+/// started from `c`).
+fn smooth_offsets(current: &[DVec3], constraints: &[Vec<(DVec3, f64, f64)>], neighbours: &[Vec<usize>], mu: f64, cap: f64) -> Result<Vec<DVec3>> {
+    let n = current.len();
+    let eps = 1e-3;
+    let mut t = Triplets::with_capacity(3 * n, 3 * n, 3 * n * 12);
+    let mut rhs = vec![0.0; 3 * n];
+    for (u, around) in neighbours.iter().enumerate() {
+        for &v in around {
+            if u < v {
+                for c in 0..3 {
+                    t.push(3 * u + c, 3 * u + c, mu);
+                    t.push(3 * v + c, 3 * v + c, mu);
+                    t.push(3 * u + c, 3 * v + c, -mu);
+                    t.push(3 * v + c, 3 * u + c, -mu);
+                }
+            }
+        }
+        for c in 0..3 {
+            t.push(3 * u + c, 3 * u + c, eps);
+        }
+        for &(a, b, w) in constraints[u].iter().filter(|c| c.1 > 0.0) {
+            let target = b + a.dot(current[u]);
+            for r in 0..3 {
+                for c in 0..3 {
+                    t.push(3 * u + r, 3 * u + c, w * a[r] * a[c]);
+                }
+                rhs[3 * u + r] += w * target * a[r];
+            }
+        }
+    }
+    let matrix = t.to_csr("rest offsets")?;
+    let solver = SpdSolver::new(matrix, PreconditionerKind::Cholesky)?.named("rest offsets");
+    let warm: Vec<f64> = current.iter().flat_map(|o| o.to_array()).collect();
+    let solution = solver.solve(&rhs, Some(&warm))?;
+    Ok((0..n).map(|v| DVec3::new(solution.x[3 * v], solution.x[3 * v + 1], solution.x[3 * v + 2]).clamp_length_max(cap)).collect())
 }
 
 /// Each vertex's neighbours over the edges of `triangles`.

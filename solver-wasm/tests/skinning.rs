@@ -145,6 +145,12 @@ fn the_shirt_on_the_fox_follows_every_clip() {
     assert!(offset <= MotionFitOptions::default().max_offset_relative * fox_mesh.diagonal() + 1e-9, "rest offset {offset}");
     assert_valid(skin, 24, "shirt");
     println!("rigging report: {}", rigged.report);
+    // The offsets bulge the garment smoothly instead of crumpling it: few triangles turn over from
+    // the transferred shape to the rigged one (measured 4.5%; offsets solved vertex by vertex turned
+    // 10% over).
+    let normal = |p: &[DVec3], t: &[u32; 3]| (p[t[1] as usize] - p[t[0] as usize]).cross(p[t[2] as usize] - p[t[0] as usize]);
+    let flipped = shirt.triangles.iter().filter(|t| normal(transferred, t).dot(normal(fitted, t)) < 0.0).count();
+    assert!(flipped * 40 <= shirt.triangles.len() * 3, "{flipped} of {} triangles turned over by the rest offsets", shirt.triangles.len());
 
     let (rest, _) = pose_figures(&fox_mesh, &body, &[(fitted, skin)], None, 0.0).unwrap();
     println!("rest: {rest:?}");
