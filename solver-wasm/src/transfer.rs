@@ -126,6 +126,9 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
         entry["pushed_out"] = json!(result.pushed_out);
         entry["projected"] = json!(result.projected);
         metrics.push(entry);
+        // the SPEC section 5 figures of the fitted garment are timed apart from the stages (at a
+        // 1.7M-triangle target they take seconds: penetration and clearance against the whole body)
+        lap("figures", &mut timings);
         iterations[format!("shape_transfer_{k}")] = json!(transferred.iterations);
         iterations[format!("fitting_{k}")] = json!(result.pcg_iterations);
         residuals[format!("shape_transfer_{k}")] = json!(transferred.relative_residual);
