@@ -59,6 +59,19 @@ fn main() {
     for (g, p) in garments.iter().zip(&result.garments) {
         write_obj(&out.join(format!("{}.obj", g.name)), p, &g.triangles);
     }
+    // texture (issue 5): per garment with UVs, its UV wedges before and after the texture stage
+    // (<garment>.uvs.json) and the built-in checker and logo (placed by its first dab) as PNG
+    for (k, g) in garments.iter().enumerate() {
+        let Some(uvs) = result.garment_uvs.get(k).filter(|u| !u.is_empty()) else { continue };
+        let pairs = |u: &[glam::DVec2]| u.iter().map(|p| [p.x, p.y]).collect::<Vec<_>>();
+        let uv_json = serde_json::json!({ "source_uvs": pairs(&g.uvs), "uvs": pairs(uvs), "triangle_uvs": g.triangle_uvs });
+        std::fs::write(out.join(format!("{}.uvs.json", g.name)), uv_json.to_string()).expect("uvs");
+        let dab = job.texture_weights.iter().find(|d| d.garment == k);
+        for name in ["checker", "logo"] {
+            let image = garment_solver::procedural_texture::built_in(name, g, dab, 512).expect("built-in texture");
+            std::fs::write(out.join(format!("{}.{name}.png", g.name)), image.png().expect("png")).expect("texture");
+        }
+    }
     let flags: Vec<u8> = result.deformed_body_flipped.iter().zip(&result.under_garments).map(|(&f, &u)| f as u8 + 2 * u as u8).collect();
     std::fs::write(out.join("triangle_flags.bin"), flags).expect("flags");
     std::fs::write(out.join("report.json"), serde_json::to_string_pretty(report).unwrap()).expect("report");
