@@ -176,6 +176,7 @@ fn the_shirt_on_the_fox_follows_every_clip() {
         .into_iter()
         .map(|t| pose_figures(&fox_mesh, &body, &[(transferred, &rigged.skins[0].skin)], Some(run), t).unwrap().0.penetration_rate[0])
         .fold(0.0, f64::max);
+    println!("Run with the closest-point weights and no offsets: worst penetration {unfitted:.4}");
     assert!(unfitted > 0.02, "closest-point weights alone stay within 2% in Run ({unfitted})");
 
     // The rigged export holds the skeleton, the skin and the three clips, and parses back.
