@@ -128,7 +128,7 @@ fn main() {
             println!("  {} {:.3} s: penetration {:.4} max distance {:.3} deepest {:.3}", clip.name, t, pose.penetration_rate[0], pose.max_distance[0], deepest);
         }
         let mut tally: Vec<_> = by_joint.into_iter().collect();
-        tally.sort_by(|a, b| b.1.cmp(&a.1));
+        tally.sort_by_key(|t| std::cmp::Reverse(t.1));
         tally.truncate(8);
         println!("{}: worst penetration {:.4}, farthest {:.3} ({:.2}x rest), deepest {:.3}; (body joint <- garment joint, vertex-frames) {tally:?}", clip.name, worst.0, worst.1, worst.1 / rest.max_distance[0], worst.2);
     }

@@ -107,7 +107,6 @@ pub struct MotionFit {
 
 /// Refines `initial` (#Vg) for the garment `positions` (#Vg) on `body` (with its `bvh`) against
 /// the rest pose and every clip of `body_rig`.
-
 ///
 /// # Errors
 /// `Error::Input` when sizes do not match; `Error::NonFinite` for a pose or weight that is not finite.

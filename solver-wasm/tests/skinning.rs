@@ -205,7 +205,7 @@ fn skinned_triangle(joints: (u32, &str, bool), weights: (u32, &str, bool)) -> Ve
     let mut bin: Vec<u8> = Vec::new();
     let mut views = Vec::new();
     let mut push_view = |bin: &mut Vec<u8>, bytes: Vec<u8>| {
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         views.push(format!(r#"{{"buffer":0,"byteOffset":{},"byteLength":{}}}"#, bin.len(), bytes.len()));
@@ -231,7 +231,7 @@ fn skinned_triangle(joints: (u32, &str, bool), weights: (u32, &str, bool)) -> Ve
     };
     push_view(&mut bin, column(joints, joint_values));
     push_view(&mut bin, column(weights, weight_values));
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let accessor = |view: usize, (kind, dims, normalized): (u32, &str, bool)| format!(r#"{{"bufferView":{view},"componentType":{kind},"count":3,"type":"{dims}","normalized":{normalized}}}"#);
@@ -249,7 +249,7 @@ fn skinned_triangle(joints: (u32, &str, bool), weights: (u32, &str, bool)) -> Ve
         bin.len()
     );
     let mut json = json.into_bytes();
-    while json.len() % 4 != 0 {
+    while !json.len().is_multiple_of(4) {
         json.push(b' ');
     }
     let total = 12 + 8 + json.len() + 8 + bin.len();
