@@ -3,18 +3,16 @@
 //! fresh solve with the same dabs gives (the 13 Dec failure: warm re-solves stalled, their guard
 //! stiffness grew until the matrix was not positive definite after 12 to 14 dabs).
 
-use garment_solver::import::read_mesh;
-use garment_solver::job::{Job, WeightDab};
+use garment_solver::job::WeightDab;
 use garment_solver::mesh::Mesh;
 use garment_solver::texture::{vertex_weights, TextureSolver};
 use garment_solver::texture_metrics::{texture_figures, TextureInput};
 use glam::DVec3;
 use wasm_bindgen_test::wasm_bindgen_test;
 
-const SHIRT: &[u8] = include_bytes!("../../public/assets/garments/shirt.obj");
-const BODY: &[u8] = include_bytes!("../../public/assets/human/makehuman_base.obj");
-const COW: &[u8] = include_bytes!("../../public/assets/quadrupeds/spot/spot.obj");
-const PRESET: &str = include_str!("../../public/presets/shirt-human-to-cow.job.json");
+#[path = "support/shirt_on_the_cow.rs"]
+mod shirt_on_the_cow;
+use shirt_on_the_cow::shirt_on_the_cow;
 
 /// `count` dabs of weight 8 along a stroke over the shirt: from the left sleeve over the shoulders
 /// to the right sleeve (source garment coordinates, on garment vertices), as a user brushes.
@@ -33,13 +31,8 @@ fn stroke(shirt: &Mesh, count: usize) -> Vec<WeightDab> {
 
 #[wasm_bindgen_test(unsupported = test)]
 fn dab_after_dab_every_resolve_converges_and_matches_a_fresh_solve() {
-    let job = Job::parse(PRESET, "shirt-human-to-cow.job.json").expect("preset");
-    let shirt = read_mesh("shirt.obj", SHIRT, &|_| None).expect("shirt");
-    let body = read_mesh("makehuman_base.obj", BODY, &|_| None).expect("body");
-    let cow = read_mesh("spot.obj", COW, &|_| None).expect("cow");
-    let clock = || 0.0;
-    let result = garment_solver::transfer::run_transfer(&job, &body, &cow, &[shirt.clone()], &clock, &mut |_| {}).expect("transfer");
-    let positions = &result.garments[0];
+    let (job, shirt, positions) = shirt_on_the_cow();
+    let positions = &positions;
     let dabs = stroke(&shirt, 24);
     // the editor: one solver, new weights after each dab, a solve as `TextureEditor::solve` runs it
     let mut editor = TextureSolver::new(&shirt, positions, &vec![1.0; shirt.positions.len()], &job.options.texture).expect("prepare");

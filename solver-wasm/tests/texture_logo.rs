@@ -2,8 +2,7 @@
 //! its look (SPEC 5 `texture_anisotropy` over the region), and the built-in logo's outline, carried
 //! onto the garment's surface through the UVs, keeps its shape up to rotation and scale.
 
-use garment_solver::import::read_mesh;
-use garment_solver::job::{Job, WeightDab};
+use garment_solver::job::WeightDab;
 use garment_solver::mesh::Mesh;
 use garment_solver::procedural_texture::{logo_ink, logo_placement};
 use garment_solver::texture::{uv_edges, vertex_weights, TextureSolver};
@@ -11,10 +10,9 @@ use garment_solver::texture_metrics::{texture_figures, TextureInput};
 use glam::{DMat3, DVec2, DVec3};
 use wasm_bindgen_test::wasm_bindgen_test;
 
-const SHIRT: &[u8] = include_bytes!("../../public/assets/garments/shirt.obj");
-const BODY: &[u8] = include_bytes!("../../public/assets/human/makehuman_base.obj");
-const COW: &[u8] = include_bytes!("../../public/assets/quadrupeds/spot/spot.obj");
-const PRESET: &str = include_str!("../../public/presets/shirt-human-to-cow.job.json");
+#[path = "support/shirt_on_the_cow.rs"]
+mod shirt_on_the_cow;
+use shirt_on_the_cow::shirt_on_the_cow;
 
 /// The chest dab of `tests/texture.rs`: on the front-most vertex near the sternum.
 fn chest_dab(shirt: &Mesh, weight: f64) -> WeightDab {
@@ -22,17 +20,6 @@ fn chest_dab(shirt: &Mesh, weight: f64) -> WeightDab {
     WeightDab { garment: 0, center: chest.to_array(), radius: 0.6, weight }
 }
 
-/// The shirt, the job and its positions on the cow.
-fn transferred() -> (Job, Mesh, Vec<DVec3>) {
-    let job = Job::parse(PRESET, "shirt-human-to-cow.job.json").expect("preset");
-    let shirt = read_mesh("shirt.obj", SHIRT, &|_| None).expect("shirt");
-    let body = read_mesh("makehuman_base.obj", BODY, &|_| None).expect("body");
-    let cow = read_mesh("spot.obj", COW, &|_| None).expect("cow");
-    let clock = || 0.0;
-    let result = garment_solver::transfer::run_transfer(&job, &body, &cow, &[shirt.clone()], &clock, &mut |_| {}).expect("transfer");
-    let positions = result.garments[0].clone();
-    (job, shirt, positions)
-}
 
 /// Points of the logo's outline (ink samples with a blank neighbour) in its own unit square.
 fn logo_outline(samples: usize) -> Vec<DVec2> {
@@ -92,7 +79,7 @@ fn similarity_residual(a: &[DVec3], b: &[DVec3]) -> f64 {
 
 #[wasm_bindgen_test(unsupported = test)]
 fn the_logo_keeps_its_shape_under_a_chest_dab() {
-    let (mut job, shirt, positions) = transferred();
+    let (mut job, shirt, positions) = shirt_on_the_cow();
     // the logo grows with the garment, so it stays on the brushed chest (keeping its world size, it
     // would cover the cow's whole front: the shirt on the cow is 0.24 times the human's in length)
     job.options.texture.mode = garment_solver::texture::TextureMode::ScaleWithGarment;
