@@ -12,8 +12,9 @@
 //!   mean the same for a cow in metres, a fox in centimetres, in any orientation, and the identity term
 //!   does not fight a change of units.
 //! - Closest points on the surface (BVH), not on vertices, accepted only when the target face's normal
-//!   is within 90 degrees of the deformed vertex normal and the point is within `max_match_distance`:
-//!   an arm never snaps to the far side of a leg.
+//!   is within about 72 degrees of the deformed vertex normal (`match_normal_cosine`; the paper's 90
+//!   degrees let more of a thin part's sides match a surface turned away from them) and the point is
+//!   within `max_match_distance`: an arm never snaps to the far side of a leg.
 //! - A reverse term (target vertex to its closest compatible point on the deformed source, a barycentric
 //!   row within the existing sparsity pattern): without it nothing pulls the source over parts of the
 //!   target it does not yet cover, and the covered parts bunch up instead.
@@ -40,10 +41,17 @@ use crate::error::{Error, Result};
 use fold_relaxation::{foldedness, relax_folds, FoldRelaxation, FoldRelaxationOptions};
 use crate::topology::Topology;
 use crate::mesh::{triangle_area, vertex_normals, Mesh};
-use crate::pcg::SpdSolver;
+use crate::pcg::{PcgOptions, SpdSolver};
 use crate::preconditioner::PreconditionerKind;
 use crate::similarity::{fit_similarity, Similarity};
 use crate::sparse::{linear_combination, normal_matrix, normal_rhs, FixedSplit, Triplets};
+
+/// Relative residual of the schedule's solves (PCG preconditioned by the step's Cholesky factor).
+/// The matches are yes-or-no decisions on the solution (a normal within `match_normal_cosine`, the
+/// closest accepted face), so the solution must not depend on more than round-off: at 1e-8, moving,
+/// turning and scaling the target (tests/transfer_invariance.rs) changed a few decisions and the
+/// shirt on the cow by 3.7e-3 D; at 1e-12 by 1.4e-6 D, for one or two more PCG iterations a round.
+const SOLVE_TOLERANCE: f64 = 1e-12;
 
 /// A marker pair: a source-body vertex and the target position it must reach.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,6 +75,11 @@ pub struct CorrespondenceOptions {
     pub iterations_per_step: usize,
     /// Reverse (target to source) term weight relative to the forward one, per vertex count. Default 0.5.
     pub reverse_weight: f64,
+    /// A closest-point match is accepted only where the cosine between the deformed vertex normal and
+    /// the target face's normal exceeds this. Default 0.3 (within about 72 degrees): measured on the
+    /// presets against 0 (the paper's 90 degrees), the trousers on the cow had 1.7% of the body under
+    /// them flipped instead of 3.0%, the fox 12.8% of its whole body instead of 15.3%.
+    pub match_normal_cosine: f64,
     /// Matches farther than this share of the target's size (twice its radius) are rejected. Default 0.1.
     pub max_match_distance: f64,
     /// A step that leaves more collapsed triangles (area below 1% of their rest area, scaled by the
@@ -84,10 +97,42 @@ impl Default for CorrespondenceOptions {
             closest_point_weights: vec![1.0, 10.0, 100.0, 1000.0],
             iterations_per_step: 2,
             reverse_weight: 0.5,
+            match_normal_cosine: 0.3,
             max_match_distance: 0.1,
             max_collapsed_share: 0.01,
             fold_relaxation_sweeps: 30,
         }
+    }
+}
+
+impl CorrespondenceOptions {
+    /// `Err` names the first key out of range and what it takes (the job reports it as
+    /// `options.correspondence.<key> ...`).
+    pub fn check(&self) -> std::result::Result<(), String> {
+        let non_negative = [
+            ("smoothness_weight", self.smoothness_weight),
+            ("identity_weight", self.identity_weight),
+            ("reverse_weight", self.reverse_weight),
+            ("max_collapsed_share", self.max_collapsed_share),
+        ];
+        for (key, value) in non_negative {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(format!("{key} is {value}: it takes a finite number >= 0"));
+            }
+        }
+        if !(self.smoothness_weight > 0.0) {
+            return Err("smoothness_weight is 0: the smoothness term is what holds the body together; give it a weight > 0".into());
+        }
+        if let Some(w) = self.closest_point_weights.iter().find(|w| !(w.is_finite() && **w > 0.0)) {
+            return Err(format!("closest_point_weights has {w}: each step's weight must be a finite number > 0"));
+        }
+        if !(self.match_normal_cosine.is_finite() && (-1.0..1.0).contains(&self.match_normal_cosine)) {
+            return Err(format!("match_normal_cosine is {}: it takes a cosine from -1 up to (not including) 1", self.match_normal_cosine));
+        }
+        if !(self.max_match_distance.is_finite() && self.max_match_distance > 0.0) {
+            return Err(format!("max_match_distance is {}: it takes a share of the target's size > 0", self.max_match_distance));
+        }
+        Ok(())
     }
 }
 
@@ -399,7 +444,10 @@ impl System {
         match &mut self.solver {
             Some(solver) if !refactor => solver.replace_matrix_keep_preconditioner(matrix)?,
             Some(solver) => solver.refactor(matrix)?,
-            None => self.solver = Some(SpdSolver::new(matrix, PreconditionerKind::Cholesky)?.named("correspondence")),
+            None => {
+                let options = PcgOptions { tolerance: SOLVE_TOLERANCE, ..Default::default() };
+                self.solver = Some(SpdSolver::new(matrix, PreconditionerKind::Cholesky)?.named("correspondence").with_options(options));
+            }
         }
         lap(&mut phases.factorizations);
         let solver = self.solver.as_ref().ok_or_else(|| Error::internal("correspondence solver missing"))?;
@@ -454,8 +502,9 @@ fn closest_point_terms(
     let mut t = Triplets::with_capacity(unknowns, unknowns, deformed.len() + 9 * target.vertex_count());
     let mut rhs = [vec![0.0; unknowns], vec![0.0; unknowns], vec![0.0; unknowns]];
     let normals = vertex_normals(deformed, &source.triangles);
+    let cos_min = options.match_normal_cosine;
     for (i, (&p, &normal)) in deformed.iter().zip(&normals).enumerate() {
-        let hit = target_bvh.closest_point_filtered_near(p, options.max_match_distance, &|f| target_normals[f as usize].dot(normal) > 0.0, hints.forward[i]);
+        let hit = target_bvh.closest_point_filtered_near(p, options.max_match_distance, &|f| target_normals[f as usize].dot(normal) > cos_min, hints.forward[i]);
         if let Some(hit) = hit {
             hints.forward[i] = hit.point.face;
             t.push(i, i, weight);

@@ -237,6 +237,7 @@ impl Job {
                 }
             }
         }
+        self.options.correspondence.check().map_err(|why| Error::input(format!("{name}: options.correspondence.{why}")))?;
         for (k, d) in self.texture_weights.iter().enumerate() {
             if d.garment >= self.garments.len() {
                 return Err(Error::input(format!("{name}: texture weight {k} names garment {}, but the job has {}", d.garment, self.garments.len())));

@@ -44,6 +44,17 @@ fn bad_jobs_name_what_is_wrong() {
     assert!(message.contains("positive radius"), "{message}");
     let message = parse_error(&format!("{minimal},\"texture_weights\":[{{\"garment\":3,\"center\":[0,0,0],\"radius\":1,\"weight\":2}}]}}"));
     assert!(message.contains("garment 3"), "{message}");
+    for (option, needle) in [
+        ("\"match_normal_cosine\":1.5", "options.correspondence.match_normal_cosine is 1.5"),
+        ("\"closest_point_weights\":[1,-10]", "options.correspondence.closest_point_weights has -10"),
+        ("\"smoothness_weight\":0", "options.correspondence.smoothness_weight is 0"),
+        ("\"reverse_weight\":-0.5", "options.correspondence.reverse_weight is -0.5"),
+        ("\"max_match_distance\":0", "options.correspondence.max_match_distance is 0"),
+    ] {
+        let message = parse_error(&format!("{minimal},\"options\":{{\"correspondence\":{{{option}}}}}}}"));
+        assert!(message.contains("bad.job.json") && message.contains(needle), "{option}: {message}");
+    }
+    assert!(Job::parse(&format!("{minimal},\"options\":{{\"correspondence\":{{\"match_normal_cosine\":0}}}}}}"), "ok.job.json").is_ok());
 }
 
 #[wasm_bindgen_test(unsupported = test)]
