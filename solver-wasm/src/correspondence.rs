@@ -38,7 +38,7 @@ use crate::deformation_gradient::{
     deformation_gradient_operator, edge_adjacent_triangle_pairs, gradient_targets, positions_with_fourth_vertices, smoothness_operator,
 };
 use crate::error::{Error, Result};
-use fold_relaxation::{foldedness, relax_folds, FoldRelaxation, FoldRelaxationOptions};
+use fold_relaxation::{foldedness, relax_folds, untangle, FoldRelaxation, FoldRelaxationOptions, Untangling};
 use crate::topology::Topology;
 use crate::mesh::{triangle_area, vertex_normals, Mesh};
 use crate::pcg::{PcgOptions, SpdSolver};
@@ -85,8 +85,12 @@ pub struct CorrespondenceOptions {
     /// A step that leaves more collapsed triangles (area below 1% of their rest area, scaled by the
     /// total area ratio) than this share, and more than the step before, is undone. Default 0.01.
     pub max_collapsed_share: f64,
-    /// Sweeps of fold relaxation after the schedule (`fold_relaxation`); 0 turns it off. Default 30.
+    /// Sweeps of fold relaxation after the schedule (`fold_relaxation`); 0 turns it off (and the
+    /// untangling with it). Default 30.
     pub fold_relaxation_sweeps: usize,
+    /// Most sweeps of untangling after the relaxation (`fold_relaxation::untangle`); 0 turns it off.
+    /// Default 40 (the presets settle in 20 to 40).
+    pub untangle_sweeps: usize,
 }
 
 impl Default for CorrespondenceOptions {
@@ -101,6 +105,7 @@ impl Default for CorrespondenceOptions {
             max_match_distance: 0.1,
             max_collapsed_share: 0.01,
             fold_relaxation_sweeps: 30,
+            untangle_sweeps: 40,
         }
     }
 }
@@ -173,6 +178,8 @@ pub struct Correspondence {
     pub alignment: Similarity,
     /// What the fold relaxation after the schedule did.
     pub relaxation: FoldRelaxation,
+    /// What the untangling after the relaxation did.
+    pub untangling: Untangling,
     /// Where the time went, in milliseconds of the clock given.
     pub phases_ms: Phases,
 }
@@ -325,7 +332,7 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
     lap(&mut phases.matches);
 
     // Fold relaxation: iron out what the schedule folded (see `fold_relaxation`).
-    let relaxation = if options.fold_relaxation_sweeps > 0 {
+    let (relaxation, untangling) = if options.fold_relaxation_sweeps > 0 {
         let topology = Topology::new(source);
         let mut fixed = vec![false; n];
         for m in markers {
@@ -344,9 +351,21 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
                 hit.position
             })
         };
-        relax_folds(&mut x[..n], &source.triangles, &topology, &fixed, &folded, &project, &FoldRelaxationOptions { sweeps: options.fold_relaxation_sweeps, ..Default::default() })
+        let relaxation = relax_folds(&mut x[..n], &source.triangles, &topology, &fixed, &folded, &project, &FoldRelaxationOptions { sweeps: options.fold_relaxation_sweeps, ..Default::default() });
+        let surface = |v: usize, p: DVec3| {
+            let hit = target_bvh.closest_point_near(p, vertex_hints.borrow()[v]);
+            hit.map_or((p, DVec3::ZERO), |hit| {
+                vertex_hints.borrow_mut()[v] = hit.point.face;
+                let corners = work_target.triangles[hit.point.face as usize];
+                (hit.position, (0..3).map(|k| hit.point.barycentric[k] * target_vertex_normals[corners[k] as usize]).sum::<DVec3>())
+            })
+        };
+        // Untangling judges each move by the figure the report gives: the target face's own normal.
+        let by_face = |p: &[DVec3], f: usize| meter.fold_against_face(p, f, area_scale, &target_normals);
+        let untangling = untangle(&mut x[..n], &source.triangles, &topology, &fixed, &by_face, &surface, options.untangle_sweeps);
+        (relaxation, untangling)
     } else {
-        FoldRelaxation::default()
+        (FoldRelaxation::default(), Untangling::default())
     };
     lap(&mut phases.fold_relaxation);
     let state = evaluate(&x[..n], source, &rest_areas, target_area, &target_bvh, &target_normals);
@@ -366,6 +385,7 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
         steps,
         alignment,
         relaxation,
+        untangling,
         phases_ms: {
             lap(&mut phases.evaluation);
             phases
@@ -565,6 +585,28 @@ impl<'a> FoldMeter<'a> {
             self.hints.borrow_mut()[f] = hit.point.face;
             let corners = self.target.triangles[hit.point.face as usize];
             let normal = (0..3).map(|k| hit.point.barycentric[k] * self.target_vertex_normals[corners[k] as usize]).sum::<DVec3>().normalize_or_zero();
+            cross.normalize_or_zero().dot(normal)
+        });
+        foldedness(cosine, 0.5 * cross.length() / (self.rest_areas[f] * area_scale).max(f64::MIN_POSITIVE))
+    }
+
+    /// As `fold`, against the normal of the target face closest to the triangle's centroid (what
+    /// SPEC section 5's flipped figure looks at; not continuous across the target's edges).
+    fn fold_against_face(&self, positions: &[DVec3], f: usize, area_scale: f64, face_normals: &[DVec3]) -> f64 {
+        let [a, b, c] = self.triangles[f].map(|v| positions[v as usize]);
+        let cross = (b - a).cross(c - a);
+        let hint = self.hints.borrow()[f];
+        let cosine = self.target_bvh.closest_point_near((a + b + c) / 3.0, hint).map_or(1.0, |hit| {
+            self.hints.borrow_mut()[f] = hit.point.face;
+            // On an edge or a corner the closest point belongs to several faces, and which one the
+            // query names depends on the tree's order (so on the target's frame): there the normal is
+            // the one interpolated from the vertex normals, the same from every face.
+            let normal = if hit.point.barycentric.iter().all(|&w| w > 1e-9) {
+                face_normals[hit.point.face as usize]
+            } else {
+                let corners = self.target.triangles[hit.point.face as usize];
+                (0..3).map(|k| hit.point.barycentric[k] * self.target_vertex_normals[corners[k] as usize]).sum::<DVec3>().normalize_or_zero()
+            };
             cross.normalize_or_zero().dot(normal)
         });
         foldedness(cosine, 0.5 * cross.length() / (self.rest_areas[f] * area_scale).max(f64::MIN_POSITIVE))
