@@ -86,7 +86,8 @@ pub struct CorrespondenceOptions {
     /// total area ratio) than this share, and more than the step before, is undone. Default 0.01.
     pub max_collapsed_share: f64,
     /// Sweeps of fold relaxation after the schedule (`fold_relaxation`); 0 turns it off (and the
-    /// untangling with it). Default 30.
+    /// untangling with it). Default 15 (30 before the untangling followed it: with the untangling, 15
+    /// left fewer triangles flipped on every preset).
     pub fold_relaxation_sweeps: usize,
     /// Most sweeps of untangling after the relaxation (`fold_relaxation::untangle`); 0 turns it off.
     /// Default 40 (the presets settle in 20 to 40).
@@ -104,7 +105,7 @@ impl Default for CorrespondenceOptions {
             match_normal_cosine: 0.3,
             max_match_distance: 0.1,
             max_collapsed_share: 0.01,
-            fold_relaxation_sweeps: 30,
+            fold_relaxation_sweeps: 15,
             untangle_sweeps: 40,
         }
     }

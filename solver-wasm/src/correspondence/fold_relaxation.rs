@@ -177,6 +177,18 @@ fn keep_where_better(positions: &mut [DVec3], before: &[DVec3], triangles: &[[u3
 /// How much less folded (summed `foldedness`) a vertex's star must come out for `untangle` to move it.
 const DECISION_MARGIN: f64 = 0.05;
 
+/// Vertices of triangles more folded than this are offered moves (a triangle turned 90 degrees from
+/// the target is at one half).
+const CANDIDATE_FOLD: f64 = 0.2;
+
+/// How far off the surface an offer goes, over the mean length of the vertex's ring edges.
+const OFFSET_DEPTH: f64 = 0.75;
+
+fn triangle_normal(positions: &[DVec3], [a, b, c]: [u32; 3]) -> DVec3 {
+    let (a, b, c) = (positions[a as usize], positions[b as usize], positions[c as usize]);
+    (b - a).cross(c - a)
+}
+
 /// What the untangling did.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct Untangling {
@@ -216,7 +228,7 @@ pub fn untangle(
     // A vertex whose star has not changed since it was last offered its moves would refuse them again.
     let mut stale = vec![true; n];
     for _ in 0..sweeps {
-        let mut candidates: Vec<u32> = fold.iter().enumerate().filter(|(_, &b)| b > 0.5).flat_map(|(f, _)| triangles[f]).filter(|&v| !fixed[v as usize] && stale[v as usize]).collect();
+        let mut candidates: Vec<u32> = fold.iter().enumerate().filter(|(_, &b)| b > CANDIDATE_FOLD).flat_map(|(f, _)| triangles[f]).filter(|&v| !fixed[v as usize] && stale[v as usize]).collect();
         candidates.sort_unstable();
         candidates.dedup();
         if candidates.is_empty() {
@@ -227,26 +239,44 @@ pub fn untangle(
         for v in candidates {
             let v = v as usize;
             let star = &vertex_faces[v];
-            let (_, normal) = surface(v, positions[v]);
             let ring = topology.one_ring(v as u32);
             let old = positions[v];
+            let (_, normal) = surface(v, old);
+            let normal = normal.normalize_or_zero();
             let mean = ring.iter().map(|&u| positions[u as usize]).sum::<DVec3>() / ring.len().max(1) as f64;
-            let mut offers = vec![mean, old.lerp(mean, 0.5)];
-            if let Some(point) = kernel_point(positions, triangles, star, v, ring, normal) {
-                offers.push(point);
-                offers.push(old.lerp(point, 0.5));
+            // Offers on the surface: where the vertex is, its ring's mean, and its star's kernel point
+            // across the target's normal and across the star's own normal, and halfway to each.
+            let mut offers = vec![old, mean, old.lerp(mean, 0.5)];
+            let own: DVec3 = star.iter().map(|&f| triangle_normal(positions, triangles[f as usize])).sum();
+            for across in [normal, own] {
+                if let Some(point) = kernel_point(positions, triangles, star, v, ring, across) {
+                    offers.extend([point, old.lerp(point, 0.5)]);
+                }
             }
             // A move (or a later offer over an earlier one) must win by `DECISION_MARGIN`, far above
             // what round-off and the solves' tolerance change, so that moving, turning or scaling the
             // target cannot tip a decision and the result moves with it.
             let mut best: (f64, DVec3, Vec<f64>) = (star.iter().map(|&f| fold[f as usize]).sum::<f64>(), old, Vec::new());
-            for offer in offers {
-                positions[v] = surface(v, offer).0;
+            let offer = |point: DVec3, positions: &mut [DVec3], best: &mut (f64, DVec3, Vec<f64>)| {
+                positions[v] = point;
                 let after: Vec<f64> = star.iter().map(|&f| folded(positions, f as usize)).collect();
                 let total = after.iter().sum::<f64>();
                 if total < best.0 - DECISION_MARGIN {
-                    best = (total, positions[v], after);
+                    *best = (total, point, after);
                 }
+            };
+            let mut base = surface(v, old).0;
+            for point in offers {
+                offer(surface(v, point).0, positions, &mut best);
+            }
+            if !best.2.is_empty() {
+                base = best.1;
+            }
+            // Then off the surface, in and out along the target's normal by a share of the ring's
+            // size: a dimple or a crease keeps its triangles' areas and faces where the target does.
+            let size = ring.iter().map(|&u| positions[u as usize].distance(old)).sum::<f64>() / ring.len().max(1) as f64;
+            for depth in [OFFSET_DEPTH, -OFFSET_DEPTH, 0.5 * OFFSET_DEPTH, -0.5 * OFFSET_DEPTH] {
+                offer(base + normal * (depth * size), positions, &mut best);
             }
             positions[v] = best.1;
             stale[v] = false;
