@@ -46,8 +46,10 @@ test('batch runs every preset: finite reports, no garment inside the body or ins
       assert.ok(m.edge_stretch <= 1.6, `${stem}/${m.garment}: edge_stretch ${m.edge_stretch}`);
     }
     assert.ok(report.correspondence.distance_mean <= 0.005, `${stem}: correspondence distance_mean ${report.correspondence.distance_mean}`);
-    // goal 0.01; measured 0.0 (female) to 0.03 (fox, trousers on the cow): this guards 0.05
-    assert.ok(report.correspondence.flipped_under_garments <= 0.05, `${stem}: flipped_under_garments ${report.correspondence.flipped_under_garments}`);
+    // issue 4's goals: at most 1% of the body under the garments and 10% of the whole body flipped
+    // (measured natively 13 Dec: 0.0% to 0.67% under, 1.7% to 8.2% whole)
+    assert.ok(report.correspondence.flipped_under_garments <= 0.01, `${stem}: flipped_under_garments ${report.correspondence.flipped_under_garments}`);
+    assert.ok(report.correspondence.flipped_triangles <= 0.1, `${stem}: flipped_triangles ${report.correspondence.flipped_triangles}`);
     assert.ok(report.correspondence.area_ratio > 0.8 && report.correspondence.area_ratio < 1.5, `${stem}: area ratio ${report.correspondence.area_ratio}`);
     if (stem.endsWith('to-female')) {
       for (const m of report.metrics) assert.ok(m.clearance_error <= 0.005, `${stem}/${m.garment}: clearance_error ${m.clearance_error}`);
