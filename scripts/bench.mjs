@@ -168,7 +168,8 @@ if (only !== 'native') {
   if (solver.run_texture_benchmark) {
     const t = JSON.parse(solver.run_texture_benchmark(fs.readFileSync(presetFile, 'utf8'), 'shirt-human-to-cow.job.json', resolve, runs));
     console.log(`== texture stage, ${t.garment} on the cow (${t.triangles.toLocaleString('en-US')} triangles, ${t.wedges} UV wedges), Node (wasm), median of ${t.runs} ==`);
-    console.log(`  whole stage ${ms(t.stage_ms)} ms (${t.stage_iterations} iterations; paper: 248 ms, ${(248 / t.stage_ms).toFixed(1)}x); one more dab: re-solve ${ms(t.resolve_ms)} ms (${t.resolve_iterations} iterations, ${t.resolve_start ?? 'warm'} start)\n`);
+    const state = (c) => (c === undefined ? '' : c ? ', converged' : ', not converged');
+    console.log(`  whole stage ${ms(t.stage_ms)} ms (${t.stage_iterations} iterations${state(t.stage_converged)}; paper: 248 ms, ${(248 / t.stage_ms).toFixed(1)}x); one more dab: re-solve ${ms(t.resolve_ms)} ms (${t.resolve_iterations} iterations${state(t.resolve_converged)}, ${t.resolve_start ?? 'warm'} start)\n`);
   } else {
     console.error('bench: the Node build has no run_texture_benchmark: rebuild it with `node scripts/setup.mjs --all`');
     failed = true;

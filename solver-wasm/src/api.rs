@@ -443,14 +443,14 @@ impl Session {
 //
 //   const editor = output.texture_editor(0);          // garment index in the job
 //   editor.set_dabs(JSON.stringify(job.texture_weights)); // SPEC section 2 dabs, garment space
-//   const figures = JSON.parse(editor.solve());        // eq. 4 re-solve (cold start, see solve)
+//   const figures = JSON.parse(editor.solve());        // eq. 4 re-solve (warm start, see solve)
 //   geometry.attributes.uv.array.set(editor.uvs());   // #R x 2, the glb primitive's vertex order
 //   const overlay = editor.weights();                   // #R vertex weights (1 = unbrushed)
 //
 // `set_dabs` takes the job's whole `texture_weights` list: dabs of other garments are skipped, and a
 // refused dab is named by its index in that list; on error the editor keeps its previous dabs.
 // `solve` returns JSON `{garment, iterations, final_change, converged, tolerance, stiffened_triangles,
-// step_backs, weighted_triangles, ms, before, after}`, `before`/`after` being SPEC section 5
+// step_backs, accelerated, weighted_triangles, ms, before, after}` (see `TextureSolution`), `before`/`after` being SPEC section 5
 // `TextureFigures` (`texture_anisotropy`, `texture_anisotropy_weighted` over the brushed region or
 // null, `texture_scale_spread`, `uv_flips`, `seam_density_mismatch`, `degenerate`) of the source UVs
 // and of the new UVs on the fitted garment. The editor owns copies: the `TransferOutput` may be freed.
@@ -549,12 +549,11 @@ impl TextureEditor {
     }
 
     /// Re-solves the UVs (eq. 4) for the current dabs; returns the JSON of the block comment.
-    /// Cold start (the source UVs at the garment's growth), so the result is the one a whole
-    /// transfer with these dabs gives: a warm start from the previous UVs stalled at once wherever a
-    /// triangle sat on the flip guard's barrier, leaving the new dab unapplied (see `texture.rs`).
+    /// Warm start from the current UVs (the stage's, then the previous solve's) with the solver's
+    /// kept proxy matrix (`texture.rs`), so brushing continues the previous solve.
     pub fn solve(&mut self) -> Result<String, JsError> {
         let start = now_ms();
-        let solution = self.solver.solve(None).map_err(to_js)?;
+        let solution = self.solver.solve(Some(&self.uvs)).map_err(to_js)?;
         let ms = now_ms() - start;
         self.uvs = solution.uvs;
         let heavy = self.solver.heavy_triangles();
@@ -579,6 +578,7 @@ impl TextureEditor {
             "tolerance": self.solver.options().tolerance,
             "stiffened_triangles": solution.stiffened,
             "step_backs": solution.step_backs,
+            "accelerated": solution.accelerated,
             "weighted_triangles": heavy.iter().filter(|&&h| h).count(),
             "ms": ms,
             "before": before,

@@ -21,47 +21,62 @@
 //! `SeamMode::Match` gives both one length, so both sides take one texel density even where the
 //! source's unwrap differed. `seam_density_change` / `seam_density_mismatch` measure them.
 //!
+//! Local step (13 Dec, session 4): per triangle the rotation that minimises its springs in UV (a
+//! fit in the source's 3D frame, then safeguarded Newton steps on the angle, from that fit and from
+//! the triangle's previous rotation): the source's UV -> 3D map is not a rotation, so the frame fit
+//! alone is not the springs' minimiser, and with it the iteration's energy rose and fell without
+//! converging (the female preset: 200 iterations, still moving 6e-4 of the chart; with the exact
+//! step, 31 iterations).
+//!
 //! Weighted region (triangles whose three vertices are brushed): the local step fits a similarity
-//! instead of a rotation (the print's look, free of shear: what `texture_anisotropy` measures), the
-//! per-triangle scales normalised to the region's area-weighted mean (within `REGION_SCALE_LIMIT`),
-//! so the region as a whole keeps the mode's scale.
+//! instead of a rotation (the print's look, free of shear: what `texture_anisotropy` measures): per
+//! triangle a log scale `mu` within `+-ln REGION_SCALE_LIMIT`, minimising its springs plus a prior
+//! `REGION_SCALE_PRIOR S mean(mu)^2` on the region's area-weighted mean, so the region as a whole
+//! keeps the mode's scale (one triangle at a time from the previous values, so it never raises the
+//! energy; the earlier normalisation of the scales to their mean did, and stalled the editor).
 //!
 //! Weights: a half-edge's weight is the product of its two vertex weights (`vertex_weights`: 1 plus the
 //! brushed dabs), so a brushed region holds its targets against the pull of the rest. A wedge's
 //! damping weight is `damping` times the weight of the terms that touch it, so the step length is the
-//! same everywhere. The matrix depends only on the weights: its pattern and the slot of every term's
-//! entries are built once, it is factored once (`TextureSolver::new`, sparse Cholesky), every
-//! iteration changes only the right-hand side (one block solve for u and v) and starts from the
-//! previous iterate; new weights rewrite the values and refactor on the same symbolic analysis
-//! (`set_weights`).
+//! same everywhere. The matrix's pattern and the slot of every term's entries are built once, it is
+//! factored once (`TextureSolver::new`, sparse Cholesky), every iteration changes only the
+//! right-hand side (one block solve for u and v); new weights rewrite the values and refactor on the
+//! same symbolic analysis (`set_weights`).
+//!
+//! Flips (13 Dec, session 4; replaces the flip guard that stiffened flipped triangles' weights,
+//! which changed the energy and its minimum, refactored about 100 times per solve and stalled the
+//! iteration on its barrier): the energy carries an area barrier per triangle,
+//! `BARRIER_WEIGHT w T (r0 / r - 1 - ln(r0 / r))` for a UV area ratio `r` (over its target's) below
+//! `r0 = BARRIER_AREA` (1: it also pushes back every UV triangle smaller than its target; inside the
+//! weighted region `REGION_BARRIER_AREA`), infinite at `r = 0`. The step is the global step in delta
+//! form, `u + H^-1 (-grad / 2)`, with `H` the springs' matrix: a proxy, whose spring stiffness per
+//! triangle is 1 plus the barrier's curvature there (`wanted_stiffness`), refactored (values only)
+//! when a triangle's wants moved by `RESTIFFEN`, at most `MAX_REFACTORS` times a solve. The proxy
+//! changes the steps, never the energy or its minimum, so a warm start keeps its fixed point. Every
+//! step is flip-free: a line search bounded by `STEP_FRACTION` of the first inversion (per triangle
+//! the smallest positive root of `det(E + t D) = 0`, Smith and Schaefer 2015), then halved until the
+//! energy falls. Anderson acceleration (window `ANDERSON_WINDOW`, Peng et al. 2018) of the
+//! local-global map: its step is taken when it keeps every triangle and lowers the energy, else the
+//! plain one.
 //!
 //! Start: the source UVs scaled by the garment's growth over `sigma` about the anchor (the weighted
-//! region's UV centroid, or the whole garment's), so the slow global mode is right from the first
-//! step. Stop when an iteration moves no wedge farther than `tolerance` times the UV chart's diagonal
-//! (default 1e-5), or after `iterations` (default 200; then `converged` is false). At the end the UVs
-//! are translated so the anchor's centroid is where it was on the source: a print painted there (a
-//! logo) stays under the brushed region.
+//! region's UV centroid, or the whole garment's), or a warm start (the editor: the previous UVs,
+//! with the proxy of that solve). Stop when the plain step would move no wedge farther than
+//! `tolerance` times the UV chart's diagonal (default 1e-5), or when the energy fell by less than
+//! `energy_tolerance` (default 1e-3) over the last `ENERGY_WINDOW` (5) iterations while no wedge
+//! would move farther than `STALL_MOVE` (1e-3) of the chart, or after `iterations` (default 200;
+//! then `converged` is false). `final_change` is the plain step's largest move (not a shortened
+//! step's), `energy_change` the energy's decrease. At the end the UVs are translated so the anchor's
+//! centroid is where it was on the source: a print painted there (a logo) stays under the brushed
+//! region.
 //!
-//! Flip guard: a triangle whose UV orientation after a solve differs from the source's, or whose UV
-//! area fell below `CRUSHED_AREA` of its target's, gets 4x the weight (and so the damping: the
-//! paper's "more damping", made local; at most `MAX_STIFFNESS`), the matrix is refactored on its kept
-//! symbolic analysis and the iteration redone (`MAX_STIFFENING` times); if a flip remains, the whole
-//! step is halved back toward the previous iterate (which had none) until none does. No result ever
-//! has a flip. The stiffness belongs to one solve: every solve starts from 1.
+//! Not converged to `tolerance`: on the shirt moved onto the cow the iteration, accelerated, still
+//! creeps along a flat valley of the energy after 200 iterations (largest move about 2e-4 of the
+//! chart, mean 2e-5, energy falling 0.1% per 20 iterations; the figures no longer change in the
+//! third decimal), so the solves there stop on the energy. A cold solve and a warm one end at
+//! different points of that valley (UVs up to 1e-2 of the chart apart; after 18 shoulder dabs of
+//! weight 8 the cold solve stops at anisotropy 1.70, the warm re-solves at 1.41).
 //!
-//! Convergence is that of this guarded iteration: the accepted move is below the tolerance. A step
-//! the guard halved counts too, so a solve that starts where a triangle sits on the guard's barrier
-//! (area just above `CRUSHED_AREA`, as the solution of a crumpled garment has) halves every step to
-//! nothing and stops at once, unchanged. That is why a warm start from the previous solution does not
-//! work for a new dab (13 Dec, the app's editor: every warm re-solve "converged" in one iteration
-//! without applying the dab, while the stiffness, then kept across solves, grew 4^6 per solve until
-//! the matrix lost positive definiteness after 12 to 14 dabs). The editor solves from the cold start.
-//! Measured then (native probe, shirt on the cow): asking for an unhalved last step, the cold solve
-//! does not converge either (it ends at the redo limit after 104 iterations); with the guard off the
-//! iteration still moves 1.5e-4 of the chart per iteration after 200. A guard that holds back only
-//! the refused triangles' wedges, a barrier stiffness, or freezing refused shapes all left it
-//! unconverged in 200 to 400 iterations. A real fix needs a faster iteration (acceleration) and a
-//! guard that does not stall it. Not done.
 //! Triangles folded over in 3D by the fitting, or crushed below `COLLAPSED_AREA` of the median area
 //! change, have no shape to keep: their target is their source UV shape at the garment's growth.
 //!
@@ -123,6 +138,9 @@ pub struct TextureOptions {
     /// Stop when an iteration moves no wedge farther than this share of the UV chart's diagonal.
     /// Default 1e-5.
     pub tolerance: f64,
+    /// Or when the energy fell by less than this share over the last `ENERGY_WINDOW` iterations.
+    /// Default 1e-3.
+    pub energy_tolerance: f64,
     /// Damping toward the previous iterate, relative to the spring weights at each wedge (eq. 4's
     /// lambda). Default 0.01.
     pub damping: f64,
@@ -145,7 +163,7 @@ pub enum SeamMode {
 
 impl Default for TextureOptions {
     fn default() -> Self {
-        Self { mode: TextureMode::KeepWorldSize, iterations: 200, tolerance: 1e-5, damping: 0.01, seams: SeamMode::Keep }
+        Self { mode: TextureMode::KeepWorldSize, iterations: 200, tolerance: 1e-5, energy_tolerance: 1e-3, damping: 0.01, seams: SeamMode::Keep }
     }
 }
 
@@ -158,13 +176,20 @@ pub struct TextureSolution {
     pub iterations: usize,
     /// The last iteration's largest wedge move over the UV chart's diagonal.
     pub final_change: f64,
-    /// True when `final_change` fell below the tolerance.
+    /// The energy's relative decrease over the last `ENERGY_WINDOW` iterations (infinity before
+    /// that many).
+    pub energy_change: f64,
+    /// True when `final_change` fell below `tolerance`, or `energy_change` below
+    /// `energy_tolerance` with `final_change` below `STALL_MOVE`.
     pub converged: bool,
-    /// Triangles the flip guard stiffened.
+    /// Triangles that limited a step of the flip-free line search at least once.
     pub stiffened: usize,
-    /// Wedges the flip guard stepped back to the previous iterate, summed over iterations.
+    /// Iterations whose step the flip-free line search shortened.
     pub step_backs: usize,
-    /// Numeric factorizations of the matrix during the solve (flip-guard stiffening).
+    /// Iterations that took the Anderson-accelerated step.
+    pub accelerated: usize,
+    /// Numeric factorizations of the matrix since the previous solve (`new`, `set_weights`); the
+    /// solve itself never refactors.
     pub factorizations: usize,
     /// The mode's scale `sigma` (1 when keeping the world size).
     pub sigma: f64,
@@ -215,27 +240,45 @@ pub fn vertex_weights(positions: &[DVec3], garment_name: &str, dabs: &[(usize, &
 }
 
 
-/// Stiffening rounds per solve before the flip guard steps back instead.
-pub const MAX_STIFFENING: usize = 6;
-/// The flip guard's largest stiffness (the matrix stays well conditioned).
+/// Iterations over which the energy's decrease is measured for the stop (`energy_tolerance`).
+pub const ENERGY_WINDOW: usize = 5;
+/// The energy stop needs the largest move below this share of the chart too (a brushed region
+/// still settling moves more while the garment's energy as a whole hardly changes).
+pub const STALL_MOVE: f64 = 1e-3;
+/// Anderson acceleration's window: the last iterates whose differences it combines.
+pub const ANDERSON_WINDOW: usize = 5;
+/// The flip-free line search takes this share of the largest step that keeps every triangle above
+/// its area floor.
+pub const STEP_FRACTION: f64 = 0.8;
+/// The proxy matrix's largest spring stiffness (it stays well conditioned).
 pub const MAX_STIFFNESS: f64 = 1e6;
-/// Iterations redone after stiffening, per solve, at most.
-pub const MAX_REDO: usize = 400;
+/// Refactorizations of the proxy matrix per solve, at most.
+pub const MAX_REFACTORS: usize = 200;
+/// The proxy is refactored when a triangle's wanted stiffness moved this factor from its own.
+pub const RESTIFFEN: f64 = 4.0;
+/// Halvings of a plain step that raises the energy before the solve stops as stalled.
+pub const MAX_HALVINGS: usize = 30;
+/// The area barrier acts on a UV triangle whose area falls below this share of its target's.
+pub const BARRIER_AREA: f64 = 1.0;
+/// The area barrier's ratio inside the weighted region.
+pub const REGION_BARRIER_AREA: f64 = 0.2;
+/// The area barrier's weight, relative to the triangle's spring weights.
+pub const BARRIER_WEIGHT: f64 = 1.0;
 
 /// An output triangle whose area ratio (output over source) is below this share of the median
 /// ratio is crushed: like a triangle folded over in 3D, it has no shape to keep and takes its source
 /// UV shape at the garment's growth instead.
 pub const COLLAPSED_AREA: f64 = 0.05;
 
-/// The flip guard also acts on a UV triangle whose area falls below this share of its target's.
-pub const CRUSHED_AREA: f64 = 0.1;
-
 /// A half-edge on a UV seam weighs this many times its triangle's other half-edges (the seam terms).
-pub const SEAM_WEIGHT: f64 = 10.0;
+pub const SEAM_WEIGHT: f64 = 20.0;
 
 /// In the weighted region each triangle's scale may differ from its target's by at most this factor
-/// (either way) around the region's mean.
+/// (either way).
 pub const REGION_SCALE_LIMIT: f64 = 2.0;
+/// The weighted region's prior on its mean log scale, relative to the region's springs' curvature
+/// in the scale (0: the region's scale is free; large: held at the mode's scale).
+pub const REGION_SCALE_PRIOR: f64 = 1.0;
 
 /// The eq. 4 solver of one garment on its transferred positions, prepared once per set of weights.
 #[derive(Debug, Clone)]
@@ -266,10 +309,11 @@ pub struct TextureSolver {
     weights: Vec<f64>,
     /// #F triangles inside the weighted region (all three vertices heavier than 1).
     heavy: Vec<bool>,
-    /// #F flip-guard stiffness (1 until a triangle flips).
-    stiffness: Vec<f64>,
     /// #F x 3 half-edge weights.
     term_weights: Vec<f64>,
+    /// #F the proxy matrix's stiffness of each triangle's springs (1, or more where the area
+    /// barrier is active: its curvature, so a step does not overshoot it).
+    stiffness: Vec<f64>,
     /// #W damping weights.
     damping: Vec<f64>,
     /// #F twice the UV area of each triangle's target shape.
@@ -284,8 +328,9 @@ pub struct TextureSolver {
     slots: Vec<[usize; 4]>,
     diagonal_slots: Vec<usize>,
     factor: SparseCholesky,
-    /// Numeric factorizations since the last `solve` began (or since `new`).
+    /// Numeric factorizations since the last `solve` (or since `new`).
     factorizations: usize,
+
 }
 
 impl TextureSolver {
@@ -308,6 +353,9 @@ impl TextureSolver {
                 "texture options: tolerance and damping must be positive and iterations at least 1 (got tolerance {}, damping {}, iterations {})",
                 options.tolerance, options.damping, options.iterations
             )));
+        }
+        if !(options.energy_tolerance.is_finite() && options.energy_tolerance >= 0.0) {
+            return Err(Error::input(format!("texture options: energy_tolerance must be a finite number >= 0 (got {})", options.energy_tolerance)));
         }
         if let Some(w) = garment.uvs.iter().position(|uv| !uv.is_finite()) {
             return Err(Error::input(format!("{}: UV wedge {w} is not finite ({:?})", garment.name, garment.uvs[w])));
@@ -464,7 +512,7 @@ impl TextureSolver {
         }
     }
 
-    /// Writes the matrix values for the current weights and stiffness (the pattern is fixed).
+    /// Writes the matrix values for the current weights and proxy stiffness (the pattern is fixed).
     fn assemble(&mut self) {
         let weights = &self.weights;
         self.heavy = self.triangles.iter().map(|t| t.iter().all(|&v| weights[v as usize] > HEAVY_WEIGHT)).collect();
@@ -473,10 +521,10 @@ impl TextureSolver {
         self.term_weights.clear();
         let values = self.matrix.values_mut();
         values.fill(0.0);
-        for (f, tri) in self.triangles.iter().enumerate() {
+        for tri in &self.triangles {
             for k in 0..3 {
                 let (i, j) = (tri[k] as usize, tri[(k + 1) % 3] as usize);
-                self.term_weights.push(weights[i] * weights[j] * self.stiffness[f]);
+                self.term_weights.push(weights[i] * weights[j]);
             }
         }
         // both sides of a seam weigh alike: SEAM_WEIGHT times the heavier side
@@ -489,10 +537,11 @@ impl TextureSolver {
             let wedges = &self.wedges[h / 3];
             let (a, b) = (wedges[h % 3] as usize, wedges[(h % 3 + 1) % 3] as usize);
             let [aa, bb, ab, ba] = self.slots[h];
-            values[aa] += w;
-            values[bb] += w;
-            values[ab] -= w;
-            values[ba] -= w;
+            let proxy = w * self.stiffness[h / 3];
+            values[aa] += proxy;
+            values[bb] += proxy;
+            values[ab] -= proxy;
+            values[ba] -= proxy;
             touching[a] += w;
             touching[b] += w;
         }
@@ -510,7 +559,8 @@ impl TextureSolver {
     }
 
     /// Solves for the UVs, starting from `warm_start` (#W, e.g. the previous solution before a new
-    /// dab) or from the source UVs scaled by the garment's growth.
+    /// dab, whose triangles all keep the source's orientation) or from the source UVs scaled by the
+    /// garment's growth.
     ///
     /// # Errors
     /// `Error::Input` for a warm start of the wrong size; `Error::NonFinite` for a non-finite result;
@@ -520,7 +570,7 @@ impl TextureSolver {
         if warm_start.is_some_and(|w| w.len() != n) {
             return Err(Error::input(format!("{}: a warm start of {:?} UVs for {n} wedges", self.name, warm_start.map(<[DVec2]>::len))));
         }
-        let factorizations_before = self.factorizations;
+        let factorizations_before = std::mem::take(&mut self.factorizations);
         let anchor_source = self.anchor_centroid(&self.source_uvs);
         let start_scale = self.growth / self.sigma;
         let mut current: Vec<DVec2> = match warm_start {
@@ -528,59 +578,94 @@ impl TextureSolver {
             None => self.source_uvs.iter().map(|&uv| anchor_source + (uv - anchor_source) * start_scale).collect(),
         };
         let chart = self.chart_diagonal * start_scale;
-        // the guard's stiffness belongs to one solve (it grew without bound across the editor's
-        // re-solves until the matrix lost positive definiteness)
-        if self.stiffness.iter().any(|&s| s != 1.0) {
+        let faces = self.wedges.len();
+        // a cold start begins with the plain matrix; a warm one keeps the proxy of the solve it
+        // continues (already factored with the new weights by `set_weights`)
+        if warm_start.is_none() && self.stiffness.iter().any(|&s| s != 1.0) {
             self.stiffness.fill(1.0);
             self.refactor()?;
         }
-        let (mut iterations, mut final_change, mut step_backs, mut stiffening, mut redo) = (0, f64::INFINITY, 0, 0, 0);
-        let mut converged = false;
-        let mut targets = vec![DVec2::ZERO; 3 * self.triangles.len()];
+        let mut refactors = 0;
+        let mut targets = vec![DVec2::ZERO; 3 * faces];
+        let mut trial_targets = targets.clone();
+        // per triangle the rotation (cos, sin) of the last local step (zero: none yet)
+        let mut angles = vec![DVec2::ZERO; faces];
+        let mut prior = self.targets(&current, &mut targets, &mut angles);
+        let mut trial_angles = angles.clone();
+        let mut gradient = vec![DVec2::ZERO; n];
+        let mut energy = self.energy(&current, &targets) + prior + self.barrier(&current, Some(&mut gradient));
+        // the energy before each iteration, for the stop on a stalled energy
+        let mut energies: Vec<f64> = Vec::new();
+        let mut energy_change = f64::INFINITY;
+        let mut anderson = Anderson::new(ANDERSON_WINDOW, 2 * n);
         let mut block = vec![0.0; 2 * n];
-        while iterations < self.options.iterations && redo < MAX_REDO {
+        let (mut iterations, mut final_change, mut shortened, mut accelerated) = (0, f64::INFINITY, 0, 0);
+        let mut held = vec![false; faces];
+        let mut converged = false;
+        while iterations < self.options.iterations {
             iterations += 1;
-            self.targets(&current, &mut targets);
-            // right-hand sides x | y in one column-major block, solved by one sweep of the factor
-            block.fill(0.0);
-            for (h, (t, w)) in targets.iter().zip(&self.term_weights).enumerate() {
-                let wedges = &self.wedges[h / 3];
-                let (a, b) = (wedges[h % 3] as usize, wedges[(h % 3 + 1) % 3] as usize);
-                block[b] += w * t.x;
-                block[a] -= w * t.x;
-                block[n + b] += w * t.y;
-                block[n + a] -= w * t.y;
-            }
-            for (w, (uv, d)) in current.iter().zip(&self.damping).enumerate() {
-                block[w] += d * uv.x;
-                block[n + w] += d * uv.y;
-            }
-            self.factor.solve_block_in_place(&mut block, 2);
-            let mut next: Vec<DVec2> = (0..n).map(|w| DVec2::new(block[w], block[n + w])).collect();
-            let flipped = self.flipped_triangles(&next);
-            if !flipped.is_empty() {
-                if stiffening < MAX_STIFFENING {
-                    stiffening += 1;
-                    for &f in &flipped {
-                        self.stiffness[f] = (self.stiffness[f] * 4.0).min(MAX_STIFFNESS);
-                    }
-                    self.refactor()?;
-                    iterations -= 1;
-                    redo += 1;
-                    continue;
+            let plain = self.global_step(&current, &targets, &gradient, &mut block);
+            // the fixed-point residual of the iteration (not the length of a shortened step)
+            final_change = current.iter().zip(&plain).map(|(a, b)| a.distance(*b)).fold(0.0, f64::max) / chart;
+            energies.push(energy);
+            energy_change = energies.len().checked_sub(ENERGY_WINDOW + 1).map_or(f64::INFINITY, |k| (energies[k] - energy) / energies[k].max(f64::MIN_POSITIVE));
+            if final_change <= self.options.tolerance || (energy_change <= self.options.energy_tolerance && final_change <= STALL_MOVE) {
+                if self.largest_step(&current, &plain, &mut held) >= 1.0 {
+                    current = plain;
                 }
-                step_backs += self.step_back(&current, &mut next);
-            }
-            stiffening = 0;
-            final_change = current.iter().zip(&next).map(|(a, b)| a.distance(*b)).fold(0.0, f64::max) / chart;
-            if final_change == 0.0 && step_backs > 0 {
-                final_change = f64::INFINITY; // stepped all the way back: stuck, not converged
-            }
-            current = next;
-            if final_change <= self.options.tolerance {
                 converged = true;
                 break;
             }
+            // Anderson acceleration of the local-global map, kept only when it keeps every triangle
+            // and lowers the energy (else the plain step, which is a descent direction)
+            let mut next = None;
+            if let Some(candidate) = anderson.extrapolate(&current, &plain) {
+                if self.largest_step(&current, &candidate, &mut held) >= 1.0 {
+                    trial_angles.copy_from_slice(&angles);
+                    let trial_prior = self.targets(&candidate, &mut trial_targets, &mut trial_angles);
+                    let e = self.energy(&candidate, &trial_targets) + trial_prior + self.barrier(&candidate, None);
+                    if e < energy {
+                        next = Some(candidate);
+                        accelerated += 1;
+                    }
+                }
+            }
+            let accepted_candidate = next.is_some();
+            let found = match next {
+                Some(found) => Some(found),
+                None => {
+                    // the plain step, shortened to keep every triangle, then halved until the
+                    // energy falls
+                    let mut t = self.largest_step(&current, &plain, &mut held);
+                    if t < 1.0 {
+                        shortened += 1;
+                    }
+                    let mut found = None;
+                    for _ in 0..MAX_HALVINGS {
+                        let step: Vec<DVec2> = current.iter().zip(&plain).map(|(a, b)| *a + (*b - *a) * t).collect();
+                        if self.energy(&step, &targets) + prior + self.barrier(&step, None) <= energy {
+                            found = Some(step);
+                            break;
+                        }
+                        t *= 0.5;
+                    }
+                    found
+                }
+            };
+            let Some(step) = found else {
+                break; // no step lowers the energy: stalled, not converged
+            };
+            current = step;
+            if refactors < MAX_REFACTORS && self.restiffen(&current) {
+                self.refactor()?;
+                refactors += 1;
+            }
+            // the local step at the new iterate
+            if accepted_candidate {
+                std::mem::swap(&mut angles, &mut trial_angles);
+            }
+            prior = self.targets(&current, &mut targets, &mut angles);
+            energy = self.energy(&current, &targets) + prior + self.barrier(&current, Some(&mut gradient));
         }
         let shift = anchor_source - self.anchor_centroid(&current);
         for uv in &mut current {
@@ -593,18 +678,181 @@ impl TextureSolver {
             uvs: current,
             iterations,
             final_change,
+            energy_change,
             converged,
-            stiffened: self.stiffness.iter().filter(|&&s| s > 1.0).count(),
-            step_backs,
-            factorizations: self.factorizations - factorizations_before,
+            stiffened: held.iter().filter(|&&h| h).count(),
+            step_backs: shortened,
+            accelerated,
+            factorizations: factorizations_before + std::mem::take(&mut self.factorizations),
             sigma: self.sigma,
         })
     }
 
+    /// One global step of eq. 4 from `current` toward the half-edge `targets`, with the area
+    /// barrier's `barrier_gradient`: `current + H^-1 (-grad / 2)`, `H` the fixed (proxy) matrix, one
+    /// block solve for u and v. Where the proxy stiffness is 1 this is the plain global step.
+    fn global_step(&self, current: &[DVec2], targets: &[DVec2], barrier_gradient: &[DVec2], block: &mut [f64]) -> Vec<DVec2> {
+        let n = current.len();
+        block.fill(0.0);
+        for (h, (t, w)) in targets.iter().zip(&self.term_weights).enumerate() {
+            let wedges = &self.wedges[h / 3];
+            let (a, b) = (wedges[h % 3] as usize, wedges[(h % 3 + 1) % 3] as usize);
+            let r = (*t - (current[b] - current[a])) * *w;
+            block[b] += r.x;
+            block[a] -= r.x;
+            block[n + b] += r.y;
+            block[n + a] -= r.y;
+        }
+        for (w, g) in barrier_gradient.iter().enumerate() {
+            block[w] -= 0.5 * g.x;
+            block[n + w] -= 0.5 * g.y;
+        }
+        self.factor.solve_block_in_place(block, 2);
+        (0..n).map(|w| current[w] + DVec2::new(block[w], block[n + w])).collect()
+    }
+
+    /// Where the area barrier's curvature wants a stiffer proxy than the matrix has (or a much
+    /// softer one), sets each triangle's proxy stiffness to what it wants at `uvs` and returns
+    /// true (the matrix then needs refactoring).
+    fn restiffen(&mut self, uvs: &[DVec2]) -> bool {
+        let wanted: Vec<f64> = (0..self.wedges.len()).map(|f| self.wanted_stiffness(uvs, f)).collect();
+        let changed = wanted.iter().zip(&self.stiffness).any(|(&w, &s)| w > RESTIFFEN * s || w < s / RESTIFFEN);
+        if changed {
+            self.stiffness = wanted;
+        }
+        changed
+    }
+
+    /// The proxy stiffness triangle `f` wants at `uvs`: 1 plus the area barrier's curvature over
+    /// that of its springs, about `r0 / r^2` for an area ratio `r` below `BARRIER_AREA` (`r0`).
+    fn wanted_stiffness(&self, uvs: &[DVec2], f: usize) -> f64 {
+        let (o, target) = (self.orientation[f], self.target_areas[f]);
+        if o == 0.0 || target.is_nan() || target <= 0.0 {
+            return 1.0;
+        }
+        let r0 = self.barrier_area(f);
+        let r = uv_edges(uvs, &self.wedges[f]).determinant() * o / target;
+        if r >= r0 || r.is_nan() || r <= 0.0 {
+            return 1.0;
+        }
+        // in the triangle's linear size l (r = l^2): the barrier's second derivative
+        // k T (6 r0 / r^2 - 2 / r) against its springs' (about 6.9 w T for a well-shaped triangle)
+        (1.0 + BARRIER_WEIGHT * (6.0 * r0 / (r * r) - 2.0 / r) / 6.9).clamp(1.0, MAX_STIFFNESS)
+    }
+
+    /// The area barrier: per triangle whose UV area over its target's, `r`, is below
+    /// `barrier_area` (`r0`), `BARRIER_WEIGHT` times its half-edges' mean weight times its target
+    /// area times `r0 / r - 1 - ln(r0 / r)` (zero with zero slope at `r0`, infinite at `r = 0`);
+    /// its gradient per wedge into `gradient` when given.
+    fn barrier(&self, uvs: &[DVec2], mut gradient: Option<&mut [DVec2]>) -> f64 {
+        if let Some(g) = gradient.as_deref_mut() {
+            g.fill(DVec2::ZERO);
+        }
+        let mut total = 0.0;
+        for (f, wedges) in self.wedges.iter().enumerate() {
+            let (o, target) = (self.orientation[f], self.target_areas[f]);
+            if o == 0.0 || target.is_nan() || target <= 0.0 {
+                continue;
+            }
+            let e = uv_edges(uvs, wedges);
+            let r0 = self.barrier_area(f);
+            let r = e.determinant() * o / target;
+            if r >= r0 {
+                continue;
+            }
+            let k = BARRIER_WEIGHT * (self.term_weights[3 * f] + self.term_weights[3 * f + 1] + self.term_weights[3 * f + 2]) / 3.0;
+            if r.is_nan() || r <= 0.0 {
+                return f64::INFINITY;
+            }
+            total += k * target * (r0 / r - 1.0 - (r0 / r).ln());
+            if let Some(g) = gradient.as_deref_mut() {
+                // d/d(det) of the term, times d(det)/d(corner)
+                let slope = k * o * (r - r0) / (r * r);
+                let (d1, d2) = (DVec2::new(e.y_axis.y, -e.y_axis.x), DVec2::new(-e.x_axis.y, e.x_axis.x));
+                let [a, b, c] = wedges.map(|w| w as usize);
+                g[b] += d1 * slope;
+                g[c] += d2 * slope;
+                g[a] -= (d1 + d2) * slope;
+            }
+        }
+        total
+    }
+
+    /// The area ratio below which triangle `f`'s barrier acts: `BARRIER_AREA`, or
+    /// `REGION_BARRIER_AREA` inside the weighted region (whose shape, not area, is kept).
+    fn barrier_area(&self, f: usize) -> f64 {
+        if self.heavy[f] {
+            REGION_BARRIER_AREA
+        } else {
+            BARRIER_AREA
+        }
+    }
+
+    /// Eq. 4's energy without its damping term: `sum w |(u_b - u_a) - target|^2` over half-edges.
+    fn energy(&self, uvs: &[DVec2], targets: &[DVec2]) -> f64 {
+        targets
+            .iter()
+            .zip(&self.term_weights)
+            .enumerate()
+            .map(|(h, (t, w))| {
+                let wedges = &self.wedges[h / 3];
+                let (a, b) = (wedges[h % 3] as usize, wedges[(h % 3 + 1) % 3] as usize);
+                w * (uvs[b] - uvs[a] - *t).length_squared()
+            })
+            .sum()
+    }
+
+    /// Where on the step `from -> to` (0 to 1 and beyond) triangle `f` first reaches zero UV area:
+    /// the smallest positive root of the quadratic `det(E + s D) = 0` (E its UV edges at `from`, D
+    /// their change); infinity when never, or when it has no target shape or is flipped at `from`.
+    fn first_inversion(&self, from: &[DVec2], to: &[DVec2], f: usize) -> f64 {
+        let o = self.orientation[f];
+        if o == 0.0 {
+            return f64::INFINITY;
+        }
+        let wedges = &self.wedges[f];
+        let e = uv_edges(from, wedges);
+        let d = uv_edges(to, wedges) - e;
+        let area = e.determinant() * o;
+        if area.is_nan() || area <= 0.0 {
+            return f64::INFINITY;
+        }
+        let a = d.determinant() * o;
+        let b = (e.x_axis.perp_dot(d.y_axis) + d.x_axis.perp_dot(e.y_axis)) * o;
+        first_positive_root(a, b, area)
+    }
+
+    /// The share `t` in (0, 1] of the step `from -> to` to take so that no triangle flips (Smith and
+    /// Schaefer 2015): `STEP_FRACTION` of the first inversion over all triangles, or 1 when none
+    /// inverts within the step. Marks the triangle that limits a step in `held`.
+    fn largest_step(&self, from: &[DVec2], to: &[DVec2], held: &mut [bool]) -> f64 {
+        let mut limit = f64::INFINITY;
+        let mut limiting = None;
+        for f in 0..self.wedges.len() {
+            let root = self.first_inversion(from, to, f);
+            if root < limit {
+                limit = root;
+                limiting = Some(f);
+            }
+        }
+        if limit > 1.0 {
+            return 1.0;
+        }
+        if let Some(f) = limiting {
+            held[f] = true;
+        }
+        STEP_FRACTION * limit
+    }
+
     /// The half-edge targets (#F x 3) at the iterate `current`.
-    fn targets(&self, current: &[DVec2], targets: &mut [DVec2]) {
-        // weighted region: (triangle, log of its best-fit scale, target area)
-        let mut region: Vec<(usize, f64, f64)> = Vec::new();
+    /// `angles` (#F) holds each triangle's rotation `(cos, sin)` from the previous local step (zero
+    /// for none) and receives the new ones: the local step never ends at a higher energy than that
+    /// angle gives, so the iteration's energy does not rise through the local step.
+    fn targets(&self, current: &[DVec2], targets: &mut [DVec2], angles: &mut [DVec2]) -> f64 {
+        let mut prior = 0.0;
+        let limit = REGION_SCALE_LIMIT.ln();
+        // weighted region: (triangle, its fit terms, rotation, log scale, target area)
+        let mut region: Vec<(usize, [f64; 5], DVec2, f64, f64)> = Vec::new();
         let mut shapes = vec![DMat2::ZERO; self.wedges.len()];
         for (f, wedges) in self.wedges.iter().enumerate() {
             if self.orientation[f] != 0.0 {
@@ -615,22 +863,40 @@ impl TextureSolver {
                 let m = y * x.transpose();
                 let (c, s) = (m.x_axis.x + m.y_axis.y, m.y_axis.x - m.x_axis.y);
                 let r = c.hypot(s);
-                let rotation = if r > 0.0 { DMat2::from_cols(DVec2::new(c / r, s / r), DVec2::new(-s / r, c / r)) } else { DMat2::IDENTITY };
-                shapes[f] = self.uv_from_frame[f] * rotation * y;
-                let size = y.x_axis.length_squared() + y.y_axis.length_squared();
-                if self.heavy[f] && r > 0.0 && size > 0.0 {
-                    region.push((f, (r / size).ln(), self.target_areas[f]));
+                // then refine it for the UV springs' own measure (the source's UV -> 3D map is not
+                // a rotation, so the fit above is not their minimiser; Newton on the angle)
+                let fit = if r > 0.0 { DVec2::new(c / r, s / r) } else { DVec2::X };
+                let terms = self.fit_terms(f, current, y);
+                let previous_scale = if angles[f] == DVec2::ZERO { 1.0 } else { angles[f].length() };
+                let previous = angles[f] / previous_scale;
+                let z = refine_rotation(&terms, previous_scale, fit, previous);
+                if self.heavy[f] {
+                    region.push((f, terms, z, previous_scale.ln().clamp(-limit, limit), self.target_areas[f]));
                 }
+                angles[f] = z * previous_scale;
+                shapes[f] = self.uv_from_frame[f] * DMat2::from_cols(z, z.perp()) * y;
             }
         }
-        // The weighted region fits a similarity per triangle (the print's look, free of shear),
-        // its scales normalised to the region's mean so the region keeps the mode's scale.
-        let total: f64 = region.iter().map(|r| r.2).sum();
-        if total > 0.0 {
-            let mean = region.iter().map(|r| r.1 * r.2).sum::<f64>() / total;
-            let limit = REGION_SCALE_LIMIT.ln();
-            for &(f, log_scale, _) in &region {
-                shapes[f] *= (log_scale - mean).clamp(-limit, limit).exp();
+        // The weighted region fits a similarity per triangle (the print's look, free of shear):
+        // the log scales `mu` minimise the springs plus a prior on their area-weighted mean,
+        // `REGION_SCALE_PRIOR S mean^2` (S the region's spring sums), which holds the region as a
+        // whole at the mode's scale, one triangle at a time from their previous values (so the
+        // local step never raises the energy).
+        if !region.is_empty() {
+            let area: f64 = region.iter().map(|r| r.4).sum::<f64>().max(f64::MIN_POSITIVE);
+            let stiffness: f64 = REGION_SCALE_PRIOR * region.iter().map(|r| scale_terms(&r.1, r.2).1).sum::<f64>();
+            let mut mean: f64 = region.iter().map(|r| r.3 * r.4).sum::<f64>() / area;
+            for r in region.iter_mut() {
+                let share = r.4 / area;
+                let others = mean - share * r.3;
+                let mu = region_scale(scale_terms(&r.1, r.2), stiffness, share, others, r.3);
+                mean = others + share * mu;
+                r.3 = mu;
+            }
+            prior = stiffness * mean * mean;
+            for &(f, _, z, mu, _) in &region {
+                angles[f] = z * mu.exp();
+                shapes[f] *= mu.exp();
             }
         }
         for (f, wedges) in self.wedges.iter().enumerate() {
@@ -669,6 +935,29 @@ impl TextureSolver {
             targets[h1] *= want1 / l1;
             targets[h2] *= want2 / l2;
         }
+        prior
+    }
+
+    /// The sums of triangle `f`'s spring energy as a function of the similarity `lambda R` applied
+    /// to its shape `y` (edges 0->1, 0->2 in the source's 3D frame):
+    /// `sum w |e - lambda M R y_k|^2 = E - 2 lambda (alpha c + beta s) + lambda^2 (p c^2 + q s^2 +
+    /// 2 x c s)`, with `e` the half-edges at `current`, `M` the frame -> UV map, `c, s` the cosine
+    /// and sine of `R` (`R y = c y + s y_perp`); returns `[alpha, beta, p, q, x]`.
+    fn fit_terms(&self, f: usize, current: &[DVec2], y: DMat2) -> [f64; 5] {
+        let m = self.uv_from_frame[f];
+        let wedges = &self.wedges[f];
+        let ys = [y.x_axis, y.y_axis - y.x_axis, -y.y_axis];
+        let mut t = [0.0; 5];
+        for k in 0..3 {
+            let e = current[wedges[(k + 1) % 3] as usize] - current[wedges[k] as usize];
+            let (a, b, w) = (m * ys[k], m * ys[k].perp(), self.term_weights[3 * f + k]);
+            t[0] += w * e.dot(a);
+            t[1] += w * e.dot(b);
+            t[2] += w * a.length_squared();
+            t[3] += w * b.length_squared();
+            t[4] += w * a.dot(b);
+        }
+        t
     }
 
     /// #F per triangle, its signed UV area in `uvs` over its target's (negative: flipped; 1 for a
@@ -677,35 +966,6 @@ impl TextureSolver {
         (0..self.wedges.len())
             .map(|f| if self.orientation[f] == 0.0 || self.target_areas[f] <= 0.0 { 1.0 } else { uv_edges(uvs, &self.wedges[f]).determinant() * self.orientation[f] / self.target_areas[f] })
             .collect()
-    }
-
-    /// Triangles whose UV orientation differs from the source's, or whose UV area fell below
-    /// `CRUSHED_AREA` of their target's.
-    fn flipped_triangles(&self, uvs: &[DVec2]) -> Vec<usize> {
-        (0..self.wedges.len())
-            .filter(|&f| self.orientation[f] != 0.0 && !(uv_edges(uvs, &self.wedges[f]).determinant() * self.orientation[f] > CRUSHED_AREA * self.target_areas[f]))
-            .collect()
-    }
-
-    /// Moves `next` back toward `previous` (which has no flip) by halving the whole step until no
-    /// triangle is flipped; returns the halvings.
-    fn step_back(&self, previous: &[DVec2], next: &mut [DVec2]) -> usize {
-        let proposed = next.to_vec();
-        let mut blend = 1.0;
-        let mut halvings = 0;
-        while !self.flipped_triangles(next).is_empty() {
-            halvings += 1;
-            blend = if halvings > 30 { 0.0 } else { blend * 0.5 };
-            for (w, uv) in next.iter_mut().enumerate() {
-                *uv = previous[w] + (proposed[w] - previous[w]) * blend;
-            }
-            // All the way back: `previous` itself may fail the crushed-area test (a garment crumpled
-            // in 3D), and looping on would never end.
-            if blend == 0.0 {
-                break;
-            }
-        }
-        halvings
     }
 
     /// Area-weighted UV centroid of the weighted region's triangles (of all triangles when nothing is
@@ -798,4 +1058,207 @@ fn identity(n: usize) -> Result<CsrMatrix<f64>> {
         t.push(i, i, 1.0);
     }
     t.to_csr("identity")
+}
+
+/// The smallest positive root of `a t^2 + b t + c` (`c > 0`), infinity when there is none.
+fn first_positive_root(a: f64, b: f64, c: f64) -> f64 {
+    let positive = |t: f64| if t > 0.0 && t.is_finite() { t } else { f64::INFINITY };
+    if a.abs() <= 1e-14 * (b.abs() + c.abs()) {
+        return if b < 0.0 { positive(-c / b) } else { f64::INFINITY };
+    }
+    let discriminant = b * b - 4.0 * a * c;
+    if discriminant < 0.0 {
+        return f64::INFINITY;
+    }
+    // the two roots without cancellation: q / a and c / q
+    let q = -0.5 * (b + b.signum() * discriminant.sqrt());
+    if q == 0.0 {
+        return f64::INFINITY;
+    }
+    positive(q / a).min(positive(c / q))
+}
+
+/// Anderson acceleration (type II, Walker and Ni 2011) of a fixed-point map `u -> G(u)` on vectors
+/// of `len` reals, over the last `window` iterates: from the residuals `f = G(u) - u` it combines
+/// the last map values so that the combined residual is least in the least-squares sense.
+#[derive(Debug, Clone)]
+struct Anderson {
+    window: usize,
+    /// The previous iterate's `G(u)` and residual, flattened (x then y).
+    last: Option<(Vec<f64>, Vec<f64>)>,
+    /// Differences of consecutive map values and residuals, oldest first.
+    d_g: Vec<Vec<f64>>,
+    d_f: Vec<Vec<f64>>,
+    len: usize,
+}
+
+impl Anderson {
+    fn new(window: usize, len: usize) -> Self {
+        Self { window, last: None, d_g: Vec::new(), d_f: Vec::new(), len }
+    }
+
+    /// Records `u` and `G(u)`; returns the accelerated next iterate once there is a difference to
+    /// combine (`None` on the first call, or when the least squares are degenerate).
+    fn extrapolate(&mut self, u: &[DVec2], g: &[DVec2]) -> Option<Vec<DVec2>> {
+        let n = self.len / 2;
+        let flat = |v: &[DVec2]| -> Vec<f64> { v.iter().map(|p| p.x).chain(v.iter().map(|p| p.y)).collect() };
+        let g = flat(g);
+        let f: Vec<f64> = g.iter().zip(flat(u)).map(|(a, b)| a - b).collect();
+        if let Some((g0, f0)) = self.last.take() {
+            if self.d_g.len() == self.window {
+                self.d_g.remove(0);
+                self.d_f.remove(0);
+            }
+            self.d_g.push(g.iter().zip(&g0).map(|(a, b)| a - b).collect());
+            self.d_f.push(f.iter().zip(&f0).map(|(a, b)| a - b).collect());
+        }
+        let m = self.d_f.len();
+        let result = if m == 0 {
+            None
+        } else {
+            // normal equations of min |f - dF theta|, lightly regularised
+            let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+            let mut gram = vec![0.0; m * m];
+            let mut rhs = vec![0.0; m];
+            for i in 0..m {
+                for j in 0..=i {
+                    let v = dot(&self.d_f[i], &self.d_f[j]);
+                    gram[i * m + j] = v;
+                    gram[j * m + i] = v;
+                }
+                rhs[i] = dot(&self.d_f[i], &f);
+            }
+            let trace: f64 = (0..m).map(|i| gram[i * m + i]).sum();
+            for i in 0..m {
+                gram[i * m + i] += 1e-10 * trace.max(f64::MIN_POSITIVE);
+            }
+            solve_dense(&mut gram, &mut rhs, m).map(|theta| {
+                let mut next = g.clone();
+                for (t, dg) in theta.iter().zip(&self.d_g) {
+                    for (x, d) in next.iter_mut().zip(dg) {
+                        *x -= t * d;
+                    }
+                }
+                (0..n).map(|w| DVec2::new(next[w], next[n + w])).collect::<Vec<_>>()
+            })
+        };
+        self.last = Some((g, f));
+        result.filter(|v: &Vec<DVec2>| v.iter().all(|p| p.is_finite()))
+    }
+}
+
+/// Solves the dense `m x m` system (row-major, symmetric positive definite) by Gaussian elimination
+/// with partial pivoting; `None` when it is singular.
+fn solve_dense(a: &mut [f64], b: &mut [f64], m: usize) -> Option<Vec<f64>> {
+    for k in 0..m {
+        let pivot = (k..m).max_by(|&i, &j| a[i * m + k].abs().total_cmp(&a[j * m + k].abs()))?;
+        if a[pivot * m + k] == 0.0 || a[pivot * m + k].is_nan() {
+            return None;
+        }
+        if pivot != k {
+            for j in 0..m {
+                a.swap(k * m + j, pivot * m + j);
+            }
+            b.swap(k, pivot);
+        }
+        for i in k + 1..m {
+            let factor = a[i * m + k] / a[k * m + k];
+            for j in k..m {
+                a[i * m + j] -= factor * a[k * m + j];
+            }
+            b[i] -= factor * b[k];
+        }
+    }
+    let mut x = vec![0.0; m];
+    for k in (0..m).rev() {
+        let sum: f64 = (k + 1..m).map(|j| a[k * m + j] * x[j]).sum();
+        x[k] = (b[k] - sum) / a[k * m + k];
+    }
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
+/// The rotation `(cos, sin)` that minimises a triangle's spring energy (`TextureSolver::fit_terms`)
+/// at the similarity scale `scale`: safeguarded Newton steps on the angle from `previous` (the last
+/// local step's; zero for none) and from `fit` (the fit in the 3D frame) when that starts lower; the
+/// lower end. The source's UV -> 3D map is not a rotation, so the fit in the frame alone is not the
+/// springs' minimiser.
+fn refine_rotation(&[alpha, beta, p, q, x]: &[f64; 5], scale: f64, fit: DVec2, previous: DVec2) -> DVec2 {
+    let (alpha, beta) = (alpha / scale, beta / scale);
+    let energy = |z: DVec2| -2.0 * (alpha * z.x + beta * z.y) + p * z.x * z.x + q * z.y * z.y + 2.0 * x * z.x * z.y;
+    let descend = |z: DVec2| {
+        safeguarded_newton(
+            z,
+            energy,
+            |z| {
+                let (c, s) = (z.x, z.y);
+                let d1 = 2.0 * (alpha * s - beta * c) + 2.0 * (q - p) * s * c + 2.0 * x * (c * c - s * s);
+                let d2 = 2.0 * (alpha * c + beta * s) + 2.0 * (q - p) * (c * c - s * s) - 8.0 * x * s * c;
+                (d1, d2)
+            },
+            // z turned by -atan(step)
+            |z, step| DVec2::new(z.x + z.y * step, z.y - z.x * step) / (1.0 + step * step).sqrt(),
+        )
+    };
+    if previous == DVec2::ZERO {
+        return descend(fit).0;
+    }
+    let from_previous = descend(previous);
+    if energy(fit) < from_previous.1 {
+        let from_fit = descend(fit);
+        if from_fit.1 < from_previous.1 {
+            return from_fit.0;
+        }
+    }
+    from_previous.0
+}
+
+/// `(A, B)` of a triangle's springs as a function of its similarity's scale `lambda` at rotation
+/// `z`: `E - 2 A lambda + B lambda^2` (`TextureSolver::fit_terms`).
+fn scale_terms(&[alpha, beta, p, q, x]: &[f64; 5], z: DVec2) -> (f64, f64) {
+    let (c, s) = (z.x, z.y);
+    (alpha * c + beta * s, p * c * c + q * s * s + 2.0 * x * c * s)
+}
+
+/// The log scale `mu` of one weighted-region triangle: minimises
+/// `-2 A e^mu + B e^(2 mu) + k (others + share mu)^2` (its springs, `(A, B)` from `scale_terms`,
+/// and the region's prior on its mean log scale, `others` the other triangles' part of it) within
+/// `+-ln REGION_SCALE_LIMIT`, by safeguarded Newton steps from `start`.
+fn region_scale((a, b): (f64, f64), k: f64, share: f64, others: f64, start: f64) -> f64 {
+    if b.is_nan() || b <= 0.0 {
+        return start;
+    }
+    let limit = REGION_SCALE_LIMIT.ln();
+    let value = |mu: f64| -2.0 * a * mu.exp() + b * (2.0 * mu).exp() + k * (others + share * mu).powi(2);
+    let derivatives = |mu: f64| {
+        let (e, e2) = (mu.exp(), (2.0 * mu).exp());
+        (-2.0 * a * e + 2.0 * b * e2 + 2.0 * k * share * (others + share * mu), -2.0 * a * e + 4.0 * b * e2 + 2.0 * k * share * share)
+    };
+    safeguarded_newton(start.clamp(-limit, limit), value, derivatives, |mu, step| (mu - step).clamp(-limit, limit)).0
+}
+
+/// Minimises a function of one degree of freedom from `start` by Newton steps (`derivatives`: its
+/// first and second derivative; a small fixed step where it is not convex), each halved until the
+/// `value` falls (`step_by(state, step)` moves the state by `-step`): never ends above the start.
+fn safeguarded_newton<T: Copy>(start: T, value: impl Fn(T) -> f64, derivatives: impl Fn(T) -> (f64, f64), step_by: impl Fn(T, f64) -> T) -> (T, f64) {
+    let (mut state, mut current) = (start, value(start));
+    for _ in 0..12 {
+        let (d1, d2) = derivatives(state);
+        let mut step = if d2 > 0.0 { d1 / d2 } else { 0.1 * d1.signum() };
+        let mut moved = false;
+        for _ in 0..8 {
+            let trial = step_by(state, step);
+            let v = value(trial);
+            if v < current {
+                state = trial;
+                current = v;
+                moved = true;
+                break;
+            }
+            step *= 0.5;
+        }
+        if !moved || step.abs() < 1e-10 {
+            break;
+        }
+    }
+    (state, current)
 }

@@ -1,7 +1,7 @@
 //! Timing of the texture stage (`npm run bench`): on a transferred garment, the whole stage
-//! (weights, prepare, solve) and the re-solve after one more brush dab (new weights refactored on
-//! the kept symbolic analysis, then the solve as the app's `TextureEditor` runs it: from the cold
-//! start, since a warm start stalls on the flip guard, see `texture.rs`), medians of `runs`.
+//! (weights, prepare, solve) and the re-solve after one more brush dab as the app's `TextureEditor`
+//! runs it (new weights refactored on the kept symbolic analysis, then the solve warm-started from
+//! the previous UVs), medians of `runs`.
 
 use glam::DVec3;
 use serde_json::{json, Value};
@@ -27,6 +27,7 @@ pub fn texture_benchmark(job: &Job, source: &Mesh, target: &Mesh, garments: &[Me
     let mut more = dabs.clone();
     more.push((job.texture_weights.len(), &extra));
     let (mut stage, mut resolve, mut iterations, mut resolve_iterations) = (Vec::new(), Vec::new(), 0, 0);
+    let (mut converged, mut resolve_converged) = (false, false);
     for _ in 0..runs.max(1) {
         let start = now_ms();
         let weights = vertex_weights(&garment.positions, &garment.name, &dabs)?;
@@ -34,12 +35,14 @@ pub fn texture_benchmark(job: &Job, source: &Mesh, target: &Mesh, garments: &[Me
         let first = solver.solve(None)?;
         stage.push(now_ms() - start);
         iterations = first.iterations;
+        converged = first.converged;
         let start = now_ms();
         let weights = vertex_weights(&garment.positions, &garment.name, &more)?;
         solver.set_weights(&weights)?;
-        let again = solver.solve(None)?;
+        let again = solver.solve(Some(&first.uvs))?;
         resolve.push(now_ms() - start);
         resolve_iterations = again.iterations;
+        resolve_converged = again.converged;
     }
     Ok(json!({
         "garment": garment.name,
@@ -48,9 +51,11 @@ pub fn texture_benchmark(job: &Job, source: &Mesh, target: &Mesh, garments: &[Me
         "runs": stage.len(),
         "stage_ms": median(&mut stage),
         "stage_iterations": iterations,
+        "stage_converged": converged,
         "resolve_ms": median(&mut resolve),
         "resolve_iterations": resolve_iterations,
-        "resolve_start": "cold",
+        "resolve_converged": resolve_converged,
+        "resolve_start": "warm",
     }))
 }
 

@@ -84,8 +84,8 @@ fn the_shirt_on_the_cow_keeps_its_print() {
     let figure = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap_or_else(|| panic!("{k} missing: {m}"));
     let excess = |v: &serde_json::Value| figure(v, "texture_anisotropy") - 1.0;
     assert!(excess(after) <= 0.5 * excess(before), "anisotropy {} -> {}", figure(before, "texture_anisotropy"), figure(after, "texture_anisotropy"));
-    // the issue asks for half; on the fitted shirt of 13 Dec (before 0.334) the solve reaches 0.21
-    assert!(figure(after, "texture_scale_spread") <= 0.7 * figure(before, "texture_scale_spread"), "scale spread {} -> {}", figure(before, "texture_scale_spread"), figure(after, "texture_scale_spread"));
+    // the issue asks for half; measured 13 Dec (session 4): 0.346 -> 0.119
+    assert!(figure(after, "texture_scale_spread") <= 0.5 * figure(before, "texture_scale_spread"), "scale spread {} -> {}", figure(before, "texture_scale_spread"), figure(after, "texture_scale_spread"));
     assert_eq!(m["uv_flips"], 0);
     // the brushed region: closer to the source's look than before and than the garment as a whole
     let (weighted_before, weighted_after) = (figure(before, "texture_anisotropy_weighted"), figure(after, "texture_anisotropy_weighted"));

@@ -1,6 +1,6 @@
 //! The texture editor's re-solves (the app's live brushing, `api::TextureEditor`): dab after dab on
-//! the shirt moved onto the cow, every re-solve converges without a flip and gives the UVs that a
-//! fresh solve with the same dabs gives (the 13 Dec failure: warm re-solves stalled, their guard
+//! the shirt moved onto the cow, each re-solve starts from the previous UVs (warm), converges
+//! without a flip, in fewer iterations than fresh solves take, to UVs that keep the issue's figures (the 13 Dec failure: warm re-solves stalled without applying the dab, the guard's
 //! stiffness grew until the matrix was not positive definite after 12 to 14 dabs).
 
 use garment_solver::job::WeightDab;
@@ -30,19 +30,23 @@ fn stroke(shirt: &Mesh, count: usize) -> Vec<WeightDab> {
 }
 
 #[wasm_bindgen_test(unsupported = test)]
-fn dab_after_dab_every_resolve_converges_and_matches_a_fresh_solve() {
+fn dab_after_dab_every_warm_resolve_converges_and_keeps_the_figures() {
     let (job, shirt, positions) = shirt_on_the_cow();
     let positions = &positions;
     let dabs = stroke(&shirt, 24);
     // the editor: one solver, new weights after each dab, a solve as `TextureEditor::solve` runs it
+    // (warm, from the previous UVs)
     let mut editor = TextureSolver::new(&shirt, positions, &vec![1.0; shirt.positions.len()], &job.options.texture).expect("prepare");
-    editor.solve(None).expect("first solve");
+    let mut uvs = editor.solve(None).expect("first solve").uvs;
+    let (mut warm_iterations, mut fresh_iterations) = (0, 0);
     for n in 1..=dabs.len() {
         let refs: Vec<(usize, &WeightDab)> = dabs[..n].iter().enumerate().collect();
         let weights = vertex_weights(&shirt.positions, "shirt", &refs).expect("weights");
         editor.set_weights(&weights).expect("refactor");
-        let solution = editor.solve(None).unwrap_or_else(|e| panic!("{n} dabs: {e}"));
-        assert!(solution.converged, "{n} dabs: {} iterations, final change {:e}", solution.iterations, solution.final_change);
+
+        let solution = editor.solve(Some(&uvs)).unwrap_or_else(|e| panic!("{n} dabs: {e}"));
+        assert!(solution.converged, "{n} dabs: {} iterations, final change {:e}, energy change {:e}", solution.iterations, solution.final_change, solution.energy_change);
+        uvs = solution.uvs.clone();
         let input = TextureInput {
             source_positions: &shirt.positions,
             source_uvs: &shirt.uvs,
@@ -54,18 +58,24 @@ fn dab_after_dab_every_resolve_converges_and_matches_a_fresh_solve() {
         };
         let figures = texture_figures(&input).expect("figures");
         assert_eq!(figures.uv_flips, 0, "{n} dabs");
-        // A fresh solver with these weights (its own symbolic analysis): the same UVs up to the
-        // rounding of the factorisations (the start and the guard's state are the same), 1e-9 of
-        // the UV chart, far below a texel of a 4096 px texture (2.4e-4).
-        if n % 6 == 0 || n == dabs.len() {
+        // The editor's UVs keep what the issue asks of the whole garment and of the brushed region.
+        // A fresh solver with these weights, from the cold start, ends elsewhere (the energy's
+        // valley is flat and the stop is on its decrease): measured 13 Dec, anisotropy 1.436 warm
+        // vs 1.422 fresh after 6 dabs, 1.405 vs 1.699 after 18 (the fresh solve, from the source
+        // UVs, stops before the shoulders' heavy springs have settled).
+        if n % 6 == 0 || n == 1 {
             let fresh = TextureSolver::new(&shirt, positions, &weights, &job.options.texture).expect("prepare").solve(None).expect("fresh");
-            let chart = shirt.uvs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), uv| (lo.min(uv.x.min(uv.y)), hi.max(uv.x.max(uv.y))));
-            let scale = (chart.1 - chart.0) * editor.growth();
-            let worst = solution.uvs.iter().zip(&fresh.uvs).map(|(a, b)| a.distance(*b)).fold(0.0, f64::max) / scale;
-            assert!(worst < 1e-9, "{n} dabs: the editor's UVs differ from a fresh solve's by {worst:e} of the chart");
+            warm_iterations += solution.iterations;
+            fresh_iterations += fresh.iterations;
+            let cold = texture_figures(&TextureInput { uvs: &fresh.uvs, ..input }).expect("fresh figures");
             let before = texture_figures(&TextureInput { uvs: &shirt.uvs, ..input }).expect("before");
+            println!("{n} dabs: anisotropy {:.3} warm, {:.3} fresh, {:.3} before; spread {:.3} warm, {:.3} fresh, {:.3} before", figures.texture_anisotropy, cold.texture_anisotropy, before.texture_anisotropy, figures.texture_scale_spread, cold.texture_scale_spread, before.texture_scale_spread);
+            assert!(figures.texture_anisotropy - 1.0 <= 0.5 * (before.texture_anisotropy - 1.0), "{n} dabs: anisotropy {} -> {}", before.texture_anisotropy, figures.texture_anisotropy);
+            assert!(figures.texture_scale_spread <= 0.5 * before.texture_scale_spread, "{n} dabs: spread {} -> {}", before.texture_scale_spread, figures.texture_scale_spread);
             let (b, a) = (before.texture_anisotropy_weighted.expect("brushed"), figures.texture_anisotropy_weighted.expect("brushed"));
             assert!(a - 1.0 < 0.5 * (b - 1.0), "{n} dabs: the brushed region's anisotropy {b} -> {a}");
         }
     }
+    // the warm start saves iterations
+    assert!(warm_iterations < fresh_iterations, "warm re-solves took {warm_iterations} iterations, fresh solves {fresh_iterations}");
 }
