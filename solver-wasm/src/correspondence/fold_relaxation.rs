@@ -15,12 +15,28 @@
 //! Marker vertices never move.
 //!
 //! What smoothing leaves (a triangle turned over inside a crumpled patch, a navel's dimple pressed
-//! flat) `untangle` takes one vertex at a time: it moves only where the triangles around the vertex
-//! come out less folded, so it cannot make anything worse. Measured on the presets after the
-//! relaxation (13 Dec 2026, native): the fox's whole body 12.9% -> 8.5% flipped and under the shirt
-//! 3.3% -> 1.7%; the cow 17.6% -> 13.1%, under the shirt 1.7% -> 1.3%, under the trousers 1.7% -> 1.1%;
-//! 0.2-0.4 s natively. Judging moves by the interpolated normals the relaxation uses left more flipped
-//! by the report's figure (face normals): the fox 11.4%, the cow 13.9%.
+//! flat, a crease hovering across an armpit) `untangle` takes one vertex at a time: each is offered a
+//! few places (where it is, its ring's mean, its star's kernel point, halfway to these, and in and out
+//! along the target's normal) and moves only where the triangles around it come out less folded by
+//! the report's own measure, by a margin far above round-off, so it cannot make anything worse and
+//! the frame of the target cannot tip its decisions (tests/transfer_invariance.rs: 1.8e-7 D).
+//!
+//! Measured on the presets (13 Dec 2026, native `examples/run_job`), share of body triangles flipped,
+//! whole body / under the garments:
+//! | | before | relaxation 30 sweeps + untangling on the surface only | final (15 sweeps, off-surface offers) |
+//! |---|---|---|---|
+//! | cow, shirt | 17.6% / 1.7% | 13.3% / 1.3% | 8.2% / 0.67% |
+//! | cow, trousers | 17.6% / 1.7% | 13.3% / 1.1% | 8.2% / 0.49% |
+//! | fox, shirt | 12.9% / 3.3% | 9.1% / 2.4% | 3.9% / 0.40% |
+//! | female, both | 6.9% / 0% | 3.9% / 0% | 1.7% / 0% |
+//! ("before" is the match cosine of 0.3 without the untangling.) The price: the hands and feet,
+//! which have far more surface than the hooves and paws they land on, are no longer folded flat but
+//! crumpled with their triangles facing out, so the body has more sharp edges (edges whose two
+//! triangles turn more than 90 degrees from each other: 4.6% -> 11.5% of the cow's), the same share as
+//! before under the garments (6.2%); its area over the target's grows (cow 1.09 -> 1.25), its distance
+//! to the target shrinks (mean 0.0040 -> 0.0034 D). The untangling costs 0.3-0.4 s natively.
+//! Judging moves by the interpolated normals the relaxation uses (not the target face's) left more
+//! flipped by the report's figure (fox 11.4% instead of 8.5% at the middle column's stage).
 
 use glam::DVec3;
 
