@@ -593,6 +593,7 @@ impl TextureSolver {
         let mut prior = self.targets(&current, &mut targets, &mut angles);
         let mut trial_angles = angles.clone();
         let mut gradient = vec![DVec2::ZERO; n];
+        let mut trial_gradient = vec![DVec2::ZERO; n];
         let mut energy = self.energy(&current, &targets) + prior + self.barrier(&current, Some(&mut gradient));
         // the energy before each iteration, for the stop on a stalled energy
         let mut energies: Vec<f64> = Vec::new();
@@ -623,16 +624,16 @@ impl TextureSolver {
                 if self.largest_step(&current, &candidate, &mut held) >= 1.0 {
                     trial_angles.copy_from_slice(&angles);
                     let trial_prior = self.targets(&candidate, &mut trial_targets, &mut trial_angles);
-                    let e = self.energy(&candidate, &trial_targets) + trial_prior + self.barrier(&candidate, None);
+                    let e = self.energy(&candidate, &trial_targets) + trial_prior + self.barrier(&candidate, Some(&mut trial_gradient));
                     if e < energy {
-                        next = Some(candidate);
+                        next = Some((candidate, trial_prior, e));
                         accelerated += 1;
                     }
                 }
             }
-            let accepted_candidate = next.is_some();
+            let accepted = next.as_ref().map(|&(_, p, e)| (p, e));
             let found = match next {
-                Some(found) => Some(found),
+                Some((candidate, _, _)) => Some(candidate),
                 None => {
                     // the plain step, shortened to keep every triangle, then halved until the
                     // energy falls
@@ -660,12 +661,16 @@ impl TextureSolver {
                 self.refactor()?;
                 refactors += 1;
             }
-            // the local step at the new iterate
-            if accepted_candidate {
+            // the local step at the new iterate (done already for an accelerated step)
+            if let Some((p, e)) = accepted {
                 std::mem::swap(&mut angles, &mut trial_angles);
+                std::mem::swap(&mut targets, &mut trial_targets);
+                std::mem::swap(&mut gradient, &mut trial_gradient);
+                (prior, energy) = (p, e);
+            } else {
+                prior = self.targets(&current, &mut targets, &mut angles);
+                energy = self.energy(&current, &targets) + prior + self.barrier(&current, Some(&mut gradient));
             }
-            prior = self.targets(&current, &mut targets, &mut angles);
-            energy = self.energy(&current, &targets) + prior + self.barrier(&current, Some(&mut gradient));
         }
         let shift = anchor_source - self.anchor_centroid(&current);
         for uv in &mut current {

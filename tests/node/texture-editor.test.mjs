@@ -2,8 +2,8 @@
 // cow preset, the editor's UVs are the exported primitive's TEXCOORD_0 in the same vertex order, a
 // logo dab on the chest re-solves to a weighted region that keeps the source's look, the weights
 // overlay shows the dab, bad dabs are refused with a message naming the dab, and a stroke of 24
-// dabs re-solved after each dab converges every time, without a flip, to the UVs that a whole
-// transfer with those dabs exports.
+// dabs re-solved after each dab (warm, from the previous UVs) converges every time, without a flip,
+// to UVs that keep the issue's figures, in fewer iterations than the whole transfer's cold solve.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
@@ -74,10 +74,12 @@ test('texture editor: UVs in the glb order, a chest dab re-solves, weights overl
     assert.ok(solved.every(Number.isFinite));
     assert.ok(solved.some((u, k) => Math.abs(u - start[k]) > 1e-4), 'the dab changed the UVs');
 
-    // a second solve with the same dabs starts where the first did (cold): the same UVs
+    // a second solve with the same dabs starts where the first ended (warm): it stays there
     const again = JSON.parse(editor.solve());
-    assert.equal(again.iterations, result.iterations);
-    assert.ok(editor.uvs().every((u, k) => u === solved[k]), 'the same dabs give the same UVs');
+    assert.ok(again.converged, JSON.stringify(again));
+    assert.ok(again.iterations < result.iterations, `warm ${again.iterations} iterations, first ${result.iterations}`);
+    const moved = editor.uvs().reduce((m, u, k) => Math.max(m, Math.abs(u - solved[k])), 0);
+    assert.ok(moved < 2e-2, `the same dabs moved the UVs by ${moved}`);
 
     // refusals name the dab; the previous dabs stay
     const far = { ...CHEST, center: [100, 0, 0] };
@@ -112,7 +114,7 @@ function shoulderStroke(count) {
   });
 }
 
-test('texture editor: 24 dabs one after another, every re-solve converges without a flip, the result is the whole transfer\'s', () => {
+test('texture editor: 24 dabs one after another, every warm re-solve converges without a flip and keeps the figures', () => {
   const job = JSON.parse(fs.readFileSync(PRESET, 'utf8'));
   job.texture_weights = [];
   const dabs = shoulderStroke(24);
@@ -120,20 +122,26 @@ test('texture editor: 24 dabs one after another, every re-solve converges withou
   const editor = output.texture_editor(0);
   output.free();
   try {
+    let last;
     for (let n = 1; n <= dabs.length; n++) {
       editor.set_dabs(JSON.stringify(dabs.slice(0, n)));
-      const result = JSON.parse(editor.solve());
-      assert.ok(result.converged, `${n} dabs: ${JSON.stringify(result)}`);
-      assert.equal(result.after.uv_flips, 0, `${n} dabs`);
+      last = JSON.parse(editor.solve());
+      assert.ok(last.converged, `${n} dabs: ${JSON.stringify(last)}`);
+      assert.equal(last.after.uv_flips, 0, `${n} dabs`);
+      const { before, after } = last;
+      assert.ok(after.texture_anisotropy - 1 <= 0.5 * (before.texture_anisotropy - 1), `${n} dabs: anisotropy ${before.texture_anisotropy} -> ${after.texture_anisotropy}`);
+      assert.ok(after.texture_scale_spread <= 0.5 * before.texture_scale_spread, `${n} dabs: spread ${before.texture_scale_spread} -> ${after.texture_scale_spread}`);
     }
-    // the same dabs in one whole transfer: its exported UVs (f32) are the editor's
+    // the same dabs in one whole transfer (a cold solve): its report's iterations against the last
+    // warm re-solve's, and its figures (the two end at different points of a flat valley of the
+    // energy, see texture.rs)
     const whole = runPreset({ ...job, texture_weights: dabs });
     try {
-      const exported = texcoords(whole.glb());
-      const uvs = editor.uvs();
-      assert.equal(uvs.length, exported.length);
-      const worst = uvs.reduce((m, u, k) => Math.max(m, Math.abs(u - exported[k])), 0);
-      assert.ok(worst === 0, `the editor's UVs differ from the whole transfer's by ${worst}`);
+      const report = JSON.parse(whole.report());
+      const m = report.metrics[0];
+      assert.ok(last.iterations < m.texture_solve.iterations, `warm ${last.iterations} iterations, whole transfer ${m.texture_solve.iterations}`);
+      assert.equal(texcoords(whole.glb()).length, editor.uvs().length);
+      assert.ok(last.after.texture_anisotropy <= m.texture_after.texture_anisotropy + 0.05, `editor ${last.after.texture_anisotropy}, whole transfer ${m.texture_after.texture_anisotropy}`);
     } finally {
       whole.free();
     }

@@ -45,9 +45,8 @@ test('a logo dab on the chest: new UVs and the logo in the .glb, texture figures
     assert.ok(r.timings_ms.texture > 0);
     assert.equal(m.uv_flips, 0);
     assert.ok(m.texture_after.texture_anisotropy - 1 <= 0.5 * (m.texture_before.texture_anisotropy - 1));
-    // issue 5 asks for the spread halved; on the cow it falls to about 0.57 of the source's (0.35 -> 0.20):
-    // this guards 0.7, as the Rust texture test does
-    assert.ok(m.texture_after.texture_scale_spread <= 0.7 * m.texture_before.texture_scale_spread,
+    // issue 5 asks for the spread halved; measured 13 Dec (session 4): 0.35 -> 0.12
+    assert.ok(m.texture_after.texture_scale_spread <= 0.5 * m.texture_before.texture_scale_spread,
       `scale spread ${m.texture_before.texture_scale_spread} -> ${m.texture_after.texture_scale_spread}`);
     assert.ok(m.texture_anisotropy_weighted < m.texture_before.texture_anisotropy_weighted);
   } finally {
