@@ -102,6 +102,23 @@
 //!   shape); on the fitting of 10:00 the same dab reached 1.05. Direct block solves on a fixed pattern
 //!   (no triplet re-assembly, no CG) cut the native solve from 88 to about 60 ms; most of what is
 //!   left is the flip guard's refactorizations (about 100 per solve).
+//! - 13 Dec 2026, session 4 (native probe on this shared 2-core box, the five presets' fitted
+//!   positions cached once; before -> after, the flip guard then this solve, keep-world-size mode):
+//!   shirt on the cow anisotropy 3.295 -> 1.735 then 1.406, scale spread 0.346 -> 0.189 (0.546x)
+//!   then 0.121 (0.350x); pants on the cow (also the layered preset's) 3.920 -> 1.389 then 1.265,
+//!   spread 0.341x then 0.213x; the layered preset's shirt 0.525x then 0.347x; shirt on the fox
+//!   0.463x (not converged in 200) then 0.281x; on the female pants 0.621x then 0.351x, shirt 0.711x
+//!   then 0.307x (both not converged before); uv_flips 0 throughout. Chest dab of weight 10: 1.065
+//!   then 1.055 inside the dab (the issue asks 1.05). Steps that mattered, in order: a fixed matrix
+//!   with the line search alone stalled on the inversion barrier (anisotropy 1e11 from triangles
+//!   crushed to nothing); an explicit barrier with the fixed matrix overshot it (steps cut to 1-30%);
+//!   the proxy stiffness from the barrier's curvature made the steps whole; the exact UV-space
+//!   rotation made the energy fall monotonically (before, the female presets never converged); the
+//!   barrier at `BARRIER_AREA` 1 instead of 0.5 took the cow's spread from 0.41x to 0.35x; the
+//!   variational region scale took the editor's re-solves from stalling (200 iterations) to converging.
+//!   In Node (wasm), `run_texture_benchmark`, same box and session: the whole stage 46-52 ms (67
+//!   iterations; the flip guard's 33-34 ms, 41 iterations) and the warm re-solve after one more dab
+//!   21-23 ms (37 iterations; the flip guard's cold re-solve 42-44 ms). The issue asks < 15 ms.
 
 use std::collections::HashMap;
 

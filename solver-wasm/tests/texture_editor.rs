@@ -61,7 +61,7 @@ fn dab_after_dab_every_warm_resolve_converges_and_keeps_the_figures() {
         // The editor's UVs keep what the issue asks of the whole garment and of the brushed region.
         // A fresh solver with these weights, from the cold start, ends elsewhere (the energy's
         // valley is flat and the stop is on its decrease): measured 13 Dec, anisotropy 1.436 warm
-        // vs 1.422 fresh after 6 dabs, 1.405 vs 1.699 after 18 (the fresh solve, from the source
+        // vs 1.422 fresh after 6 dabs, 1.405 vs 1.64-1.70 after 18 (the fresh solve, from the source
         // UVs, stops before the shoulders' heavy springs have settled).
         if n % 6 == 0 || n == 1 {
             let fresh = TextureSolver::new(&shirt, positions, &weights, &job.options.texture).expect("prepare").solve(None).expect("fresh");
