@@ -37,7 +37,9 @@ use crate::sparse::Triplets;
 /// Options of `fit_to_clips`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MotionFitOptions {
-    /// Frames per clip (mid-interval times). Default 16.
+    /// Frames per clip (mid-interval times). Default 32 (16 until 13 Dec 2026: on the shirt moved onto
+    /// the fox by the untangled correspondence, 16 left a frame of Run between two fitted ones at 2.2%
+    /// penetration; 32 gives 1.4% at the worst of the test's frames, for about 0.4 s more).
     pub frames_per_clip: usize,
     /// Weight of `|w - w_initial|^2`, relative to the mean squared skinned position. Default 1e-4.
     pub regularization: f64,
@@ -74,7 +76,7 @@ pub struct MotionFitOptions {
 impl Default for MotionFitOptions {
     fn default() -> Self {
         MotionFitOptions {
-            frames_per_clip: 16,
+            frames_per_clip: 32,
             regularization: 1e-4,
             margin_relative: 0.004,
             pushed_weight: 10.0,
