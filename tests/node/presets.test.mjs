@@ -42,8 +42,8 @@ test('batch runs every preset: finite reports, no garment inside the body or ins
       assert.equal(m.vertices_inside_inner_garments, 0, `${stem}/${m.garment}: inside the garment under it`);
       // issue 4's goal: every opening at most 1.5 times as far from flat as on the source
       for (const [k, h] of m.hem_planarity.entries()) assert.ok(h <= 1.5, `${stem}/${m.garment}: hem ${k} planarity ${h}`);
-      // goal 1.5; the fox's shirt is at 1.58 (its upper back), so this guards 1.6
-      assert.ok(m.edge_stretch <= 1.6, `${stem}/${m.garment}: edge_stretch ${m.edge_stretch}`);
+      // issue 4's goal (measured 13 Dec: 1.06 to 1.48, the fox's shirt the highest)
+      assert.ok(m.edge_stretch <= 1.5, `${stem}/${m.garment}: edge_stretch ${m.edge_stretch}`);
     }
     assert.ok(report.correspondence.distance_mean <= 0.005, `${stem}: correspondence distance_mean ${report.correspondence.distance_mean}`);
     // issue 4's goals: at most 1% of the body under the garments and 10% of the whole body flipped
