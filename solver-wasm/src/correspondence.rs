@@ -33,7 +33,7 @@ use glam::{DMat3, DVec3};
 use nalgebra_sparse::CsrMatrix;
 use serde::{Deserialize, Serialize};
 
-use crate::bvh::Bvh;
+use crate::bvh::{Bvh, ClosestPoint};
 use crate::deformation_gradient::{
     deformation_gradient_operator, edge_adjacent_triangle_pairs, gradient_targets, positions_with_fourth_vertices, smoothness_operator,
 };
@@ -579,38 +579,40 @@ impl<'a> FoldMeter<'a> {
 
     /// Triangle `f`'s foldedness at `positions`, areas judged against `area_scale` times the rest.
     fn fold(&self, positions: &[DVec3], f: usize, area_scale: f64) -> f64 {
-        let [a, b, c] = self.triangles[f].map(|v| positions[v as usize]);
-        let cross = (b - a).cross(c - a);
-        let hint = self.hints.borrow()[f];
-        let cosine = self.target_bvh.closest_point_near((a + b + c) / 3.0, hint).map_or(1.0, |hit| {
-            self.hints.borrow_mut()[f] = hit.point.face;
-            let corners = self.target.triangles[hit.point.face as usize];
-            let normal = (0..3).map(|k| hit.point.barycentric[k] * self.target_vertex_normals[corners[k] as usize]).sum::<DVec3>().normalize_or_zero();
-            cross.normalize_or_zero().dot(normal)
-        });
-        foldedness(cosine, 0.5 * cross.length() / (self.rest_areas[f] * area_scale).max(f64::MIN_POSITIVE))
+        self.fold_with(positions, f, area_scale, &|hit| self.interpolated_normal(hit))
     }
 
     /// As `fold`, against the normal of the target face closest to the triangle's centroid (what
     /// SPEC section 5's flipped figure looks at; not continuous across the target's edges).
     fn fold_against_face(&self, positions: &[DVec3], f: usize, area_scale: f64, face_normals: &[DVec3]) -> f64 {
+        // On an edge or a corner the closest point belongs to several faces, and which one the query
+        // names depends on the tree's order (so on the target's frame): there the normal is the one
+        // interpolated from the vertex normals, the same from every face.
+        self.fold_with(positions, f, area_scale, &|hit| {
+            if hit.point.barycentric.iter().all(|&w| w > 1e-9) {
+                face_normals[hit.point.face as usize]
+            } else {
+                self.interpolated_normal(hit)
+            }
+        })
+    }
+
+    /// `foldedness` of triangle `f` against `normal_at` the target point closest to its centroid.
+    fn fold_with(&self, positions: &[DVec3], f: usize, area_scale: f64, normal_at: &dyn Fn(&ClosestPoint) -> DVec3) -> f64 {
         let [a, b, c] = self.triangles[f].map(|v| positions[v as usize]);
         let cross = (b - a).cross(c - a);
         let hint = self.hints.borrow()[f];
         let cosine = self.target_bvh.closest_point_near((a + b + c) / 3.0, hint).map_or(1.0, |hit| {
             self.hints.borrow_mut()[f] = hit.point.face;
-            // On an edge or a corner the closest point belongs to several faces, and which one the
-            // query names depends on the tree's order (so on the target's frame): there the normal is
-            // the one interpolated from the vertex normals, the same from every face.
-            let normal = if hit.point.barycentric.iter().all(|&w| w > 1e-9) {
-                face_normals[hit.point.face as usize]
-            } else {
-                let corners = self.target.triangles[hit.point.face as usize];
-                (0..3).map(|k| hit.point.barycentric[k] * self.target_vertex_normals[corners[k] as usize]).sum::<DVec3>().normalize_or_zero()
-            };
-            cross.normalize_or_zero().dot(normal)
+            cross.normalize_or_zero().dot(normal_at(&hit))
         });
         foldedness(cosine, 0.5 * cross.length() / (self.rest_areas[f] * area_scale).max(f64::MIN_POSITIVE))
+    }
+
+    /// The target's vertex normals interpolated at `hit`, of unit length.
+    fn interpolated_normal(&self, hit: &ClosestPoint) -> DVec3 {
+        let corners = self.target.triangles[hit.point.face as usize];
+        (0..3).map(|k| hit.point.barycentric[k] * self.target_vertex_normals[corners[k] as usize]).sum::<DVec3>().normalize_or_zero()
     }
 }
 

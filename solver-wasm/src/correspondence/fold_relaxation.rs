@@ -79,6 +79,17 @@ pub fn foldedness(cosine: f64, area_share: f64) -> f64 {
     turned.max(crushed)
 }
 
+/// Per vertex, the triangles that have it as a corner.
+fn faces_around_vertices(n: usize, triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
+    let mut faces: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for (f, t) in triangles.iter().enumerate() {
+        for &v in t {
+            faces[v as usize].push(f as u32);
+        }
+    }
+    faces
+}
+
 /// 0 at `edge0`, 1 at `edge1` (either order), Hermite between.
 fn smoothstep(edge0: f64, edge1: f64, x: f64) -> f64 {
     let t = ((x - edge0) / (edge1 - edge0)).clamp(0.0, 1.0);
@@ -100,12 +111,7 @@ pub fn relax_folds(
     let n = positions.len();
     let before = positions.to_vec();
     let mut report = FoldRelaxation::default();
-    let mut vertex_faces: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for (f, t) in triangles.iter().enumerate() {
-        for &v in t {
-            vertex_faces[v as usize].push(f as u32);
-        }
-    }
+    let vertex_faces = faces_around_vertices(n, triangles);
     // A triangle's foldedness depends on its corners only: after a sweep only the triangles around
     // the moved vertices are evaluated again.
     let mut fold: Vec<f64> = (0..triangles.len()).map(|f| folded(positions, f)).collect();
@@ -234,12 +240,7 @@ pub fn untangle(
 ) -> Untangling {
     let n = positions.len();
     let mut report = Untangling::default();
-    let mut vertex_faces: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for (f, t) in triangles.iter().enumerate() {
-        for &v in t {
-            vertex_faces[v as usize].push(f as u32);
-        }
-    }
+    let vertex_faces = faces_around_vertices(n, triangles);
     let mut fold: Vec<f64> = (0..triangles.len()).map(|f| folded(positions, f)).collect();
     // A vertex whose star has not changed since it was last offered its moves would refuse them again.
     let mut stale = vec![true; n];
