@@ -884,7 +884,7 @@ impl TextureSolver {
                 let y = if self.out_frames[f] == DMat2::ZERO { self.frame_from_uv[f] * uv_edges(&self.source_uvs, wedges) * (self.growth / self.sigma) } else { self.out_frames[f] };
                 let m = y * x.transpose();
                 let (c, s) = (m.x_axis.x + m.y_axis.y, m.y_axis.x - m.x_axis.y);
-                let r = c.hypot(s);
+                let r = (c * c + s * s).sqrt();
                 // then refine it for the UV springs' own measure (the source's UV -> 3D map is not
                 // a rotation, so the fit above is not their minimiser; Newton on the angle)
                 let fit = if r > 0.0 { DVec2::new(c / r, s / r) } else { DVec2::X };
@@ -1265,6 +1265,11 @@ fn safeguarded_newton<T: Copy>(start: T, value: impl Fn(T) -> f64, derivatives: 
     let (mut state, mut current) = (start, value(start));
     for _ in 0..12 {
         let (d1, d2) = derivatives(state);
+        // at a minimum to rounding: the model's decrease below what the value can resolve (the
+        // halvings below would only spend evaluations)
+        if d2 > 0.0 && 0.5 * d1 * d1 / d2 <= 1e-14 * (current.abs() + d2) {
+            break;
+        }
         let mut step = if d2 > 0.0 { d1 / d2 } else { 0.1 * d1.signum() };
         let mut moved = false;
         for _ in 0..8 {
