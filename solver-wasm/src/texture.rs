@@ -35,8 +35,15 @@
 //! keeps the mode's scale (one triangle at a time from the previous values, so it never raises the
 //! energy; the earlier normalisation of the scales to their mean did, and stalled the editor).
 //!
-//! Weights: a half-edge's weight is the product of its two vertex weights (`vertex_weights`: 1 plus the
-//! brushed dabs), so a brushed region holds its targets against the pull of the rest. A wedge's
+//! Weights: a half-edge between vertices of weights `a` and `b` (`vertex_weights`: 1 plus the
+//! brushed dabs) weighs `min(a, b) sqrt(a b)` (`edge_weight`): inside a uniformly brushed region the
+//! product `w^2`, so the region holds its targets against the pull of the rest; an edge leaving a
+//! region of weight `w` weighs `sqrt(w)`, so the garment around the region gives way more than the
+//! region (13 Dec, session 5, the chest dab of weight 10: the product of the two weights, `w` on
+//! those edges, carried the pull into the region: 1.051 inside it; `min(a, b)^2`, 1 on them, 1.042,
+//! but then the first ring outside took all of the mismatch: under the editor's shoulder stroke a
+//! triangle there was crushed to 1e-4 of its UV area, garment anisotropy 14; this law 1.046 with
+//! the stroke's figures as before). A wedge's
 //! damping weight is `damping` times the weight of the terms that touch it, so the step length is the
 //! same everywhere. The matrix's pattern and the slot of every term's entries are built once, it is
 //! factored once (`TextureSolver::new`, sparse Cholesky), every iteration changes only the
@@ -541,7 +548,7 @@ impl TextureSolver {
         for tri in &self.triangles {
             for k in 0..3 {
                 let (i, j) = (tri[k] as usize, tri[(k + 1) % 3] as usize);
-                self.term_weights.push(weights[i] * weights[j]);
+                self.term_weights.push(edge_weight(weights[i], weights[j]));
             }
         }
         // both sides of a seam weigh alike: SEAM_WEIGHT times the heavier side
@@ -1011,6 +1018,12 @@ impl TextureSolver {
             uvs.iter().copied().sum::<DVec2>() / uvs.len().max(1) as f64
         }
     }
+}
+
+/// The eq. 4 weight of a half-edge between vertices of weights `a` and `b`: `min(a, b) sqrt(a b)`
+/// (`w^2` inside a region brushed to `w`, `sqrt(w)` on an edge leaving it, 1 elsewhere).
+pub fn edge_weight(a: f64, b: f64) -> f64 {
+    a.min(b) * (a * b).sqrt()
 }
 
 /// The UV seams of a mesh: pairs of half-edges (`3 * triangle + corner`) on the same 3D edge whose

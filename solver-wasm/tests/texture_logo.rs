@@ -131,9 +131,10 @@ fn the_logo_keeps_its_shape_under_a_chest_dab() {
     assert!(residuals[2] < 0.15, "with the dab the outline keeps its shape: residual {:.3}", residuals[2]);
     assert!(residuals[1] > 1.1 * residuals[2], "without the dab the outline is worse: {:.3} vs {:.3}", residuals[1], residuals[2]);
     assert!(residuals[0] > 2.0 * residuals[2], "the source UVs on the cow are clearly worse: {:.3} vs {:.3}", residuals[0], residuals[2]);
-    // the brushed region's SPEC 5 anisotropy: the issue asks <= 1.05; measured 1.0547 (1.21 solved
-    // without the dab, 2.57 through the source UVs; the earlier solver 1.065)
+    // the brushed region's SPEC 5 anisotropy: the issue asks <= 1.05; measured 13 Dec (session 5)
+    // 1.046 with the edge weight `min(a, b) sqrt(a b)` (1.051 with the product of the two vertex
+    // weights; 1.23 solved without the dab, 2.54 through the source UVs)
     assert_eq!(after.uv_flips, 0);
-    assert!(weighted(&after) < 1.06, "weighted anisotropy {:.4}", weighted(&after));
+    assert!(weighted(&after) <= 1.05, "weighted anisotropy {:.4}", weighted(&after));
     assert!(weighted(&after) - 1.0 < 0.5 * (weighted(&plain) - 1.0), "{:.4} vs {:.4} without the dab", weighted(&after), weighted(&plain));
 }
