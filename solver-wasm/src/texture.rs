@@ -58,7 +58,12 @@
 //! weighted region `REGION_BARRIER_AREA`), infinite at `r = 0`. The step is the global step in delta
 //! form, `u + H^-1 (-grad / 2)`, with `H` the springs' matrix: a proxy, whose spring stiffness per
 //! triangle is 1 plus the barrier's curvature there (`wanted_stiffness`), refactored (values only)
-//! when a triangle's wants moved by `RESTIFFEN`, at most `MAX_REFACTORS` times a solve. The proxy
+//! when a triangle wants `RESTIFFEN` times its stiffness, at most `MAX_REFACTORS` times a solve.
+//! A triangle's proxy only stiffens, through a solve and the warm re-solves after it; a cold start
+//! begins at 1 (session 5: with every triangle set to its wants, both ways, at each
+//! refactorization, the editor's stroke test after 16 dabs cycled, a refactorization per iteration
+//! for 200 iterations; softening again at each warm start cost the bench's re-solve 48 iterations
+//! instead of 30 in wasm, and fewer refactorizations make each iteration cheaper). The proxy
 //! changes the steps, never the energy or its minimum, so a warm start keeps its fixed point. Every
 //! step is flip-free: a line search bounded by `STEP_FRACTION` of the first inversion (per triangle
 //! the smallest positive root of `det(E + t D) = 0`, Smith and Schaefer 2015), then halved until the
@@ -278,7 +283,7 @@ pub const STEP_FRACTION: f64 = 0.8;
 pub const MAX_STIFFNESS: f64 = 1e6;
 /// Refactorizations of the proxy matrix per solve, at most.
 pub const MAX_REFACTORS: usize = 200;
-/// The proxy is refactored when a triangle's wanted stiffness moved this factor from its own.
+/// The proxy is refactored when a triangle wants this factor more stiffness than it has.
 pub const RESTIFFEN: f64 = 4.0;
 /// Halvings of a plain step that raises the energy before the solve stops as stalled.
 pub const MAX_HALVINGS: usize = 30;
@@ -318,11 +323,8 @@ pub struct TextureSolver {
     /// shape: its edges keep their current direction and take the source length times the 3D
     /// length change).
     orientation: Vec<f64>,
-    /// #F source 3D frame -> UV maps (`Euv_src P_src^-1`) and their inverses.
-    uv_from_frame: Vec<DMat2>,
+    /// #F source UV -> 3D frame maps (`P_src Euv_src^-1`, the inverses of the frame -> UV maps `M`).
     frame_from_uv: Vec<DMat2>,
-    /// #F output triangles in their own frames, over `sigma` (columns: edges 0->1, 0->2).
-    out_frames: Vec<DMat2>,
     /// #F x 3 per-half-edge length change over `sigma` (for degenerate triangles).
     ratios: Vec<f64>,
     /// #F x 3 source UV length of each half-edge.
@@ -342,6 +344,15 @@ pub struct TextureSolver {
     damping: Vec<f64>,
     /// #F twice the UV area of each triangle's target shape.
     target_areas: Vec<f64>,
+    /// #F the shape each triangle's local step turns (`y`: the output triangle in its own frame
+    /// over `sigma`, columns edges 0->1, 0->2, or for a folded or crushed one the source's at the
+    /// garment's growth), and that
+    /// shape through the source's frame -> UV map, unturned and turned by 90 degrees (`M y`,
+    /// `M y_perp`): the local step's target for the rotation `(c, s)` is `c M y + s M y_perp`.
+    fit_shapes: Vec<DMat2>,
+    shape_maps: Vec<[DMat2; 2]>,
+    /// #F the rotation fit's constant sums `[p, q, x]` (`fit_terms`) for the current weights.
+    fit_constants: Vec<[f64; 3]>,
     growth: f64,
     sigma: f64,
     chart_diagonal: f64,
@@ -443,6 +454,10 @@ impl TextureSolver {
                 if out_frames[f] == DMat2::ZERO { source * (growth / sigma).powi(2) } else { (uv_from_frame[f] * out_frames[f]).determinant().abs() }
             })
             .collect();
+        let fit_shapes: Vec<DMat2> = (0..faces)
+            .map(|f| if out_frames[f] == DMat2::ZERO { frame_from_uv[f] * uv_edges(&garment.uvs, &garment.triangle_uvs[f]) * (growth / sigma) } else { out_frames[f] })
+            .collect();
+        let shape_maps = (0..faces).map(|f| [uv_from_frame[f] * fit_shapes[f], uv_from_frame[f] * DMat2::from_cols(fit_shapes[f].x_axis.perp(), fit_shapes[f].y_axis.perp())]).collect();
         let seams = seam_half_edges(&garment.triangles, &garment.triangle_uvs);
         let (matrix, slots, diagonal_slots) = matrix_pattern(&garment.triangle_uvs, garment.uvs.len(), &garment.name)?;
         let (lo, hi) = garment.uvs.iter().fold((DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
@@ -452,13 +467,14 @@ impl TextureSolver {
             triangles: garment.triangles.clone(),
             source_uvs: garment.uvs.clone(),
             orientation,
-            uv_from_frame,
             frame_from_uv,
-            out_frames,
             ratios,
             source_lengths,
             seams,
             target_areas,
+            fit_shapes,
+            shape_maps,
+            fit_constants: Vec::new(),
             weights: Vec::new(),
             heavy: Vec::new(),
             stiffness: vec![1.0; faces],
@@ -573,6 +589,18 @@ impl TextureSolver {
         for (slot, d) in self.diagonal_slots.iter().zip(&self.damping) {
             values[*slot] += d;
         }
+        self.fit_constants = (0..self.wedges.len())
+            .map(|f| {
+                let mut t = [0.0; 3];
+                for k in 0..3 {
+                    let (a, b, w) = (self.shape_edge(f, 0, k), self.shape_edge(f, 1, k), self.term_weights[3 * f + k]);
+                    t[0] += w * a.length_squared();
+                    t[1] += w * b.length_squared();
+                    t[2] += w * a.dot(b);
+                }
+                t
+            })
+            .collect();
     }
 
     fn refactor(&mut self) -> Result<()> {
@@ -740,14 +768,17 @@ impl TextureSolver {
         (0..n).map(|w| current[w] + DVec2::new(block[w], block[n + w])).collect()
     }
 
-    /// Where the area barrier's curvature wants a stiffer proxy than the matrix has (or a much
-    /// softer one), sets each triangle's proxy stiffness to what it wants at `uvs` and returns
-    /// true (the matrix then needs refactoring).
+    /// Sets the proxy stiffness of each triangle whose area barrier's curvature at `uvs` wants
+    /// `RESTIFFEN` times more than it has to what it wants; true when one changed (the matrix then
+    /// needs refactoring).
     fn restiffen(&mut self, uvs: &[DVec2]) -> bool {
-        let wanted: Vec<f64> = (0..self.wedges.len()).map(|f| self.wanted_stiffness(uvs, f)).collect();
-        let changed = wanted.iter().zip(&self.stiffness).any(|(&w, &s)| w > RESTIFFEN * s || w < s / RESTIFFEN);
-        if changed {
-            self.stiffness = wanted;
+        let mut changed = false;
+        for f in 0..self.wedges.len() {
+            let (wanted, has) = (self.wanted_stiffness(uvs, f), self.stiffness[f]);
+            if wanted > RESTIFFEN * has {
+                self.stiffness[f] = wanted;
+                changed = true;
+            }
         }
         changed
     }
@@ -833,7 +864,8 @@ impl TextureSolver {
 
     /// Where on the step `from -> to` (0 to 1 and beyond) triangle `f` first reaches zero UV area:
     /// the smallest positive root of the quadratic `det(E + s D) = 0` (E its UV edges at `from`, D
-    /// their change); infinity when never, or when it has no target shape or is flipped at `from`.
+    /// their change); infinity when its area stays positive over the whole step (a root beyond it
+    /// is not looked for), or when it has no target shape or is flipped at `from`.
     fn first_inversion(&self, from: &[DVec2], to: &[DVec2], f: usize) -> f64 {
         let o = self.orientation[f];
         if o == 0.0 {
@@ -848,6 +880,12 @@ impl TextureSolver {
         }
         let a = d.determinant() * o;
         let b = (e.x_axis.perp_dot(d.y_axis) + d.x_axis.perp_dot(e.y_axis)) * o;
+        // positive all along the step (the quadratic's least value on [0, 1] above zero): no
+        // inversion within it, the usual case, without the roots
+        let least = if a > 0.0 && b < 0.0 && -b < 2.0 * a { area - b * b / (4.0 * a) } else { area.min(a + b + area) };
+        if least > 0.0 {
+            return f64::INFINITY;
+        }
         first_positive_root(a, b, area)
     }
 
@@ -888,14 +926,13 @@ impl TextureSolver {
                 // Fit the rotation in the source triangle's 3D frame: the output triangle against the
                 // current UV edges seen through the source's UV -> 3D map.
                 let x = self.frame_from_uv[f] * uv_edges(current, wedges);
-                let y = if self.out_frames[f] == DMat2::ZERO { self.frame_from_uv[f] * uv_edges(&self.source_uvs, wedges) * (self.growth / self.sigma) } else { self.out_frames[f] };
-                let m = y * x.transpose();
+                let m = self.fit_shapes[f] * x.transpose();
                 let (c, s) = (m.x_axis.x + m.y_axis.y, m.y_axis.x - m.x_axis.y);
                 let r = (c * c + s * s).sqrt();
                 // then refine it for the UV springs' own measure (the source's UV -> 3D map is not
                 // a rotation, so the fit above is not their minimiser; Newton on the angle)
                 let fit = if r > 0.0 { DVec2::new(c / r, s / r) } else { DVec2::X };
-                let terms = self.fit_terms(f, current, y);
+                let terms = self.fit_terms(f, current);
                 let previous_scale = if angles[f] == DVec2::ZERO { 1.0 } else { angles[f].length() };
                 let previous = angles[f] / previous_scale;
                 let z = refine_rotation(&terms, previous_scale, fit, previous);
@@ -903,7 +940,8 @@ impl TextureSolver {
                     region.push((f, terms, z, previous_scale.ln().clamp(-limit, limit), self.target_areas[f]));
                 }
                 angles[f] = z * previous_scale;
-                shapes[f] = self.uv_from_frame[f] * DMat2::from_cols(z, z.perp()) * y;
+                let [a, b] = self.shape_maps[f];
+                shapes[f] = a * z.x + b * z.y;
             }
         }
         // The weighted region fits a similarity per triangle (the print's look, free of shear):
@@ -972,21 +1010,27 @@ impl TextureSolver {
     /// `sum w |e - lambda M R y_k|^2 = E - 2 lambda (alpha c + beta s) + lambda^2 (p c^2 + q s^2 +
     /// 2 x c s)`, with `e` the half-edges at `current`, `M` the frame -> UV map, `c, s` the cosine
     /// and sine of `R` (`R y = c y + s y_perp`); returns `[alpha, beta, p, q, x]`.
-    fn fit_terms(&self, f: usize, current: &[DVec2], y: DMat2) -> [f64; 5] {
-        let m = self.uv_from_frame[f];
+    fn fit_terms(&self, f: usize, current: &[DVec2]) -> [f64; 5] {
         let wedges = &self.wedges[f];
-        let ys = [y.x_axis, y.y_axis - y.x_axis, -y.y_axis];
-        let mut t = [0.0; 5];
+        let (mut alpha, mut beta) = (0.0, 0.0);
         for k in 0..3 {
-            let e = current[wedges[(k + 1) % 3] as usize] - current[wedges[k] as usize];
-            let (a, b, w) = (m * ys[k], m * ys[k].perp(), self.term_weights[3 * f + k]);
-            t[0] += w * e.dot(a);
-            t[1] += w * e.dot(b);
-            t[2] += w * a.length_squared();
-            t[3] += w * b.length_squared();
-            t[4] += w * a.dot(b);
+            let e = (current[wedges[(k + 1) % 3] as usize] - current[wedges[k] as usize]) * self.term_weights[3 * f + k];
+            alpha += e.dot(self.shape_edge(f, 0, k));
+            beta += e.dot(self.shape_edge(f, 1, k));
         }
-        t
+        let [p, q, x] = self.fit_constants[f];
+        [alpha, beta, p, q, x]
+    }
+
+    /// Half-edge `k` (0->1, 1->2, 2->0) of triangle `f`'s shape through the frame -> UV map,
+    /// unturned (`which` 0) or turned by 90 degrees (1).
+    fn shape_edge(&self, f: usize, which: usize, k: usize) -> DVec2 {
+        let m = self.shape_maps[f][which];
+        match k {
+            0 => m.x_axis,
+            1 => m.y_axis - m.x_axis,
+            _ => -m.y_axis,
+        }
     }
 
     /// #F per triangle, its signed UV area in `uvs` over its target's (negative: flipped; 1 for a
@@ -1284,7 +1328,7 @@ fn safeguarded_newton<T: Copy>(start: T, value: impl Fn(T) -> f64, derivatives: 
             break;
         }
         let mut step = if d2 > 0.0 { d1 / d2 } else { 0.1 * d1.signum() };
-        let mut moved = false;
+        let (mut moved, mut whole) = (false, d2 > 0.0);
         for _ in 0..8 {
             let trial = step_by(state, step);
             let v = value(trial);
@@ -1295,8 +1339,10 @@ fn safeguarded_newton<T: Copy>(start: T, value: impl Fn(T) -> f64, derivatives: 
                 break;
             }
             step *= 0.5;
+            whole = false;
         }
-        if !moved || step.abs() < 1e-10 {
+        // a whole Newton step this small leaves an error of about its square
+        if !moved || step.abs() < 1e-10 || (whole && step.abs() < 1e-7) {
             break;
         }
     }
