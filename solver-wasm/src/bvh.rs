@@ -110,6 +110,12 @@ impl Bvh {
             if node.count > 0 {
                 for &face in &self.order[node.first as usize..(node.first + node.count) as usize] {
                     let [a, b, c] = self.corners[face as usize];
+                    // The triangle's own box bounds its distance from below: most of a leaf's
+                    // triangles are passed over without the closest-point computation.
+                    let gap = (a.min(b).min(c) - query).max(query - a.max(b).max(c)).max(DVec3::ZERO);
+                    if gap.length_squared() > best_squared {
+                        continue;
+                    }
                     let (position, barycentric) = closest_point_on_triangle(query, a, b, c);
                     let squared = position.distance_squared(query);
                     if squared < best_squared && accept(face) {

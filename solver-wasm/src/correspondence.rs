@@ -48,10 +48,13 @@ use crate::sparse::{linear_combination, normal_matrix, normal_rhs, FixedSplit, T
 
 /// Relative residual of the schedule's solves (PCG preconditioned by the step's Cholesky factor).
 /// The matches are yes-or-no decisions on the solution (a normal within `match_normal_cosine`, the
-/// closest accepted face), so the solution must not depend on more than round-off: at 1e-8, moving,
-/// turning and scaling the target (tests/transfer_invariance.rs) changed a few decisions and the
-/// shirt on the cow by 3.7e-3 D; at 1e-12 by 1.4e-6 D, for one or two more PCG iterations a round.
-const SOLVE_TOLERANCE: f64 = 1e-12;
+/// closest accepted face). Solved in the target's own frame, 1e-8 let moving, turning and scaling the
+/// target tip a few of them (tests/transfer_invariance.rs: the shirt on the cow moved by 3.7e-3 D), so
+/// the tolerance was 1e-12; in the work frame, which is the same for every frame of the target (see
+/// `correspondence`), 1e-8 passes too (1.8e-7 D). 1e-10 is kept for the figures: on the presets 1e-8
+/// left the fox 8 of its 751 triangles under the shirt flipped in wasm (1.07%) where 1e-10 leaves 7
+/// (0.93%; natively 6), for a few PCG iterations more over the schedule.
+const SOLVE_TOLERANCE: f64 = 1e-10;
 
 /// A marker pair: a source-body vertex and the target position it must reach.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -196,7 +199,10 @@ pub struct Phases {
     pub factorizations: f64,
     /// Triangular solves (three right-hand sides a round).
     pub solves: f64,
+    /// `fold_relaxation::relax_folds`.
     pub fold_relaxation: f64,
+    /// `fold_relaxation::untangle`.
+    pub untangling: f64,
     /// The SPEC section 5 figures of the result.
     pub evaluation: f64,
 }
@@ -282,7 +288,13 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
     }
     // SPEC section 5 reports distances over the bounding-box diagonal D.
     let work_to_d = unit / target.diagonal().max(f64::MIN_POSITIVE);
-    let to_work = |p: DVec3| (p - centre) / unit;
+    // And turned back by the alignment's rotation: the target is worked on in the source's
+    // orientation. Turning the target turns the alignment with it, so the work problem is the same
+    // to round-off in every frame, and no match decision (a normal's cosine, a closest face) or PCG
+    // iterate can depend on how the target was turned: the result turns with the target however
+    // loosely the solves are converged.
+    let turn_back = alignment.rotation.transpose();
+    let to_work = |p: DVec3| turn_back * ((p - centre) / unit);
     let rest: Vec<DVec3> = source.positions.iter().map(|&p| to_work(alignment.apply(p))).collect();
     let work_target = Mesh { positions: target.positions.iter().map(|&p| to_work(p)).collect(), ..target.clone() };
     let target_bvh = Bvh::new(&work_target);
@@ -353,6 +365,7 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
             })
         };
         let relaxation = relax_folds(&mut x[..n], &source.triangles, &topology, &fixed, &folded, &project, &FoldRelaxationOptions { sweeps: options.fold_relaxation_sweeps, ..Default::default() });
+        lap(&mut phases.fold_relaxation);
         let surface = |v: usize, p: DVec3| {
             let hit = target_bvh.closest_point_near(p, vertex_hints.borrow()[v]);
             hit.map_or((p, DVec3::ZERO), |hit| {
@@ -364,6 +377,7 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
         // Untangling judges each move by the figure the report gives: the target face's own normal.
         let by_face = |p: &[DVec3], f: usize| meter.fold_against_face(p, f, area_scale, &target_normals);
         let untangling = untangle(&mut x[..n], &source.triangles, &topology, &fixed, &by_face, &surface, options.untangle_sweeps);
+        lap(&mut phases.untangling);
         (relaxation, untangling)
     } else {
         (FoldRelaxation::default(), Untangling::default())
@@ -371,7 +385,7 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
     lap(&mut phases.fold_relaxation);
     let state = evaluate(&x[..n], source, &rest_areas, target_area, &target_bvh, &target_normals);
 
-    let positions: Vec<DVec3> = x[..n].iter().map(|&p| p * unit + centre).collect();
+    let positions: Vec<DVec3> = x[..n].iter().map(|&p| alignment.rotation * p * unit + centre).collect();
     let marker_residual_max = markers.iter().map(|m| positions[m.source_vertex as usize].distance(m.target)).fold(0.0, f64::max) / target.diagonal().max(f64::MIN_POSITIVE);
     Ok(Correspondence {
         positions,

@@ -258,7 +258,7 @@ pub fn untangle(
             let star = &vertex_faces[v];
             let ring = topology.one_ring(v as u32);
             let old = positions[v];
-            let (_, normal) = surface(v, old);
+            let (on_surface, normal) = surface(v, old);
             let normal = normal.normalize_or_zero();
             let mean = ring.iter().map(|&u| positions[u as usize]).sum::<DVec3>() / ring.len().max(1) as f64;
             // Offers on the surface: where the vertex is, its ring's mean, and its star's kernel point
@@ -274,17 +274,38 @@ pub fn untangle(
             // what round-off and the solves' tolerance change, so that moving, turning or scaling the
             // target cannot tip a decision and the result moves with it.
             let mut best: (f64, DVec3, Vec<f64>) = (star.iter().map(|&f| fold[f as usize]).sum::<f64>(), old, Vec::new());
+            // Foldedness is never negative, so an offer is dropped as soon as the triangles measured
+            // so far sum past what it must beat (the rest are not measured).
             let offer = |point: DVec3, positions: &mut [DVec3], best: &mut (f64, DVec3, Vec<f64>)| {
                 positions[v] = point;
-                let after: Vec<f64> = star.iter().map(|&f| folded(positions, f as usize)).collect();
-                let total = after.iter().sum::<f64>();
-                if total < best.0 - DECISION_MARGIN {
-                    *best = (total, point, after);
+                let bar = best.0 - DECISION_MARGIN;
+                let mut after = Vec::with_capacity(star.len());
+                let mut total = 0.0;
+                for &f in star {
+                    let b = folded(positions, f as usize);
+                    total += b;
+                    if !(total < bar) {
+                        return;
+                    }
+                    after.push(b);
                 }
+                *best = (total, point, after);
             };
-            let mut base = surface(v, old).0;
+            let mut base = on_surface;
+            // Where the mean lies in the kernel, the kernel points are the mean again: an offer made
+            // twice cannot win twice, so each distinct point is tried once.
+            let mut tried: Vec<DVec3> = Vec::with_capacity(offers.len());
             for point in offers {
-                offer(surface(v, point).0, positions, &mut best);
+                // A star's foldedness is never below 0: once the best is within the margin of it, no
+                // later offer can win.
+                if best.0 < DECISION_MARGIN {
+                    break;
+                }
+                if tried.contains(&point) {
+                    continue;
+                }
+                tried.push(point);
+                offer(if point == old { on_surface } else { surface(v, point).0 }, positions, &mut best);
             }
             if !best.2.is_empty() {
                 base = best.1;
@@ -293,6 +314,9 @@ pub fn untangle(
             // size: a dimple or a crease keeps its triangles' areas and faces where the target does.
             let size = ring.iter().map(|&u| positions[u as usize].distance(old)).sum::<f64>() / ring.len().max(1) as f64;
             for depth in [OFFSET_DEPTH, -OFFSET_DEPTH, 0.5 * OFFSET_DEPTH, -0.5 * OFFSET_DEPTH] {
+                if best.0 < DECISION_MARGIN {
+                    break;
+                }
                 offer(base + normal * (depth * size), positions, &mut best);
             }
             positions[v] = best.1;
