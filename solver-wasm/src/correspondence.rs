@@ -290,9 +290,11 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
     let work_to_d = unit / target.diagonal().max(f64::MIN_POSITIVE);
     // And turned back by the alignment's rotation: the target is worked on in the source's
     // orientation. Turning the target turns the alignment with it, so the work problem is the same
-    // to round-off in every frame, and no match decision (a normal's cosine, a closest face) or PCG
-    // iterate can depend on how the target was turned: the result turns with the target however
-    // loosely the solves are converged.
+    // to round-off in every frame, and the match decisions (a normal's cosine, a closest face) no
+    // longer hang on how far the solves were converged in that frame, only on round-off (measured on
+    // the cow preset, turned, scaled by 100 and moved: the shirt within 1.8e-7 D at tolerances 1e-8
+    // and 1e-10, where the target's own frame at 1e-8 gave 3.7e-3 D; the deformed body, whose
+    // crumpled hands amplify round-off, within 1.9e-5 D).
     let turn_back = alignment.rotation.transpose();
     let to_work = |p: DVec3| turn_back * ((p - centre) / unit);
     let rest: Vec<DVec3> = source.positions.iter().map(|&p| to_work(alignment.apply(p))).collect();
