@@ -131,6 +131,21 @@
 //!   In Node (wasm), `run_texture_benchmark`, same box and session: the whole stage 46-52 ms (67
 //!   iterations; the flip guard's 33-34 ms, 41 iterations) and the warm re-solve after one more dab
 //!   21-23 ms (37 iterations; the flip guard's cold re-solve 42-44 ms). The issue asks < 15 ms.
+//! - 13 Dec 2026, session 5 (same box, loaded; `docs/texture/README.md` has the details): half of
+//!   the re-solve's time was the local step's Newton iterations halving 8 times at a minimum to
+//!   rounding; with that stopped, the fit's per-triangle sums prepared once per set of weights, the
+//!   line search's roots skipped where no area can reach zero and the proxy only stiffening, Node
+//!   (wasm) `run_texture_benchmark` against this module of the session's start in the same runs:
+//!   the warm re-solve after one more dab 18.7-22.9 -> 8.8-13.0 ms on that day's fitting, 14.3 ->
+//!   9.0 ms on the correspondence of that evening (30 -> 29 iterations); the whole stage 41 -> 44-46
+//!   ms (68 -> 111 iterations: the stiffer proxy costs the cold solve iterations; a variant that
+//!   softened it in cold solves took 91 there and made the re-solves slower). Natively, a dab of
+//!   that size at ten places on the shirt: 473 iterations, 267 ms in all before, 445 and 126 ms
+//!   after (25 to 126 iterations each: the count is a lottery on the stop's two thresholds). The
+//!   chest dab of weight 10 went from 1.0505 to 1.047 with `edge_weight` (see Weights); run on for
+//!   300-1000 iterations it drifts to 1.054-1.07 with every weight law tried (the energy's valley is
+//!   flat), and at weight 1000 it stays at 1.037: the springs measure in UV space and the shirt's
+//!   own UVs on the chest are anisotropic (2 to 2.9 against the 3D surface).
 
 use std::collections::HashMap;
 
