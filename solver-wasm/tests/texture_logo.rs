@@ -125,15 +125,15 @@ fn the_logo_keeps_its_shape_under_a_chest_dab() {
     println!("outline points {}: similarity residuals source UVs {:.4}, no dab {:.4}, dab {:.4}", designed.len(), residuals[0], residuals[1], residuals[2]);
     assert!(designed.len() > 100, "{} outline points inside the dab", designed.len());
     // Measured 13 Dec (session 4): 0.30 through the source UVs, 0.134 solved without the dab, 0.114
-    // with it (the earlier solver: 0.39 without the dab, 0.10 with it). What is left with the dab is
+    // with it (the earlier solver: 0.39 without the dab, 0.10 with it); session 5: 0.29, 0.162, 0.112. What is left with the dab is
     // mostly the surface: the human's chest and the cow's bend differently, and a similarity in 3D
     // cannot take one curved outline onto the other.
     assert!(residuals[2] < 0.15, "with the dab the outline keeps its shape: residual {:.3}", residuals[2]);
     assert!(residuals[1] > 1.1 * residuals[2], "without the dab the outline is worse: {:.3} vs {:.3}", residuals[1], residuals[2]);
     assert!(residuals[0] > 2.0 * residuals[2], "the source UVs on the cow are clearly worse: {:.3} vs {:.3}", residuals[0], residuals[2]);
     // the brushed region's SPEC 5 anisotropy: the issue asks <= 1.05; measured 13 Dec (session 5)
-    // 1.046 with the edge weight `min(a, b) sqrt(a b)` (1.051 with the product of the two vertex
-    // weights; 1.23 solved without the dab, 2.54 through the source UVs)
+    // 1.047 with the edge weight `min(a, b) sqrt(a b)` (1.051 with the product of the two vertex
+    // weights; 1.20 solved without the dab, 2.54 through the source UVs)
     assert_eq!(after.uv_flips, 0);
     assert!(weighted(&after) <= 1.05, "weighted anisotropy {:.4}", weighted(&after));
     assert!(weighted(&after) - 1.0 < 0.5 * (weighted(&plain) - 1.0), "{:.4} vs {:.4} without the dab", weighted(&after), weighted(&plain));
