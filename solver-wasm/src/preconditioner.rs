@@ -10,10 +10,12 @@
 //! faer was chosen over a hand-written supernodal Cholesky because it exists, is maintained and builds
 //! for wasm32 (no BLAS, no threads with default features off).
 
-use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering};
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::{MatMut, Side};
+use faer::{Conj, MatMut, Par, Side};
 use nalgebra_sparse::CsrMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -256,12 +258,25 @@ fn factor_in_place(offsets: &[usize], cols: &[usize], values: &mut [f64]) -> boo
 /// numeric factorization.
 #[derive(Debug, Clone)]
 pub struct SparseCholesky {
-    llt: Llt<usize, f64>,
-    symbolic: SymbolicLlt<usize>,
+    symbolic: std::sync::Arc<SymbolicCholesky<usize>>,
+    /// The factor's values, in `symbolic`'s layout.
+    values: Vec<f64>,
     /// The pattern the symbolic analysis was made for (CSR row offsets and column indices).
     offsets: Vec<usize>,
     cols: Vec<usize>,
 }
+
+/// Natively faer chooses between its supernodal factorization (dense blocks, SIMD kernels) and its
+/// simplicial one (column by column) by the flop count. In wasm its dense kernels are scalar and
+/// small blocks go through a generic product, so the simplicial one is used. Measured on the
+/// correspondence of the shirt-to-cow preset in Node, the two builds alternating on a quiet machine:
+/// the triangular solves 0.52-0.58 -> 0.35-0.36 s over the schedule, the factorizations 0.68-0.77 ->
+/// 0.65-0.74 s, the correspondence 2.67-2.84 -> 2.42-2.59 s. Natively the simplicial factorization
+/// takes twice as long (0.35 -> 0.70 s), so there faer chooses.
+#[cfg(target_arch = "wasm32")]
+const SUPERNODAL_THRESHOLD: SupernodalThreshold = SupernodalThreshold::FORCE_SIMPLICIAL;
+#[cfg(not(target_arch = "wasm32"))]
+const SUPERNODAL_THRESHOLD: SupernodalThreshold = SupernodalThreshold::AUTO;
 
 impl SparseCholesky {
     /// Analyses and factors `a` (square, symmetric; only its upper triangle in CSR terms is read).
@@ -271,10 +286,12 @@ impl SparseCholesky {
     /// runs out of memory or indices overflow.
     pub fn new(a: &CsrMatrix<f64>) -> Result<Self> {
         let view = symmetric_view(a)?;
-        let symbolic = SymbolicLlt::try_new(view.symbolic(), Side::Lower)
+        let params = CholeskySymbolicParams { supernodal_flop_ratio_threshold: SUPERNODAL_THRESHOLD, ..Default::default() };
+        let symbolic = factorize_symbolic_cholesky(view.symbolic(), Side::Lower, SymmetricOrdering::Amd, params)
             .map_err(|e| Error::internal(format!("sparse Cholesky analysis: {e:?}")))?;
-        let llt = numeric_factor(&symbolic, view)?;
-        Ok(Self { llt, symbolic, offsets: a.row_offsets().to_vec(), cols: a.col_indices().to_vec() })
+        let mut factor = Self { values: vec![0.0; symbolic.len_val()], symbolic: std::sync::Arc::new(symbolic), offsets: a.row_offsets().to_vec(), cols: a.col_indices().to_vec() };
+        factor.factor_values(view)?;
+        Ok(factor)
     }
 
     /// Refactors with a new matrix, reusing the symbolic analysis when the pattern is the same (and
@@ -287,8 +304,22 @@ impl SparseCholesky {
             *self = Self::new(a)?;
             return Ok(());
         }
-        self.llt = numeric_factor(&self.symbolic, symmetric_view(a)?)?;
-        Ok(())
+        self.factor_values(symmetric_view(a)?)
+    }
+
+    /// The numeric factorization of `view` (of the analysed pattern) into `values`.
+    fn factor_values(&mut self, view: SparseColMatRef<'_, usize, f64>) -> Result<()> {
+        let mut buffer = MemBuffer::try_new(self.symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()))
+            .map_err(|e| Error::internal(format!("sparse Cholesky workspace: {e:?}")))?;
+        self.symbolic
+            .factorize_numeric_llt(&mut self.values, view, Side::Lower, LltRegularization::default(), Par::Seq, MemStack::new(&mut buffer), Default::default())
+            .map(|_| ())
+            .map_err(|_| {
+                Error::input(
+                    "the system matrix is not positive definite (sparse Cholesky met a non-positive pivot); \
+                          fix at least one vertex per connected part",
+                )
+            })
     }
 
     /// True when `a` has exactly the sparsity pattern this factorization was analysed for.
@@ -303,14 +334,14 @@ impl SparseCholesky {
 
     /// Solves `A x = b` in place (`b` becomes `x`).
     pub fn solve_in_place(&self, b: &mut [f64]) {
-        let n = b.len();
-        self.llt.solve_in_place(MatMut::from_column_major_slice_mut(b, n, 1));
+        self.solve_block_in_place(b, 1);
     }
 
     /// Solves `A X = B` in place for a column-major `#n x columns` block.
     pub fn solve_block_in_place(&self, block: &mut [f64], columns: usize) {
         let n = self.size();
-        self.llt.solve_in_place(MatMut::from_column_major_slice_mut(block, n, columns));
+        let mut buffer = MemBuffer::new(self.symbolic.solve_in_place_scratch::<f64>(columns, Par::Seq));
+        LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(block, n, columns), Par::Seq, MemStack::new(&mut buffer));
     }
 
     /// Solves `A X = B` in place for several right-hand sides at once (one factor sweep for all).
@@ -343,16 +374,6 @@ fn symmetric_view(a: &CsrMatrix<f64>) -> Result<SparseColMatRef<'_, usize, f64>>
     // nalgebra-sparse guarantees sorted, in-range, duplicate-free indices: faer's invariants
     let symbolic = SymbolicSparseColMatRef::new_checked(a.nrows(), a.ncols(), offsets, None, cols);
     Ok(SparseColMatRef::new(symbolic, values))
-}
-
-fn numeric_factor(symbolic: &SymbolicLlt<usize>, view: SparseColMatRef<'_, usize, f64>) -> Result<Llt<usize, f64>> {
-    Llt::try_new_with_symbolic(symbolic.clone(), view, Side::Lower).map_err(|e| match e {
-        faer::sparse::linalg::LltError::Numeric(_) => Error::input(
-            "the system matrix is not positive definite (sparse Cholesky met a non-positive pivot); \
-                          fix at least one vertex per connected part",
-        ),
-        faer::sparse::linalg::LltError::Generic(e) => Error::internal(format!("sparse Cholesky: {e:?}")),
-    })
 }
 
 #[cfg(test)]
