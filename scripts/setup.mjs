@@ -119,9 +119,13 @@ function stepNpm() {
   const lock = 'package-lock.json';
   const hidden = path.join('node_modules', '.package-lock.json');
   const hasLock = exists(lock);
+  // A package removed by hand (or an install cut short) leaves the hidden lock newer than the lock.
+  const manifest = JSON.parse(fs.readFileSync('package.json', 'utf8'));
+  const absent = Object.keys({ ...manifest.dependencies, ...manifest.devDependencies }).find((name) => !exists(path.join('node_modules', name, 'package.json')));
   const reason = !exists('node_modules') ? 'node_modules missing'
     : !exists(hidden) ? 'node_modules/.package-lock.json missing'
     : mtime(hasLock ? lock : 'package.json') > mtime(hidden) ? `${hasLock ? lock : 'package.json'} changed`
+    : absent ? `node_modules/${absent} missing`
     : null;
   if (!reason) return say('npm packages up to date, skipped');
   const sub = hasLock ? 'ci' : 'install';
