@@ -42,7 +42,7 @@ use fold_relaxation::{foldedness, relax_folds, untangle, FoldRelaxation, FoldRel
 use crate::topology::Topology;
 use crate::mesh::{triangle_area, vertex_normals, Mesh};
 use crate::pcg::{PcgOptions, SpdSolver};
-use crate::preconditioner::PreconditionerKind;
+use crate::preconditioner::{CholeskyLayout, Preconditioner, SparseCholesky};
 use crate::similarity::{fit_similarity, Similarity};
 use crate::sparse::{linear_combination, normal_matrix, normal_rhs, FixedSplit, Triplets};
 
@@ -55,6 +55,18 @@ use crate::sparse::{linear_combination, normal_matrix, normal_rhs, FixedSplit, T
 /// left the fox 8 of its 751 triangles under the shirt flipped in wasm (1.07%) where 1e-10 leaves 7
 /// (0.93%; natively 6), for a few PCG iterations more over the schedule.
 const SOLVE_TOLERANCE: f64 = 1e-10;
+
+/// The layout of the schedule's Cholesky factor. In wasm faer's supernodal layout runs scalar dense
+/// kernels and sends small blocks through a generic product, so the simplicial one is used: measured
+/// on the shirt-to-cow preset in Node, the two alternating on a quiet machine, the triangular solves
+/// 0.52-0.58 -> 0.35-0.36 s over the schedule, the factorizations 0.68-0.77 -> 0.65-0.74 s, the
+/// correspondence 2.67-2.84 -> 2.42-2.59 s. Natively (SIMD kernels) the simplicial factorizations
+/// take twice as long (0.35 -> 0.70 s), so there faer chooses. The other systems keep faer's choice
+/// everywhere: they are smaller, and the texture stage's iteration counts were measured with it.
+#[cfg(target_arch = "wasm32")]
+const FACTOR_LAYOUT: CholeskyLayout = CholeskyLayout::Simplicial;
+#[cfg(not(target_arch = "wasm32"))]
+const FACTOR_LAYOUT: CholeskyLayout = CholeskyLayout::Chosen;
 
 /// A marker pair: a source-body vertex and the target position it must reach.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -483,7 +495,8 @@ impl System {
             Some(solver) => solver.refactor(matrix)?,
             None => {
                 let options = PcgOptions { tolerance: SOLVE_TOLERANCE, ..Default::default() };
-                self.solver = Some(SpdSolver::new(matrix, PreconditionerKind::Cholesky)?.named("correspondence").with_options(options));
+                let factor = |m: &CsrMatrix<f64>| Ok(Preconditioner::Cholesky(SparseCholesky::with_layout(m, FACTOR_LAYOUT)?));
+                self.solver = Some(SpdSolver::with_preconditioner(matrix, &factor)?.named("correspondence").with_options(options));
             }
         }
         lap(&mut phases.factorizations);

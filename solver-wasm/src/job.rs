@@ -69,7 +69,7 @@ pub struct JobOptions {
     pub scale_energy: ScaleEnergy,
     pub correspondence: CorrespondenceOptions,
     /// The texture stage: `mode` (`keep_world_size` | `scale_with_garment`, default keep), `iterations`
-    /// (default 200), `tolerance` (default 1e-5), `damping` (default 0.01); see `texture.rs`.
+    /// (default 400), `tolerance` (default 1e-5), `damping` (default 0.01); see `texture.rs`.
     pub texture: TextureOptions,
     /// Where the big linear solves run: `auto` (default: the GPU where an adapter exists and the
     /// system is above the measured crossover, else the CPU), `cpu`, or `gpu` (the GPU wherever one

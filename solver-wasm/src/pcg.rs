@@ -302,6 +302,15 @@ impl SpdSolver {
     /// `Error::NonFinite` naming a bad entry; `Error::Input` when the matrix is not square or the
     /// preconditioner finds it not positive definite.
     pub fn new(matrix: CsrMatrix<f64>, kind: PreconditionerKind) -> Result<Self> {
+        Self::with_preconditioner(matrix, &|matrix| Preconditioner::new(matrix, kind))
+    }
+
+    /// `new` with the preconditioner `build` makes of the checked matrix (a Cholesky factor in a
+    /// chosen layout, say).
+    ///
+    /// # Errors
+    /// As `new`, and what `build` returns.
+    pub fn with_preconditioner(matrix: CsrMatrix<f64>, build: &dyn Fn(&CsrMatrix<f64>) -> Result<Preconditioner>) -> Result<Self> {
         let name = "linear system".to_string();
         if matrix.nrows() != matrix.ncols() {
             return Err(Error::input(format!(
@@ -311,7 +320,7 @@ impl SpdSolver {
             )));
         }
         check_finite(&matrix, &name)?;
-        let preconditioner = Preconditioner::new(&matrix, kind)?;
+        let preconditioner = build(&matrix)?;
         Ok(Self { matrix, preconditioner, options: PcgOptions::default(), name })
     }
 

@@ -259,6 +259,7 @@ fn factor_in_place(offsets: &[usize], cols: &[usize], values: &mut [f64]) -> boo
 #[derive(Debug, Clone)]
 pub struct SparseCholesky {
     symbolic: std::sync::Arc<SymbolicCholesky<usize>>,
+    layout: CholeskyLayout,
     /// The factor's values, in `symbolic`'s layout.
     values: Vec<f64>,
     /// The pattern the symbolic analysis was made for (CSR row offsets and column indices).
@@ -266,30 +267,42 @@ pub struct SparseCholesky {
     cols: Vec<usize>,
 }
 
-/// Natively faer chooses between its supernodal factorization (dense blocks, SIMD kernels) and its
-/// simplicial one (column by column) by the flop count. In wasm its dense kernels are scalar and
-/// small blocks go through a generic product, so the simplicial one is used. Measured on the
-/// correspondence of the shirt-to-cow preset in Node, the two builds alternating on a quiet machine:
-/// the triangular solves 0.52-0.58 -> 0.35-0.36 s over the schedule, the factorizations 0.68-0.77 ->
-/// 0.65-0.74 s, the correspondence 2.67-2.84 -> 2.42-2.59 s. Natively the simplicial factorization
-/// takes twice as long (0.35 -> 0.70 s), so there faer chooses.
-#[cfg(target_arch = "wasm32")]
-const SUPERNODAL_THRESHOLD: SupernodalThreshold = SupernodalThreshold::FORCE_SIMPLICIAL;
-#[cfg(not(target_arch = "wasm32"))]
-const SUPERNODAL_THRESHOLD: SupernodalThreshold = SupernodalThreshold::AUTO;
+/// How faer lays out the factor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CholeskyLayout {
+    /// faer chooses by the flop count: supernodal (dense blocks) for much fill, simplicial (column by
+    /// column) for little.
+    Chosen,
+    /// Always simplicial: no dense kernels (in wasm faer's are scalar, and small blocks go through a
+    /// generic product; see `correspondence`).
+    Simplicial,
+}
 
 impl SparseCholesky {
-    /// Analyses and factors `a` (square, symmetric; only its upper triangle in CSR terms is read).
+    /// Analyses and factors `a` (square, symmetric; only its upper triangle in CSR terms is read),
+    /// in the layout faer chooses.
     ///
     /// # Errors
     /// `Error::Input` when `a` is not square or not positive definite; `Error::Internal` when faer
     /// runs out of memory or indices overflow.
     pub fn new(a: &CsrMatrix<f64>) -> Result<Self> {
+        Self::with_layout(a, CholeskyLayout::Chosen)
+    }
+
+    /// `new` in `layout`.
+    ///
+    /// # Errors
+    /// As `new`.
+    pub fn with_layout(a: &CsrMatrix<f64>, layout: CholeskyLayout) -> Result<Self> {
         let view = symmetric_view(a)?;
-        let params = CholeskySymbolicParams { supernodal_flop_ratio_threshold: SUPERNODAL_THRESHOLD, ..Default::default() };
+        let threshold = match layout {
+            CholeskyLayout::Chosen => SupernodalThreshold::AUTO,
+            CholeskyLayout::Simplicial => SupernodalThreshold::FORCE_SIMPLICIAL,
+        };
+        let params = CholeskySymbolicParams { supernodal_flop_ratio_threshold: threshold, ..Default::default() };
         let symbolic = factorize_symbolic_cholesky(view.symbolic(), Side::Lower, SymmetricOrdering::Amd, params)
             .map_err(|e| Error::internal(format!("sparse Cholesky analysis: {e:?}")))?;
-        let mut factor = Self { values: vec![0.0; symbolic.len_val()], symbolic: std::sync::Arc::new(symbolic), offsets: a.row_offsets().to_vec(), cols: a.col_indices().to_vec() };
+        let mut factor = Self { values: vec![0.0; symbolic.len_val()], symbolic: std::sync::Arc::new(symbolic), layout, offsets: a.row_offsets().to_vec(), cols: a.col_indices().to_vec() };
         factor.factor_values(view)?;
         Ok(factor)
     }
@@ -301,7 +314,7 @@ impl SparseCholesky {
     /// As `new`.
     pub fn refactor(&mut self, a: &CsrMatrix<f64>) -> Result<()> {
         if !self.has_pattern_of(a) {
-            *self = Self::new(a)?;
+            *self = Self::with_layout(a, self.layout)?;
             return Ok(());
         }
         self.factor_values(symmetric_view(a)?)

@@ -76,8 +76,10 @@
 //! with the proxy of that solve). Stop when the plain step would move no wedge farther than
 //! `tolerance` times the UV chart's diagonal (default 1e-5), or when the energy fell by less than
 //! `energy_tolerance` (default 1e-3) over the last `ENERGY_WINDOW` (5) iterations while no wedge
-//! would move farther than `STALL_MOVE` (1e-3) of the chart, or after `iterations` (default 200;
-//! then `converged` is false). `final_change` is the plain step's largest move (not a shortened
+//! would move farther than `STALL_MOVE` (1e-3) of the chart, or after `iterations` (default 400;
+//! then `converged` is false; it was 200 until a warm re-solve of the editor's 24-dab stroke test,
+//! the 14th, needed 214 once the correspondence's wasm build changed the shirt a little: most solves
+//! stop in 20-120, so the cap costs nothing where they converge). `final_change` is the plain step's largest move (not a shortened
 //! step's), `energy_change` the energy's decrease. At the end the UVs are translated so the anchor's
 //! centroid is where it was on the source: a print painted there (a logo) stays under the brushed
 //! region.
@@ -177,7 +179,7 @@ pub enum TextureMode {
 pub struct TextureOptions {
     /// Default `keep_world_size`.
     pub mode: TextureMode,
-    /// Most eq. 4 iterations. Default 200.
+    /// Most eq. 4 iterations. Default 400.
     pub iterations: usize,
     /// Stop when an iteration moves no wedge farther than this share of the UV chart's diagonal.
     /// Default 1e-5.
@@ -207,7 +209,7 @@ pub enum SeamMode {
 
 impl Default for TextureOptions {
     fn default() -> Self {
-        Self { mode: TextureMode::KeepWorldSize, iterations: 200, tolerance: 1e-5, energy_tolerance: 1e-3, damping: 0.01, seams: SeamMode::Keep }
+        Self { mode: TextureMode::KeepWorldSize, iterations: 400, tolerance: 1e-5, energy_tolerance: 1e-3, damping: 0.01, seams: SeamMode::Keep }
     }
 }
 
