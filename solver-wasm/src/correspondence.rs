@@ -396,7 +396,6 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
     } else {
         (FoldRelaxation::default(), Untangling::default())
     };
-    lap(&mut phases.fold_relaxation);
     let state = evaluate(&x[..n], source, &rest_areas, target_area, &target_bvh, &target_normals);
 
     let positions: Vec<DVec3> = x[..n].iter().map(|&p| alignment.rotation * p * unit + centre).collect();
