@@ -72,6 +72,15 @@ fn main() {
             std::fs::write(out.join(format!("{}.{name}.png", g.name)), image.png().expect("png")).expect("texture");
         }
     }
+    // issue 16: per garment triangle, the cosine against the body under it on the source and on the
+    // result (SPEC section 5's `garment_turned`), for looking at where a garment turns over
+    let (source_bvh, target_bvh) = (garment_solver::bvh::Bvh::new(&source), garment_solver::bvh::Bvh::new(&target));
+    for (g, p) in garments.iter().zip(&result.garments) {
+        let before = garment_solver::garment_metrics::body_cosines(&g.positions, &g.triangles, &source, &source_bvh);
+        let after = garment_solver::garment_metrics::body_cosines(p, &g.triangles, &target, &target_bvh);
+        let cosines = serde_json::json!({ "source": before, "result": after });
+        std::fs::write(out.join(format!("{}.cosines.json", g.name)), cosines.to_string()).expect("cosines");
+    }
     let flags: Vec<u8> = result.deformed_body_flipped.iter().zip(&result.under_garments).map(|(&f, &u)| f as u8 + 2 * u as u8).collect();
     std::fs::write(out.join("triangle_flags.bin"), flags).expect("flags");
     std::fs::write(out.join("report.json"), serde_json::to_string_pretty(report).unwrap()).expect("report");

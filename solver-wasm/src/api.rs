@@ -271,9 +271,13 @@ pub fn transfer_job(job_text: &str, job_name: &str, resolve: &Function, progress
             let _ = callback.call1(&JsValue::NULL, &JsValue::from_str(line));
         }
     };
-    let result = crate::transfer::run_transfer(&job, &source, &target, &garments, &now_ms, &mut report_progress).map_err(to_js)?;
+    let mut result = crate::transfer::run_transfer(&job, &source, &target, &garments, &now_ms, &mut report_progress).map_err(to_js)?;
     // rigging (issue 9): a skinned target rigs the garments to its skeleton
     let (rigged, rigging_report) = rig_transfer(&job, &target, &garments, &result, &fetch, &mut report_progress);
+    // the figures are those of what is written: the rigged rest shape where there is one
+    if let Some((_, rigged)) = &rigged {
+        result.remeasure(&source, &target, &garments, &rigged.positions, "rigged rest shape").map_err(to_js)?;
+    }
     let mut items: Vec<ExportItem> = Vec::with_capacity(garments.len() + 1);
     for (k, (g, positions)) in garments.iter().zip(&result.garments).enumerate() {
         let positions = rigged.as_ref().map_or(positions, |(_, r)| &r.positions[k]); // rigging: the rigged rest shape

@@ -57,7 +57,7 @@ use crate::topology::Topology;
 
 /// Options of `Fitting`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct FittingOptions {
     /// Closest-point / least-squares rounds. Default 5 (the clearance error stops changing after 3-4
     /// on the shirt).
@@ -78,6 +78,14 @@ pub struct FittingOptions {
     pub push_out_rounds: usize,
     /// Weight of a constrained vertex's clearance row. Default 100.
     pub push_out_weight: f64,
+    /// Extra local/global sweeps per round of the drape (see the module notes), each one more local
+    /// step and one more solve with the round's factor (no factorization). 0 keeps the rounds' own
+    /// sweep only. Default 2.
+    pub drape_sweeps: usize,
+    /// The drape's local step on (default): the edge term's targets are the triangles' own shapes
+    /// turned to fit (and to face their side of the body). Off, they are the shape-transferred edges
+    /// `yhat_a - yhat_b` of eq. 3 as the paper has it, and `drape_sweeps` is ignored.
+    pub drape: bool,
 }
 
 impl Default for FittingOptions {
@@ -90,7 +98,35 @@ impl Default for FittingOptions {
             min_clearance: 1e-3,
             push_out_rounds: 3,
             push_out_weight: 100.0,
+            drape_sweeps: 2,
+            drape: true,
         }
+    }
+}
+
+impl FittingOptions {
+    /// `Err` names the first key out of range and what it takes (the job reports it as
+    /// `options.fitting.<key> ...`).
+    pub fn check(&self) -> std::result::Result<(), String> {
+        let weights = [
+            ("damping", self.damping),
+            ("hem_weight", self.hem_weight),
+            ("smoothness", self.smoothness),
+            ("min_clearance", self.min_clearance),
+            ("push_out_weight", self.push_out_weight),
+        ];
+        for (key, value) in weights {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(format!("{key} is {value}: it takes a finite number >= 0"));
+            }
+        }
+        if !(self.damping > 0.0) {
+            return Err("damping is 0: it is what keeps the fitting's system definite; give it a weight > 0".into());
+        }
+        if self.drape_sweeps > 20 {
+            return Err(format!("drape_sweeps is {}: it takes 0 to 20 (each is one more solve per round)", self.drape_sweeps));
+        }
+        Ok(())
     }
 }
 
@@ -161,6 +197,11 @@ impl CollisionSurface {
         Ok(surface)
     }
 
+    /// Surfaces: the body and each inner garment.
+    pub fn layer_count(&self) -> usize {
+        self.layers.len()
+    }
+
     /// The body's size: twice the largest distance of its vertices from their centroid. The stand-in
     /// for SPEC's `D` (bounding-box diagonal, about as large) in the solver's relative lengths, because
     /// unlike a bounding box it does not change when the inputs are rotated.
@@ -190,6 +231,19 @@ impl CollisionSurface {
             }
         }
         inside.or(nearest)
+    }
+
+    /// Signed distances (#P) of `points` to layer `k` alone (0 the body, k the k-th inner garment),
+    /// negative beneath it; `None` where the nearest point is on a garment layer's edge (beside the
+    /// garment, neither over nor under it) or the layer is missing.
+    pub fn layer_sides(&self, k: usize, points: &[DVec3]) -> Vec<Option<f64>> {
+        points
+            .iter()
+            .map(|&p| {
+                let hit = (k < self.layers.len()).then(|| self.closest_on(k, p, None)).flatten()?;
+                (k == 0 || !self.on_boundary(k, &hit.point)).then_some(hit.signed_distance)
+            })
+            .collect()
     }
 
     /// Signed distances (#P) of `points` to the surface, negative inside.
@@ -320,6 +374,11 @@ pub struct Fitting {
     vertex_count: usize,
     triangles: Vec<[u32; 3]>,
     edges: Vec<[u32; 2]>,
+    /// #Fg x 3 edge index of each triangle's corners k, k + 1 (`u32::MAX` for a collapsed edge).
+    triangle_edges: Vec<[u32; 3]>,
+    /// #Fg, per triangle the side of the body it faces on the source: +1 outside, -1 inside, 0 neither
+    /// clearly (`with_source_facing`); empty: no orientation is imposed.
+    source_facing: Vec<f64>,
     hems: Vec<Hem>,
     /// #Vg hem weight of each vertex (lambda2 on hem vertices, else 0).
     hem_weights: Vec<f64>,
@@ -426,12 +485,29 @@ impl Fitting {
             vertex_count,
             triangles: triangles.to_vec(),
             edges: topology.edges.clone(),
+            triangle_edges: topology.triangle_edges.clone(),
+            source_facing: Vec::new(),
             hems,
             hem_weights,
             base,
             blocks,
             solver: None,
         })
+    }
+
+    /// The side of the body each garment triangle faces on the source: `cosines` (#Fg) between each
+    /// triangle's normal and the source body's under it (`garment_metrics::body_cosines`). A triangle
+    /// whose cosine is beyond +-0.5 (SPEC section 5's threshold for facing a side) keeps facing that
+    /// side in the drape; the others keep whatever side they face.
+    ///
+    /// # Errors
+    /// `Error::Input` when there is not one cosine per triangle.
+    pub fn with_source_facing(mut self, cosines: &[f64]) -> Result<Self> {
+        if cosines.len() != self.triangles.len() {
+            return Err(Error::input(format!("fitting: {} facing cosines for {} garment triangles", cosines.len(), self.triangles.len())));
+        }
+        self.source_facing = cosines.iter().map(|&c| if c > 0.5 { 1.0 } else if c < -0.5 { -1.0 } else { 0.0 }).collect();
+        Ok(self)
     }
 
     /// Number of hems (boundary loops of three or more vertices).
@@ -494,13 +570,7 @@ impl Fitting {
                 }
             }
         }
-        for [a, b] in &self.edges {
-            let d = (transferred[*a as usize] - transferred[*b as usize]) * options.smoothness;
-            for c in 0..3 {
-                base_rhs[3 * *a as usize + c] += d[c];
-                base_rhs[3 * *b as usize + c] -= d[c];
-            }
-        }
+        let drape = Drape::new(transferred, &self.triangles, &self.edges);
 
         let facing_sign = facing_sign(transferred, &self.triangles, surface);
 
@@ -558,15 +628,36 @@ impl Fitting {
                     .named("fitting")
                     .with_options(PcgOptions { tolerance: 1e-10, max_iterations: 2_000 }),
             };
-            let warm: Vec<f64> = y.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
-            let solution = solver.solve(&rhs, Some(&warm));
-            self.solver = Some(solver);
-            let solution = solution?;
-            pcg_iterations.push(solution.iterations);
-            pcg_residuals.push(solution.relative_residual);
-            for i in 0..n {
-                y[i] = DVec3::new(solution.x[3 * i], solution.x[3 * i + 1], solution.x[3 * i + 2]);
+            // Local/global sweeps of the drape with this round's factor: the edge targets are the
+            // triangles' shapes turned to fit the current garment (and to face the side of the body
+            // they faced on the source).
+            let sweeps = if options.drape { options.drape_sweeps } else { 0 };
+            for _ in 0..=sweeps {
+                let edge_targets = if options.drape { drape.edge_targets(&y, surface, &self.source_facing, &self.triangle_edges) } else { drape.fallback.clone() };
+                let mut rhs = rhs.clone();
+                for ([a, b], d) in self.edges.iter().zip(&edge_targets) {
+                    let d = *d * options.smoothness;
+                    for c in 0..3 {
+                        rhs[3 * *a as usize + c] += d[c];
+                        rhs[3 * *b as usize + c] -= d[c];
+                    }
+                }
+                let warm: Vec<f64> = y.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
+                let solution = solver.solve(&rhs, Some(&warm));
+                let solution = match solution {
+                    Ok(solution) => solution,
+                    Err(error) => {
+                        self.solver = Some(solver);
+                        return Err(error);
+                    }
+                };
+                pcg_iterations.push(solution.iterations);
+                pcg_residuals.push(solution.relative_residual);
+                for i in 0..n {
+                    y[i] = DVec3::new(solution.x[3 * i], solution.x[3 * i + 1], solution.x[3 * i + 2]);
+                }
             }
+            self.solver = Some(solver);
         }
 
         // Last resort: project what is still inside out along its normal.
@@ -589,6 +680,102 @@ impl Fitting {
             pushed_out: constrained.iter().filter(|c| **c).count(),
             projected,
         })
+    }
+}
+
+/// The drape's local step (as-rigid-as-possible, Sorkine and Alexa 2007, in the manner of projective
+/// dynamics, Bouaziz et al. 2014): each garment triangle keeps the shape it has after the shape
+/// transfer, turned by the rotation that best fits it to the current garment in the plane of the side
+/// it must face. A triangle that faced the body's outside on the source (or its inside) and now faces
+/// the other way is fitted in its mirror plane (its normal reflected across the body's tangent plane),
+/// so its target faces the right way again with the same tilt; the global step (the fitting's edge
+/// term) then pulls the crumple out instead of keeping it.
+struct Drape {
+    /// #Fg rest shapes: the edges corner 0 -> 1 and 0 -> 2 in the triangle's own 2D frame, as the
+    /// columns `[[p00, p01], [p10, p11]]`; `None` for a triangle of (nearly) zero area.
+    rest: Vec<Option<[[f64; 2]; 2]>>,
+    triangles: Vec<[u32; 3]>,
+    /// #E `yhat_a - yhat_b`: the target of an edge none of whose triangles has a rest shape.
+    fallback: Vec<DVec3>,
+}
+
+impl Drape {
+    fn new(positions: &[DVec3], triangles: &[[u32; 3]], edges: &[[u32; 2]]) -> Self {
+        let rest = triangles
+            .iter()
+            .map(|tri| {
+                let [a, b, c] = tri.map(|v| positions[v as usize]);
+                let (e1, e2) = (b - a, c - a);
+                let length = e1.length();
+                let normal = e1.cross(e2);
+                // zero area against the edges' own lengths (scale-free)
+                if !(length > 0.0) || normal.length() <= 1e-12 * (length * length + e2.length_squared()) {
+                    return None;
+                }
+                let u = e1 / length;
+                let v = normal.normalize().cross(u);
+                Some([[length, e2.dot(u)], [0.0, e2.dot(v)]])
+            })
+            .collect();
+        let fallback = edges.iter().map(|&[a, b]| positions[a as usize] - positions[b as usize]).collect();
+        Self { rest, triangles: triangles.to_vec(), fallback }
+    }
+
+    /// Per garment edge (#E, `[a, b]`), the target of `y_a - y_b`: the mean over the edge's triangles
+    /// of its rest edge turned by the triangle's fitted rotation. `surface` gives the body's side
+    /// (its outward normal nearest to each triangle); `facing` is `Fitting`'s
+    /// `source_facing` (empty: no side imposed).
+    fn edge_targets(&self, y: &[DVec3], surface: &CollisionSurface, facing: &[f64], triangle_edges: &[[u32; 3]]) -> Vec<DVec3> {
+        let edge_count = self.fallback.len();
+        let mut sum = vec![DVec3::ZERO; edge_count];
+        let mut count = vec![0u32; edge_count];
+        for (f, rest) in self.rest.iter().enumerate() {
+            let tri = self.triangles[f];
+            let Some(rest) = *rest else { continue };
+            if triangle_edges[f].contains(&u32::MAX) {
+                continue;
+            }
+            let [a, b, c] = tri.map(|v| y[v as usize]);
+            let (f1, f2) = (b - a, c - a);
+            let current = (f1.cross(f2) + (c - b).cross(a - b) + (a - c).cross(b - c)).normalize_or_zero();
+            let side = facing.get(f).copied().unwrap_or(0.0);
+            // the side is judged as SPEC's `garment_turned` judges it: against the surface nearest
+            // to the triangle's centroid, whichever way that faces
+            let body = if side != 0.0 { surface.closest((a + b + c) / 3.0, None).map_or(DVec3::ZERO, |hit| hit.normal) } else { DVec3::ZERO };
+            let mut normal = current;
+            if side != 0.0 && side * current.dot(body) < 0.0 {
+                normal = current - 2.0 * current.dot(body) * body;
+            }
+            if normal == DVec3::ZERO {
+                normal = if side != 0.0 { side * body } else { continue };
+            }
+            let t1 = normal.any_orthonormal_vector();
+            let t2 = normal.cross(t1);
+            // The best rotation of the rest edges onto the current ones in the plane's frame,
+            // R = argmin sum_k ||R p_k - q_k||^2 over the three edges (corner k -> k + 1, so the fit
+            // does not depend on which corner comes first): in 2D, the angle of the rotation part of
+            // S = sum_k q_k p_k^T.
+            let rest_edges = [[rest[0][0], rest[1][0]], [rest[0][1] - rest[0][0], rest[1][1] - rest[1][0]], [-rest[0][1], -rest[1][1]]];
+            let current_edges = [f1, f2 - f1, -f2].map(|e| [e.dot(t1), e.dot(t2)]);
+            let (mut s00, mut s01, mut s10, mut s11) = (0.0, 0.0, 0.0, 0.0);
+            for (p, q) in rest_edges.iter().zip(&current_edges) {
+                s00 += q[0] * p[0];
+                s01 += q[0] * p[1];
+                s10 += q[1] * p[0];
+                s11 += q[1] * p[1];
+            }
+            let angle = (s10 - s01).atan2(s00 + s11);
+            let (sin, cos) = angle.sin_cos();
+            let corner_edges = rest_edges.map(|p| t1 * (cos * p[0] - sin * p[1]) + t2 * (sin * p[0] + cos * p[1]));
+            for k in 0..3 {
+                let e = triangle_edges[f][k] as usize;
+                let (from, to) = (tri[k], tri[(k + 1) % 3]);
+                // the edge target is for y_a - y_b with a < b
+                sum[e] += if from < to { -corner_edges[k] } else { corner_edges[k] };
+                count[e] += 1;
+            }
+        }
+        sum.iter().zip(&count).zip(&self.fallback).map(|((s, &c), fallback)| if c > 0 { *s / c as f64 } else { *fallback }).collect()
     }
 }
 

@@ -30,6 +30,8 @@ pub struct GarmentMetrics {
     pub hem_planarity: Vec<f64>,
     /// p95 of `|e_out| / (s |e_src|)` over edges (`s` the mean of the edge's two vertices).
     pub edge_stretch: f64,
+    /// Share of triangles turned over against the body under them (`turned_triangles`).
+    pub garment_turned: f64,
     /// `D`, the target body's bounding-box diagonal.
     pub diagonal: f64,
 }
@@ -47,6 +49,8 @@ pub struct MetricsInput<'a> {
     pub scale: &'a [f64],
     /// `eps_i`, each source vertex's distance to the source body (its sign is ignored).
     pub source_distances: &'a [f64],
+    /// The source body the garment was modelled on, with its BVH (for `garment_turned`).
+    pub source_body: (&'a Mesh, &'a Bvh),
 }
 
 /// The figures of `input` against `target_body` (with its `bvh`).
@@ -103,14 +107,38 @@ pub fn garment_metrics(input: &MetricsInput, target_body: &Mesh, bvh: &Bvh) -> R
         })
         .collect();
     let edge_stretch = percentile(&mut stretch, 0.95);
+    let turned = turned_triangles(input.source, input.result, input.triangles, input.source_body, (target_body, bvh));
+    let garment_turned = if turned.is_empty() { 0.0 } else { turned.iter().filter(|&&t| t).count() as f64 / turned.len() as f64 };
 
-    let metrics = GarmentMetrics { penetration_rate, max_penetration, clearance_error, hem_planarity, edge_stretch, diagonal };
-    let mut figures = vec![penetration_rate, max_penetration, clearance_error, edge_stretch, diagonal];
+    let metrics = GarmentMetrics { penetration_rate, max_penetration, clearance_error, hem_planarity, edge_stretch, garment_turned, diagonal };
+    let mut figures = vec![penetration_rate, max_penetration, clearance_error, edge_stretch, garment_turned, diagonal];
     figures.extend(&metrics.hem_planarity);
     if let Some(bad) = figures.iter().find(|f| !f.is_finite()) {
         return Err(Error::NonFinite { what: format!("garment metrics: a figure came out {bad}: {metrics:?}") });
     }
     Ok(metrics)
+}
+
+/// Per garment triangle (#Fg), the cosine between its normal and the face normal of the body
+/// triangle closest to its centroid (SPEC section 5, `garment_turned`); 0 for a triangle of zero area.
+pub fn body_cosines(positions: &[DVec3], triangles: &[[u32; 3]], body: &Mesh, bvh: &Bvh) -> Vec<f64> {
+    let body_normals = body.face_normals();
+    triangles
+        .iter()
+        .map(|tri| {
+            let [a, b, c] = tri.map(|v| positions[v as usize]);
+            let normal = (b - a).cross(c - a).normalize_or_zero();
+            bvh.closest_point((a + b + c) / 3.0).map_or(0.0, |hit| normal.dot(body_normals[hit.point.face as usize]))
+        })
+        .collect()
+}
+
+/// Per garment triangle (#Fg): turned over against the body under it (SPEC section 5): facing the
+/// body's outside (cosine > 0.5) on the source and its inside (< -0.5) on the result, or the other way.
+pub fn turned_triangles(source: &[DVec3], result: &[DVec3], triangles: &[[u32; 3]], (source_body, source_bvh): (&Mesh, &Bvh), (target_body, target_bvh): (&Mesh, &Bvh)) -> Vec<bool> {
+    let before = body_cosines(source, triangles, source_body, source_bvh);
+    let after = body_cosines(result, triangles, target_body, target_bvh);
+    before.iter().zip(&after).map(|(&s, &o)| (s > 0.5 && o < -0.5) || (s < -0.5 && o > 0.5)).collect()
 }
 
 /// Signed distances (#P) of `points` to `body` (negative inside): by the closest point's outward

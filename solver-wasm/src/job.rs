@@ -68,6 +68,8 @@ pub struct JobOptions {
     /// How the loop ratios spread (default harmonic).
     pub scale_energy: ScaleEnergy,
     pub correspondence: CorrespondenceOptions,
+    /// The fitting (eq. 3 and the drape); see `fitting::FittingOptions`.
+    pub fitting: crate::fitting::FittingOptions,
     /// The texture stage: `mode` (`keep_world_size` | `scale_with_garment`, default keep), `iterations`
     /// (default 400), `tolerance` (default 1e-5), `damping` (default 0.01); see `texture.rs`.
     pub texture: TextureOptions,
@@ -238,6 +240,7 @@ impl Job {
             }
         }
         self.options.correspondence.check().map_err(|why| Error::input(format!("{name}: options.correspondence.{why}")))?;
+        self.options.fitting.check().map_err(|why| Error::input(format!("{name}: options.fitting.{why}")))?;
         for (k, d) in self.texture_weights.iter().enumerate() {
             if d.garment >= self.garments.len() {
                 return Err(Error::input(format!("{name}: texture weight {k} names garment {}, but the job has {}", d.garment, self.garments.len())));

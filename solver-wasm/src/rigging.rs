@@ -132,7 +132,7 @@ pub fn rig_garments(body: &Mesh, body_rig: &BodyRig, garments: &[(&[DVec3], &[[u
                 "normal_disagrees": s.normal_disagrees,
                 "closest_point_jumps": s.jumps,
                 "max_influences": fit.skin.weights.iter().map(|w| w.iter().filter(|&&x| x > 0.0).count()).max().unwrap_or(0),
-                "rest_offset": { "vertices": offset.vertices, "max": offset.max, "frames": offset.frames, "rounds": offset.rounds, "remaining": offset.remaining },
+                "rest_offset": { "vertices": offset.vertices, "max": offset.max, "frames": offset.frames, "rounds": offset.rounds, "remaining": offset.remaining, "held_back": offset.held_back },
                 "motion_fit": { "frames": fit.frames, "rms_before": fit.rms_before, "rms_after": fit.rms_after },
             })
         })

@@ -267,6 +267,46 @@ pub struct RestOffsets {
     /// (vertex, frame) pairs still closer than the margin to the posed body (or inside it) after the
     /// last round.
     pub remaining: usize,
+    /// Vertices whose offsets were shortened so that no triangle turns over (`keep_orientation`).
+    pub held_back: usize,
+}
+
+/// Shortens `offsets` (#Vg) until no triangle of the garment `positions` / `triangles` turns over or
+/// collapses when its corners move by them: the offsets of a turned triangle's corners are halved,
+/// and again while any triangle is turned; after 30 halvings (a billionth) a corner's offset is
+/// dropped, which leaves a triangle whose corners are all dropped as it was. The rigged rest shape is what the file carries and
+/// what the report measures, so its triangles face the way the fitted garment's do (the generality
+/// issue found 68 of the shirt's 1,528 turned over on the Fox by the offsets alone). Returns the
+/// vertices whose offsets were shortened.
+pub fn keep_orientation(positions: &[DVec3], triangles: &[[u32; 3]], offsets: &mut [DVec3]) -> usize {
+    let normal = |tri: &[u32; 3], offsets: &[DVec3]| {
+        let [a, b, c] = tri.map(|v| positions[v as usize] + offsets.get(v as usize).copied().unwrap_or(DVec3::ZERO));
+        (b - a).cross(c - a)
+    };
+    let rest: Vec<DVec3> = triangles.iter().map(|t| normal(t, &[])).collect();
+    let mut halvings = vec![0u8; positions.len()];
+    // ends: every round halves the offsets of a turned triangle's corners, a corner halved 30 times
+    // drops its offset, and a triangle whose corners have none is the fitted one, not turned
+    loop {
+        // turned: the moved normal against the rest one; collapsed: under 1% of the rest area along it
+        let turned: Vec<usize> = (0..triangles.len())
+            .filter(|&f| rest[f].length_squared() > 0.0 && normal(&triangles[f], offsets).dot(rest[f]) <= 0.01 * rest[f].length_squared())
+            .collect();
+        if turned.is_empty() {
+            break;
+        }
+        let mut touched = vec![false; positions.len()];
+        for f in turned {
+            for v in triangles[f] {
+                touched[v as usize] = true;
+            }
+        }
+        for (v, _) in touched.iter().enumerate().filter(|(_, t)| **t) {
+            halvings[v] = halvings[v].saturating_add(1);
+            offsets[v] = if halvings[v] > 30 { DVec3::ZERO } else { offsets[v] * 0.5 };
+        }
+    }
+    halvings.iter().filter(|&&h| h > 0).count()
 }
 
 /// Where the body's own skinning folds its surface over the garment (an upper leg swinging into the
@@ -405,9 +445,11 @@ pub fn rest_offsets(body: &Mesh, body_rig: &BodyRig, positions: &[DVec3], triang
             }
         }
     }
+    let held_back = keep_orientation(positions, triangles, &mut offset);
     let moved: Vec<DVec3> = positions.iter().zip(&offset).map(|(p, o)| *p + *o).collect();
     let lengths: Vec<f64> = offset.iter().map(|o| o.length()).collect();
     Ok(RestOffsets {
+        held_back,
         positions: moved,
         max: lengths.iter().copied().fold(0.0, f64::max),
         vertices: lengths.iter().filter(|&&l| l > 1e-9 * body.diagonal()).count(),

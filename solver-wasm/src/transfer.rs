@@ -7,8 +7,8 @@ use serde_json::{json, Value};
 
 use crate::correspondence::{cached_correspondence, Correspondence, Marker};
 use crate::error::{Error, Result};
-use crate::fitting::{garment_clearances, CollisionSurface, Fitting, FittingOptions};
-use crate::garment_metrics::{garment_metrics, MetricsInput};
+use crate::fitting::{garment_clearances, CollisionSurface, Fitting};
+use crate::garment_metrics::{body_cosines, garment_metrics, MetricsInput};
 use crate::job::{point, Job};
 use crate::mesh::Mesh;
 use crate::scale_stage::{scale_solver, scale_stage, PreparedBody, ScaleStage};
@@ -38,6 +38,22 @@ pub struct TransferResult {
     pub under_garments: Vec<bool>,
     /// SPEC section 4.
     pub report: Value,
+    /// Per garment (job order), what its figures are measured from (`remeasure`).
+    pub measures: Vec<GarmentMeasure>,
+}
+
+/// What a garment's SPEC section 5 figures are measured from, besides its positions: the scale field
+/// and the source clearance at its vertices, and the texture stage's weighted triangles.
+#[derive(Debug, Clone)]
+pub struct GarmentMeasure {
+    /// #Vg `s_i`.
+    pub scale: Vec<f64>,
+    /// #Vg `eps_i`.
+    pub source_distances: Vec<f64>,
+    /// #Fg triangles inside a brushed region, when there is one.
+    pub weighted: Option<Vec<bool>>,
+    /// The source body and the source garments under this one (for `layers_crossed`).
+    pub source_layers: CollisionSurface,
 }
 
 /// Runs `job` on loaded meshes. `now_ms` is a monotonic clock; `progress` receives one line per stage.
@@ -85,6 +101,7 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
     // sides; the texture stage's is its last iteration's change, eq. 4 being a fixed-point iteration).
     let mut residuals = json!({});
     let mut garment_uvs: Vec<Vec<DVec2>> = Vec::with_capacity(garments.len());
+    let mut measures: Vec<GarmentMeasure> = Vec::with_capacity(garments.len());
     for (k, garment) in garments.iter().enumerate() {
         progress(&format!("garment {} of {} ({}): shape transfer", k + 1, garments.len(), garment.name));
         check_garment_on_body(garment, &source_body)?;
@@ -104,25 +121,16 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
         let clearances: Vec<f64> = s.iter().zip(&eps).map(|(s, e)| s * e).collect();
         let inner: Vec<(&[DVec3], &[[u32; 3]])> = fitted.iter().zip(garments).map(|(p, g)| (p.as_slice(), g.triangles.as_slice())).collect();
         let surface = CollisionSurface::with_layers((&target.positions, &target.triangles), &inner)?;
-        let mut fitting = Fitting::new(&garment.positions, &garment.triangles, &FittingOptions::default())?;
+        let facing = body_cosines(&garment.positions, &garment.triangles, source, &source_body.bvh);
+        let mut fitting = Fitting::new(&garment.positions, &garment.triangles, &job.options.fitting)?.with_source_facing(&facing)?;
         let result = fitting.fit(&transferred.positions, &clearances, &surface)?;
         crate::error::check_finite_points("fitting", &format!("{} vertex", garment.name), &result.positions)?; // robustness (issue 8)
         lap("fitting", &mut timings);
 
-        let figures = garment_metrics(
-            &MetricsInput { result: &result.positions, source: &garment.positions, triangles: &garment.triangles, scale: &s, source_distances: &eps },
-            target,
-            &target_body.bvh,
-        )?;
-        // Layered clothing: vertices of this garment inside a garment under it (the body is layer 0).
-        let inside_inner = if fitted.is_empty() {
-            0
-        } else {
-            surface.signed_distances(&result.positions).iter().filter(|&&d| d < -1e-4 * surface.extent()).count()
-        };
-        let mut entry = serde_json::to_value(&figures).map_err(|e| Error::internal(e.to_string()))?;
-        entry["vertices_inside_inner_garments"] = json!(inside_inner);
-        entry["garment"] = json!(garment.name);
+        let source_inner: Vec<(&[DVec3], &[[u32; 3]])> = garments[..k].iter().map(|g| (g.positions.as_slice(), g.triangles.as_slice())).collect();
+        let source_layers = CollisionSurface::with_layers((&source.positions, &source.triangles), &source_inner)?;
+        let mut measure = GarmentMeasure { scale: s, source_distances: eps, weighted: None, source_layers };
+        let mut entry = garment_figures(garment, &result.positions, &measure, &surface, (&source_body, &target_body))?;
         entry["pushed_out"] = json!(result.pushed_out);
         entry["projected"] = json!(result.projected);
         metrics.push(entry);
@@ -142,24 +150,9 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
             let weights = vertex_weights(&garment.positions, &garment.name, &dabs)?;
             let mut texture = TextureSolver::new(garment, &result.positions, &weights, &job.options.texture)?;
             let solution = texture.solve(None)?;
-            let weighted = texture.heavy_triangles().iter().any(|&h| h).then(|| texture.heavy_triangles().to_vec());
-            let base = TextureInput {
-                source_positions: &garment.positions,
-                source_uvs: &garment.uvs,
-                positions: &result.positions,
-                uvs: &garment.uvs,
-                triangles: &garment.triangles,
-                triangle_uvs: &garment.triangle_uvs,
-                weighted: weighted.as_deref(),
-            };
-            let (before, after) = (texture_figures(&TextureInput { uvs: &garment.uvs, ..base })?, texture_figures(&TextureInput { uvs: &solution.uvs, ..base })?);
+            measure.weighted = texture.heavy_triangles().iter().any(|&h| h).then(|| texture.heavy_triangles().to_vec());
             let entry = metrics.last_mut().ok_or_else(|| Error::internal("metrics entry missing"))?;
-            entry["texture_anisotropy"] = json!(after.texture_anisotropy);
-            entry["texture_anisotropy_weighted"] = json!(after.texture_anisotropy_weighted);
-            entry["texture_scale_spread"] = json!(after.texture_scale_spread);
-            entry["uv_flips"] = json!(after.uv_flips);
-            entry["texture_before"] = serde_json::to_value(&before).map_err(|e| Error::internal(e.to_string()))?;
-            entry["texture_after"] = serde_json::to_value(&after).map_err(|e| Error::internal(e.to_string()))?;
+            set_texture_figures(entry, garment, &result.positions, &solution.uvs, measure.weighted.as_deref())?;
             entry["texture_solve"] = json!({
                 "mode": job.options.texture.mode,
                 "iterations": solution.iterations,
@@ -184,13 +177,112 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
         }
         lap("texture", &mut timings);
         fitted.push(result.positions);
+        measures.push(measure);
     }
 
     let solver = backend_guard.finish(&backend);
     let mut report = report(&scale, &body, &under_garments, timings, now_ms() - start, [iterations, residuals], metrics, solver);
     report["correspondence"]["cached"] = json!(correspondence_cached);
     progress("done");
-    Ok(TransferResult { garments: fitted, garment_uvs, deformed_body: body.positions, deformed_body_flipped: body.flipped, under_garments, report })
+    Ok(TransferResult { garments: fitted, garment_uvs, deformed_body: body.positions, deformed_body_flipped: body.flipped, under_garments, report, measures })
+}
+
+impl TransferResult {
+    /// Measures the garments again on the geometry that is written when it is not the fitted one (the
+    /// rigged rest shape of a skinned target, `positions` per garment in job order): every SPEC
+    /// section 5 figure of the report's `metrics` is replaced by the one of `positions`, and each entry
+    /// says what it was measured on (`measured_on`). `garments` and `target` as given to `run_transfer`.
+    ///
+    /// # Errors
+    /// `Error::Input` when the garment counts or sizes differ; as `garment_metrics`.
+    pub fn remeasure(&mut self, source: &Mesh, target: &Mesh, garments: &[Mesh], positions: &[Vec<DVec3>], measured_on: &str) -> Result<()> {
+        if positions.len() != garments.len() || self.measures.len() != garments.len() {
+            return Err(Error::internal(format!("remeasure: {} garments, {} position sets, {} measures", garments.len(), positions.len(), self.measures.len())));
+        }
+        let (source_body, target_body) = (PreparedBody::new(source), PreparedBody::new(target));
+        let entries = self.report["metrics"].as_array_mut().ok_or_else(|| Error::internal("report without metrics"))?;
+        for (k, garment) in garments.iter().enumerate() {
+            let inner: Vec<(&[DVec3], &[[u32; 3]])> = positions[..k].iter().zip(garments).map(|(p, g)| (p.as_slice(), g.triangles.as_slice())).collect();
+            let surface = CollisionSurface::with_layers((&target.positions, &target.triangles), &inner)?;
+            let fresh = garment_figures(garment, &positions[k], &self.measures[k], &surface, (&source_body, &target_body))?;
+            let entry = entries.get_mut(k).ok_or_else(|| Error::internal("metrics entry missing"))?;
+            for (key, value) in fresh.as_object().into_iter().flatten() {
+                entry[key] = value.clone();
+            }
+            if let Some(uvs) = self.garment_uvs.get(k).filter(|u| !u.is_empty()) {
+                set_texture_figures(entry, garment, &positions[k], uvs, self.measures[k].weighted.as_deref())?;
+            }
+            entry["measured_on"] = json!(measured_on);
+        }
+        Ok(())
+    }
+}
+
+/// The SPEC section 5 figures of `garment` at `positions` (#Vg) on the target, as a report entry;
+/// `surface` is the body and the inner garments it was fitted against.
+fn garment_figures(garment: &Mesh, positions: &[DVec3], measure: &GarmentMeasure, surface: &CollisionSurface, (source_body, target_body): (&PreparedBody, &PreparedBody)) -> Result<Value> {
+    let figures = garment_metrics(
+        &MetricsInput {
+            result: positions,
+            source: &garment.positions,
+            triangles: &garment.triangles,
+            scale: &measure.scale,
+            source_distances: &measure.source_distances,
+            source_body: (source_body.mesh, &source_body.bvh),
+        },
+        target_body.mesh,
+        &target_body.bvh,
+    )?;
+    // Layered clothing: vertices of this garment inside a garment under it (the body is layer 0).
+    let inside_inner = if surface.layer_count() <= 1 { 0 } else { surface.signed_distances(positions).iter().filter(|&&d| d < -1e-4 * surface.extent()).count() };
+    let mut entry = serde_json::to_value(&figures).map_err(|e| Error::internal(e.to_string()))?;
+    entry["vertices_inside_inner_garments"] = json!(inside_inner);
+    let (near, crossed) = layers_crossed(&garment.positions, positions, &measure.source_layers, surface);
+    entry["layers_near"] = json!(near);
+    entry["layers_crossed"] = json!(if near == 0 { 0.0 } else { crossed as f64 / near as f64 });
+    entry["garment"] = json!(garment.name);
+    Ok(entry)
+}
+
+/// Layer order (SPEC section 2: an outer garment stays outside the inner one): of the vertices of a
+/// garment that lie over an inner garment on the source (outside it, within its shell band
+/// `GARMENT_SHELL_DEPTH`), how many, and how many of those lie beneath that garment in the result.
+fn layers_crossed(source: &[DVec3], result: &[DVec3], source_layers: &CollisionSurface, result_layers: &CollisionSurface) -> (usize, usize) {
+    let band = crate::fitting::GARMENT_SHELL_DEPTH * source_layers.extent();
+    let mut near = vec![false; source.len()];
+    let mut crossed = vec![false; source.len()];
+    for k in 1..source_layers.layer_count().min(result_layers.layer_count()) {
+        let (before, after) = (source_layers.layer_sides(k, source), result_layers.layer_sides(k, result));
+        for v in 0..source.len() {
+            if before[v].is_some_and(|d| d > 0.0 && d <= band) {
+                near[v] = true;
+                crossed[v] |= after[v].is_some_and(|d| d < 0.0);
+            }
+        }
+    }
+    (near.iter().filter(|&&n| n).count(), crossed.iter().filter(|&&c| c).count())
+}
+
+/// The texture figures of `garment` at `positions` with `uvs` (and with its own UVs, `texture_before`)
+/// into its report entry.
+fn set_texture_figures(entry: &mut Value, garment: &Mesh, positions: &[DVec3], uvs: &[DVec2], weighted: Option<&[bool]>) -> Result<()> {
+    let base = TextureInput {
+        source_positions: &garment.positions,
+        source_uvs: &garment.uvs,
+        positions,
+        uvs: &garment.uvs,
+        triangles: &garment.triangles,
+        triangle_uvs: &garment.triangle_uvs,
+        weighted,
+    };
+    let (before, after) = (texture_figures(&TextureInput { uvs: &garment.uvs, ..base })?, texture_figures(&TextureInput { uvs, ..base })?);
+    entry["texture_anisotropy"] = json!(after.texture_anisotropy);
+    entry["texture_anisotropy_weighted"] = json!(after.texture_anisotropy_weighted);
+    entry["texture_scale_spread"] = json!(after.texture_scale_spread);
+    entry["uv_flips"] = json!(after.uv_flips);
+    entry["texture_before"] = serde_json::to_value(&before).map_err(|e| Error::internal(e.to_string()))?;
+    entry["texture_after"] = serde_json::to_value(&after).map_err(|e| Error::internal(e.to_string()))?;
+    Ok(())
 }
 
 fn snap_markers(job: &Job, source: &PreparedBody, target: &PreparedBody) -> Result<Vec<Marker>> {

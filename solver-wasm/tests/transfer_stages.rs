@@ -66,6 +66,7 @@ fn run(source_body: &Mesh, garment: &Mesh, deformed: &[DVec3], s: &[f64], option
         triangles: &garment.triangles,
         scale: &scale,
         source_distances: &binding.signed_distances,
+        source_body: (source_body, &Bvh::new(source_body)),
     };
     let metrics = garment_metrics(&input, &target, &Bvh::new(&target)).expect("metrics");
     Run { transferred, fitted, metrics, source_signed: binding.signed_distances }
