@@ -11,7 +11,8 @@
 //      reports, the correspondence's phases, iterations and residuals; the paper's figure for
 //      transformation is 0.441 s.
 //   5. startup of the browser app (scripts/bench-startup.mjs): navigation -> interactive demo on
-//      localhost in headless Chromium, and the wasm, JS and CSS sizes gzipped.
+//      localhost in headless Chromium, and the wasm, JS and CSS sizes gzipped; then the main
+//      thread's long tasks during a transfer in the app (scripts/bench-transfer-browser.mjs).
 //
 //   node scripts/bench.mjs [--runs N] [--only native|wasm]
 
@@ -190,6 +191,21 @@ if (only !== 'native') {
   }
 }
 // ==== end startup =================================================================================
+
+// ==== 5b. the main thread during a transfer in the browser app (issue 24) =========================
+// scripts/bench-transfer-browser.mjs: the cow preset's transfer on the Vite dev server in headless
+// Chromium; the main thread's long tasks between the click and the result (count, longest, sum),
+// as figures: no test bounds them. BROWSER_TRANSFER_BENCH=0 skips it.
+if (only !== 'native' && process.env.BROWSER_TRANSFER_BENCH !== '0') {
+  const { benchTransferBrowser, printTransferBrowser } = await import('./bench-transfer-browser.mjs');
+  try {
+    printTransferBrowser(await benchTransferBrowser(Math.min(runs, 3)));
+  } catch (error) {
+    console.error(`bench: the browser transfer benchmark failed: ${error.message}`);
+    process.exitCode = 1;
+  }
+}
+// ==== end browser transfer ========================================================================
 
 // ==== 5. GPU (issue 7): CPU PCG vs GPU PCG vs the direct Cholesky, natively ==================
 // solver-wasm/examples/bench_gpu.rs on the demo body midpoint-subdivided to ~27k, 107k, 428k and

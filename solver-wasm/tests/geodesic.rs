@@ -366,31 +366,14 @@ fn moving_a_point_re_solves_like_a_fresh_loop() {
     let mut edited = LoopPath::new(&solver, "waist", &points).expect("a valid loop");
     let lower = waist_points(&body, 2.2);
     let moved = snap(&body, &lower[1..2])[0];
-    #[cfg(not(target_arch = "wasm32"))]
-    let clock = std::time::Instant::now();
-    let rounds = 20;
-    for _ in 0..rounds {
+    // Moved again and again to the same place: the same loop every time. (How long a loop and a move
+    // take is a figure of `npm run bench`, section 2 (loops, one point moved), not a test's bound.)
+    for _ in 0..20 {
         edited.move_point(&solver, 1, moved).expect("a valid move");
     }
-    #[cfg(not(target_arch = "wasm32"))]
-    let per_move = clock.elapsed().as_secs_f64() * 1e3 / rounds as f64;
     let mut fresh_points = points.clone();
     fresh_points[1] = moved;
-    #[cfg(not(target_arch = "wasm32"))]
-    let clock = std::time::Instant::now();
     let fresh = LoopPath::new(&solver, "waist", &fresh_points).expect("a valid loop");
-    #[cfg(not(target_arch = "wasm32"))]
-    {
-        let whole = clock.elapsed().as_secs_f64() * 1e3;
-        let clock = std::time::Instant::now();
-        let _ = GeodesicSolver::new(&body, &Topology::new(&body));
-        println!(
-            "makehuman_base ({} faces): whole 4-point loop {whole:.2} ms, one point moved {per_move:.2} ms, solver set-up (with topology) {:.1} ms",
-            body.triangle_count(),
-            clock.elapsed().as_secs_f64() * 1e3
-        );
-        assert!(whole < 50.0, "a loop took {whole} ms");
-    }
     assert!((edited.length() - fresh.length()).abs() < 1e-9 * fresh.length());
     assert_eq!(
         edited.to_surface_loop().pieces,

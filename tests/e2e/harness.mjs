@@ -154,9 +154,13 @@ export function withAppServer() {
   return shared;
 }
 
-/** Opens `url`, records page errors, and waits until the app says it is ready (or failed). */
-export async function openApp(context, url, timeoutMs = 120_000) {
+/**
+ * Opens `url`, records page errors, and waits until the app says it is ready (or failed).
+ * `initScript` (a function) runs in the page before any of its own scripts.
+ */
+export async function openApp(context, url, timeoutMs = 120_000, initScript = null) {
   const page = await context.newPage();
+  if (initScript) await page.addInitScript(initScript);
   const problems = [];
   page.on('pageerror', (error) => problems.push(`pageerror: ${error.message}`));
   page.on('console', (message) => {

@@ -1,8 +1,9 @@
-// End to end, the user's workflow: markers, loops, undo/redo, the transfer in its worker (with the
-// main thread's long tasks measured), drag and drop, share links, export/import, autosave and the
-// help overlay. Registered inside app.test.mjs's dev-server suite (one browser, one Vite), so the
-// transfer's timing is not disturbed by a second browser running beside it. Writes the screenshots
-// of each step to docs/screenshots/ and the README's picture, docs/screenshot.png.
+// End to end, the user's workflow: markers, loops, undo/redo, the transfer in its worker (the page
+// handling events meanwhile; no wasm on the main thread), drag and drop, share links, export/import,
+// autosave and the help overlay. Registered inside app.test.mjs's dev-server suite (one browser, one
+// Vite). Writes the screenshots of each step to docs/screenshots/ and the README's picture,
+// docs/screenshot.png. No test here bounds a time (scripts/lint-timing.mjs): the main thread's long
+// tasks during a transfer are a figure of `npm run bench` (scripts/bench-transfer-browser.mjs).
 import assert from 'node:assert/strict';
 import { mkdirSync, readFileSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
@@ -20,8 +21,8 @@ async function shoot(page, name) {
 
 const jobOf = (page) => page.evaluate(() => JSON.parse(window.garmentApp.jobJson()));
 
-async function openPreset(env, preset) {
-  const opened = await openApp(env.browser.context, `${env.vite.url}?preset=${preset}`);
+async function openPreset(env, preset, initScript = null) {
+  const opened = await openApp(env.browser.context, `${env.vite.url}?preset=${preset}`, 120_000, initScript);
   assert.equal(opened.ready, 'true', `the ${preset} preset did not load: ${opened.errors}`);
   return opened;
 }
@@ -34,6 +35,32 @@ const openFox = (env) => openPreset(env, 'fox');
 async function viewportPoint(page, side, dx = 0, dy = 0) {
   const box = await page.locator(`[data-testid="viewport-${side}"]`).boundingBox();
   return { x: box.x + box.width / 2 + dx, y: box.y + box.height / 2 + dy };
+}
+
+/**
+ * An init script: records every WebAssembly compile or instantiation on the page's main thread in
+ * `window.__mainThreadWasm` (the solver's wasm belongs in the workers, which this does not reach).
+ */
+function watchMainThreadWasm() {
+  if (typeof document === 'undefined') return;
+  const calls = (window.__mainThreadWasm = []);
+  const wasm = WebAssembly;
+  for (const name of ['compile', 'compileStreaming', 'instantiate', 'instantiateStreaming']) {
+    const original = wasm[name];
+    if (typeof original !== 'function') continue;
+    wasm[name] = function (...args) {
+      calls.push(name);
+      return original.apply(this, args);
+    };
+  }
+  for (const name of ['Module', 'Instance']) {
+    wasm[name] = new Proxy(wasm[name], {
+      construct(target, args, newTarget) {
+        calls.push(name);
+        return Reflect.construct(target, args, newTarget);
+      },
+    });
+  }
 }
 
 async function click(page, point) {
@@ -315,7 +342,7 @@ export function workflowTests(env) {
   });
 
   test('transfer runs in the worker with a bar per stage, can be cancelled, and never blocks the page', async () => {
-    const { page, problems } = await openCow(env);
+    const { page, problems } = await openPreset(env, 'cow', watchMainThreadWasm);
     // Cancel a first run mid-way: the session (meshes, markers) stays.
     await page.click('#transfer');
     await page.waitForSelector('#stages .stage[data-stage="correspondence"][data-state="running"]', { timeout: 30_000 });
@@ -324,25 +351,44 @@ export function workflowTests(env) {
     assert.equal(await page.locator('#side-source').getAttribute('data-state'), 'ready');
 
     await page.evaluate(() => {
-      window.__longTasks = [];
-      new PerformanceObserver((list) => {
-        for (const entry of list.getEntries()) window.__longTasks.push(Math.round(entry.duration));
-      }).observe({ type: 'longtask' });
+      // every stage whose bar showed as running (the progress lines arrive one message each)
       window.__stagesSeen = new Set();
       new MutationObserver(() => {
         for (const row of document.querySelectorAll('#stages .stage[data-state="running"]')) window.__stagesSeen.add(row.dataset.stage);
       }).observe(document.querySelector('#stages'), { childList: true, subtree: true });
+      // scripted events handled while the transfer runs, and the stages running when they were
+      window.__pings = { handled: 0, stages: new Set() };
+      document.body.addEventListener('garment-ping', () => {
+        if (document.body.dataset.transfer !== 'running') return;
+        window.__pings.handled++;
+        for (const row of document.querySelectorAll('#stages .stage[data-state="running"]')) window.__pings.stages.add(row.dataset.stage);
+      });
     });
-    const started = Date.now();
     await page.click('#transfer');
+    // While the solver works, the page keeps handling events: one scripted event after another until
+    // the run ends. A solver on the main thread would hold every one until it had finished, and then
+    // none would count as handled during the transfer. (The pause only spares the machine.)
+    let sent = 0;
+    const workers = new Set();
+    while ((await page.evaluate(() => document.body.dataset.transfer)) === 'running' && sent < 5000) {
+      for (const worker of page.workers()) workers.add(worker.url());
+      await page.dispatchEvent('body', 'garment-ping');
+      sent++;
+      await page.waitForTimeout(20);
+    }
     await page.waitForFunction(() => document.body.dataset.transfer !== 'running', null, { timeout: 120_000 });
     assert.equal(await page.evaluate(() => document.body.dataset.transfer), 'done', await page.locator('#errors').innerText());
-    const elapsed = Date.now() - started;
-    const longTasks = await page.evaluate(() => window.__longTasks);
+    const pings = await page.evaluate(() => ({ handled: window.__pings.handled, stages: [...window.__pings.stages] }));
+    assert.ok(pings.handled >= 3, `the page handled ${pings.handled} of ${sent} scripted events while the transfer ran`);
+    assert.ok(pings.stages.includes('correspondence'), `no scripted event was handled during the correspondence: only during ${pings.stages.join(', ') || 'none'}`);
+    // The solver's wasm lives in the workers: none on the main thread, and the transfer had its worker.
+    assert.deepEqual(await page.evaluate(() => window.__mainThreadWasm), [], 'WebAssembly compiled or instantiated on the main thread');
+    assert.ok([...workers].some((url) => /transfer-worker/.test(url)), `no transfer worker during the run: ${[...workers].join(', ')}`);
+    // A bar per stage, each seen running in turn, all done at the end.
     const seen = await page.evaluate(() => [...window.__stagesSeen]);
-    assert.ok(longTasks.every((ms) => ms <= 100), `main-thread tasks over 100 ms during a ${elapsed} ms transfer: ${longTasks.join(', ')} ms`);
-    for (const stage of ['scale', 'correspondence']) assert.ok(seen.includes(stage), `stage ${stage} never showed as running: ${seen}`);
-    assert.equal(await page.locator('#stages .stage[data-state="done"]').count(), await page.locator('#stages .stage').count());
+    const stages = await page.locator('#stages .stage').evaluateAll((rows) => rows.map((row) => row.dataset.stage));
+    for (const stage of ['scale', 'correspondence', ...stages]) assert.ok(seen.includes(stage), `stage ${stage} never showed as running: ${seen}`);
+    assert.equal(await page.locator('#stages .stage[data-state="done"]').count(), stages.length);
 
     // The result on the target, checkered; the report's figures beside it.
     const png = await shoot(page, '04-transfer.png');
