@@ -7,13 +7,17 @@
 //   node scripts/test.mjs --only a,unit   a subset, by letter or name (while developing)
 //   node scripts/test.mjs --list          list the suites
 //
-// A suite whose directory or input is missing FAILS: a suite must never pass by running nothing.
+// A suite whose directory or input is missing FAILS: a suite must never pass by running nothing,
+// and there is no silent skip (a plan that answers { skip } fails too); leave suites out with --only.
+// Before any suite, scripts/lint-timing.mjs reads the test files and refuses a wall-clock bound (a
+// measured time compared with a constant, file:line): how long things take is npm run bench's.
 
 import { spawnSync } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
+import { lintRepository } from './lint-timing.mjs';
 
 const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..');
 process.chdir(ROOT);
@@ -66,7 +70,8 @@ function needs(paths, cmd) {
 
 // ==== THE TEST SUITES, run in this order ======================================================
 // To add a suite, add an entry: id (letter for --only), name (also accepted by --only), title,
-// and plan: a function returning { cmd, args, cwd?, env? } to run, { fail: why } or { skip: why }.
+// and plan: a function returning { cmd, args, cwd?, env? } to run or { fail: why }. (A { skip: why }
+// is counted as a failure: a suite that cannot run says why and fails.)
 const SUITES = [
   {
     id: 'a', name: 'rust', title: 'native Rust tests',
@@ -105,7 +110,7 @@ const SUITES = [
     plan: () => {
       const names = ['vitest.config.ts', 'vitest.config.mts', 'vitest.config.js', 'vitest.config.mjs'];
       const config = ['web', '.'].flatMap((d) => names.map((n) => path.join(d, n))).find(exists);
-      if (!config) return { skip: 'no web/vitest.config.ts or vitest.config.ts yet' };
+      if (!config) return { fail: 'no web/vitest.config.ts or vitest.config.ts' };
       if (!exists('node_modules/vitest/vitest.mjs')) return { fail: 'node_modules/vitest missing (run node scripts/setup.mjs)' };
       return { cmd: process.execPath, args: ['node_modules/vitest/vitest.mjs', 'run', '--config', config],
         show: `node node_modules/vitest/vitest.mjs run --config ${config}` };
@@ -147,13 +152,22 @@ let failed = 0;
 const start = Date.now();
 const secs = (since) => `${((Date.now() - since) / 1000).toFixed(1)}s`;
 
+// The timing lint (issue 24): no suite runs while a test file bounds a measured time.
+const lint = lintRepository(ROOT);
+if (lint.problems.length) {
+  console.log(`\n== timing lint (scripts/lint-timing.mjs, ${lint.files} test files): FAILED`);
+  for (const problem of lint.problems) console.log(`${problem.file}:${problem.line}: ${problem.message}`);
+  console.log(`no suite run: a test asserts behaviour, not speed; move the figure to npm run bench (scripts/bench.mjs)`);
+  console.log(`\n0 passed, 1 failed`);
+  process.exit(1);
+}
+console.log(`timing lint: ${lint.files} test files, no wall-clock bound`);
+
 for (const [i, suite] of selected.entries()) {
   const tag = `[${suite.id}] ${suite.title}`;
-  const p = suite.plan();
-  if (p.skip) {
-    console.log(`\n== ${tag}: SKIPPED (${p.skip})`);
-    continue;
-  }
+  const planned = suite.plan();
+  // a suite never passes, nor drops out of the count, by running nothing
+  const p = planned.skip ? { fail: `it would be skipped (${planned.skip}); a suite never passes by running nothing: leave it out with --only` } : planned;
   if (p.fail) {
     console.log(`\n== ${tag}: FAILED (${p.fail})`);
     failed++;
