@@ -30,6 +30,9 @@ pub struct GarmentMetrics {
     pub hem_planarity: Vec<f64>,
     /// p95 of `|e_out| / (s |e_src|)` over edges (`s` the mean of the edge's two vertices).
     pub edge_stretch: f64,
+    /// The median of the same ratio: `edge_stretch` over it says how uneven the stretch is, whatever
+    /// the loops' scale says the garment's size should be (1 = even).
+    pub edge_stretch_median: f64,
     /// Share of triangles turned over against the body under them (`turned_triangles`).
     pub garment_turned: f64,
     /// `D`, the target body's bounding-box diagonal.
@@ -107,11 +110,12 @@ pub fn garment_metrics(input: &MetricsInput, target_body: &Mesh, bvh: &Bvh) -> R
         })
         .collect();
     let edge_stretch = percentile(&mut stretch, 0.95);
+    let edge_stretch_median = percentile(&mut stretch, 0.5);
     let turned = turned_triangles(input.source, input.result, input.triangles, input.source_body, (target_body, bvh));
     let garment_turned = if turned.is_empty() { 0.0 } else { turned.iter().filter(|&&t| t).count() as f64 / turned.len() as f64 };
 
-    let metrics = GarmentMetrics { penetration_rate, max_penetration, clearance_error, hem_planarity, edge_stretch, garment_turned, diagonal };
-    let mut figures = vec![penetration_rate, max_penetration, clearance_error, edge_stretch, garment_turned, diagonal];
+    let metrics = GarmentMetrics { penetration_rate, max_penetration, clearance_error, hem_planarity, edge_stretch, edge_stretch_median, garment_turned, diagonal };
+    let mut figures = vec![penetration_rate, max_penetration, clearance_error, edge_stretch, edge_stretch_median, garment_turned, diagonal];
     figures.extend(&metrics.hem_planarity);
     if let Some(bad) = figures.iter().find(|f| !f.is_finite()) {
         return Err(Error::NonFinite { what: format!("garment metrics: a figure came out {bad}: {metrics:?}") });

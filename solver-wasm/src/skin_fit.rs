@@ -271,6 +271,24 @@ pub struct RestOffsets {
     pub held_back: usize,
 }
 
+/// Keeps every opening of the garment (`positions` / `triangles`, its boundary loops) as flat as it
+/// is when its vertices move by `offsets` (#Vg): along the normal of the opening's best-fit plane,
+/// each vertex of the loop takes the loop's mean offset, so the loop moves out of its plane as a
+/// whole; in the plane (widening the opening away from the body) each keeps its own. Without it the
+/// rest offsets left the shirt's collar on the Fox 3 times less flat than the fitted one.
+pub fn keep_hems_flat(positions: &[DVec3], triangles: &[[u32; 3]], offsets: &mut [DVec3]) {
+    let mesh = crate::fitting::plain_mesh("garment", positions, triangles);
+    for cycle in Topology::new(&mesh).boundary_loops.iter().filter(|c| c.len() >= 3) {
+        let points: Vec<DVec3> = cycle.iter().map(|&v| positions[v as usize]).collect();
+        let (_, normal) = crate::fitting::best_fit_plane(&points);
+        let mean = cycle.iter().map(|&v| offsets[v as usize].dot(normal)).sum::<f64>() / cycle.len() as f64;
+        for &v in cycle {
+            let o = &mut offsets[v as usize];
+            *o += normal * (mean - o.dot(normal));
+        }
+    }
+}
+
 /// Shortens `offsets` (#Vg) until no triangle of the garment `positions` / `triangles` turns over or
 /// collapses when its corners move by them: the offsets of a turned triangle's corners are halved,
 /// and again while any triangle is turned; after 30 halvings (a billionth) a corner's offset is
@@ -445,6 +463,7 @@ pub fn rest_offsets(body: &Mesh, body_rig: &BodyRig, positions: &[DVec3], triang
             }
         }
     }
+    keep_hems_flat(positions, triangles, &mut offset);
     let held_back = keep_orientation(positions, triangles, &mut offset);
     let moved: Vec<DVec3> = positions.iter().zip(&offset).map(|(p, o)| *p + *o).collect();
     let lengths: Vec<f64> = offset.iter().map(|o| o.length()).collect();

@@ -143,38 +143,17 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
         residuals[format!("fitting_{k}")] = json!(result.pcg_residuals);
 
         // texture stage (eq. 4)
-        let dabs: Vec<(usize, &crate::job::WeightDab)> = job.texture_weights.iter().enumerate().filter(|(_, d)| d.garment == k).collect();
-        let wants_texture = job.garments.get(k).is_some_and(|g| g.texture.is_some()) || !dabs.is_empty() || garment.texture.is_some();
         if garment.has_uvs() {
             progress(&format!("garment {} of {} ({}): texture", k + 1, garments.len(), garment.name));
-            let weights = vertex_weights(&garment.positions, &garment.name, &dabs)?;
-            let mut texture = TextureSolver::new(garment, &result.positions, &weights, &job.options.texture)?;
-            let solution = texture.solve(None)?;
-            measure.weighted = texture.heavy_triangles().iter().any(|&h| h).then(|| texture.heavy_triangles().to_vec());
-            let entry = metrics.last_mut().ok_or_else(|| Error::internal("metrics entry missing"))?;
-            set_texture_figures(entry, garment, &result.positions, &solution.uvs, measure.weighted.as_deref())?;
-            entry["texture_solve"] = json!({
-                "mode": job.options.texture.mode,
-                "iterations": solution.iterations,
-                "final_change": solution.final_change,
-                "tolerance": job.options.texture.tolerance,
-                "converged": solution.converged,
-                "stiffened_triangles": solution.stiffened,
-                "step_backs": solution.step_backs,
-                "sigma": solution.sigma,
-                "growth": texture.growth(),
-            });
-            iterations[format!("texture_{k}")] = json!(solution.iterations);
-            residuals[format!("texture_{k}")] = json!(solution.final_change);
-            garment_uvs.push(solution.uvs);
-        } else if wants_texture {
-            return Err(Error::input(format!(
-                "{}: the garment has no texture coordinates (UVs), but the job gives it a texture or texture weights: give it UVs (unwrap it) in a modelling tool, or drop its texture and weights from the job",
-                garment.name
-            )));
-        } else {
-            garment_uvs.push(Vec::new());
         }
+        let entry = metrics.last_mut().ok_or_else(|| Error::internal("metrics entry missing"))?;
+        let textured = texture_stage(job, k, garment, &result.positions, entry)?;
+        if let Some(t) = &textured {
+            iterations[format!("texture_{k}")] = json!(t.iterations);
+            residuals[format!("texture_{k}")] = json!(t.final_change);
+        }
+        measure.weighted = textured.as_ref().and_then(|t| t.weighted.clone());
+        garment_uvs.push(textured.map(|t| t.uvs).unwrap_or_default());
         lap("texture", &mut timings);
         fitted.push(result.positions);
         measures.push(measure);
@@ -188,14 +167,15 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
 }
 
 impl TransferResult {
-    /// Measures the garments again on the geometry that is written when it is not the fitted one (the
-    /// rigged rest shape of a skinned target, `positions` per garment in job order): every SPEC
-    /// section 5 figure of the report's `metrics` is replaced by the one of `positions`, and each entry
-    /// says what it was measured on (`measured_on`). `garments` and `target` as given to `run_transfer`.
+    /// Settles the result on the geometry that is written when it is not the fitted one (the rigged
+    /// rest shape of a skinned target, `positions` per garment in job order): the texture stage is
+    /// solved again on it, every SPEC section 5 figure of the report's `metrics` is replaced by the
+    /// one of `positions`, and each entry says what it was measured on (`measured_on`). `job`,
+    /// `source`, `garments` and `target` as given to `run_transfer`.
     ///
     /// # Errors
     /// `Error::Input` when the garment counts or sizes differ; as `garment_metrics`.
-    pub fn remeasure(&mut self, source: &Mesh, target: &Mesh, garments: &[Mesh], positions: &[Vec<DVec3>], measured_on: &str) -> Result<()> {
+    pub fn remeasure(&mut self, job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], positions: &[Vec<DVec3>], measured_on: &str) -> Result<()> {
         if positions.len() != garments.len() || self.measures.len() != garments.len() {
             return Err(Error::internal(format!("remeasure: {} garments, {} position sets, {} measures", garments.len(), positions.len(), self.measures.len())));
         }
@@ -209,13 +189,58 @@ impl TransferResult {
             for (key, value) in fresh.as_object().into_iter().flatten() {
                 entry[key] = value.clone();
             }
-            if let Some(uvs) = self.garment_uvs.get(k).filter(|u| !u.is_empty()) {
-                set_texture_figures(entry, garment, &positions[k], uvs, self.measures[k].weighted.as_deref())?;
+            // the texture is solved again on the written shape, so the print keeps its look there
+            if let Some(textured) = texture_stage(job, k, garment, &positions[k], entry)? {
+                self.garment_uvs[k] = textured.uvs;
             }
             entry["measured_on"] = json!(measured_on);
         }
         Ok(())
     }
+}
+
+/// What the texture stage gave one garment.
+struct Textured {
+    uvs: Vec<DVec2>,
+    weighted: Option<Vec<bool>>,
+    iterations: usize,
+    final_change: f64,
+}
+
+/// The texture stage (eq. 4) of garment `k` of `job` at `positions` (#Vg), its figures and how the
+/// solve went into its report `entry`; `None` for a garment without UVs.
+///
+/// # Errors
+/// `Error::Input` for a garment without UVs that the job gives a texture or weights; as the solver.
+fn texture_stage(job: &Job, k: usize, garment: &Mesh, positions: &[DVec3], entry: &mut Value) -> Result<Option<Textured>> {
+    let dabs: Vec<(usize, &crate::job::WeightDab)> = job.texture_weights.iter().enumerate().filter(|(_, d)| d.garment == k).collect();
+    let wants_texture = job.garments.get(k).is_some_and(|g| g.texture.is_some()) || !dabs.is_empty() || garment.texture.is_some();
+    if !garment.has_uvs() {
+        if wants_texture {
+            return Err(Error::input(format!(
+                "{}: the garment has no texture coordinates (UVs), but the job gives it a texture or texture weights: give it UVs (unwrap it) in a modelling tool, or drop its texture and weights from the job",
+                garment.name
+            )));
+        }
+        return Ok(None);
+    }
+    let weights = vertex_weights(&garment.positions, &garment.name, &dabs)?;
+    let mut texture = TextureSolver::new(garment, positions, &weights, &job.options.texture)?;
+    let solution = texture.solve(None)?;
+    let weighted = texture.heavy_triangles().iter().any(|&h| h).then(|| texture.heavy_triangles().to_vec());
+    set_texture_figures(entry, garment, positions, &solution.uvs, weighted.as_deref())?;
+    entry["texture_solve"] = json!({
+        "mode": job.options.texture.mode,
+        "iterations": solution.iterations,
+        "final_change": solution.final_change,
+        "tolerance": job.options.texture.tolerance,
+        "converged": solution.converged,
+        "stiffened_triangles": solution.stiffened,
+        "step_backs": solution.step_backs,
+        "sigma": solution.sigma,
+        "growth": texture.growth(),
+    });
+    Ok(Some(Textured { uvs: solution.uvs, weighted, iterations: solution.iterations, final_change: solution.final_change }))
 }
 
 /// The SPEC section 5 figures of `garment` at `positions` (#Vg) on the target, as a report entry;

@@ -145,12 +145,20 @@ fn the_shirt_on_the_fox_follows_every_clip() {
     assert!(offset <= MotionFitOptions::default().max_offset_relative * fox_mesh.diagonal() + 1e-9, "rest offset {offset}");
     assert_valid(skin, 24, "shirt");
     println!("rigging report: {}", rigged.report);
-    // The offsets bulge the garment smoothly instead of crumpling it: few triangles turn over from
-    // the transferred shape to the rigged one (measured 4.5%; offsets solved vertex by vertex turned
-    // 10% over).
+    // The offsets bulge the garment without turning any triangle over (`skin_fit::keep_orientation`;
+    // before it, 68 of the 1,528 turned over), and the rigged rest shape, which the file carries, is
+    // the one the report measures.
     let normal = |p: &[DVec3], t: &[u32; 3]| (p[t[1] as usize] - p[t[0] as usize]).cross(p[t[2] as usize] - p[t[0] as usize]);
-    let flipped = shirt.triangles.iter().filter(|t| normal(transferred, t).dot(normal(fitted, t)) < 0.0).count();
-    assert!(flipped * 40 <= shirt.triangles.len() * 3, "{flipped} of {} triangles turned over by the rest offsets", shirt.triangles.len());
+    let flipped = shirt.triangles.iter().filter(|t| normal(transferred, t).dot(normal(fitted, t)) <= 0.0).count();
+    assert_eq!(flipped, 0, "{flipped} of {} triangles turned over by the rest offsets", shirt.triangles.len());
+    let mut remeasured = result.clone();
+    remeasured.remeasure(&job, &source, &fox_mesh, std::slice::from_ref(&shirt), &rigged.positions, "rigged rest shape").unwrap_or_else(|e| panic!("{e}"));
+    let (before, after) = (&result.report["metrics"][0], &remeasured.report["metrics"][0]);
+    println!("fitted: {before}\nrigged: {after}");
+    assert_eq!(after["measured_on"], "rigged rest shape");
+    for key in ["max_penetration", "garment_turned", "edge_stretch", "texture_anisotropy"] {
+        assert!(after[key].is_f64(), "{key} missing from the remeasured figures: {after}");
+    }
 
     let (rest, _) = pose_figures(&fox_mesh, &body, &[(fitted, skin)], None, 0.0).unwrap();
     println!("rest: {rest:?}");
