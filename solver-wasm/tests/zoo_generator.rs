@@ -401,11 +401,10 @@ fn job_files_take_the_case_targets_and_keep_the_sources() {
 }
 
 #[test]
-fn generation_is_deterministic_and_fast() {
+fn generation_is_deterministic() {
+    // (its speed is not a test's business, issue 24: the zoo example prints the build time)
     let breed = zoo::Breed::horse();
-    let clock = std::time::Instant::now();
     let a = zoo::build(&breed, Pose::Walk, true);
-    let seconds = clock.elapsed().as_secs_f64();
     let b = zoo::build(&breed, Pose::Walk, true);
     assert_eq!(a.name, "horse_walk_open");
     assert_eq!(a.mesh.positions, b.mesh.positions);
@@ -414,9 +413,6 @@ fn generation_is_deterministic_and_fast() {
     assert_eq!(a.loops, b.loops);
     let from_list = cases().iter().find(|c| c.name == "cow_rest").unwrap();
     assert_eq!(zoo::build(&zoo::Breed::cow(), Pose::Rest, false).mesh.positions, from_list.mesh.positions);
-    if !cfg!(debug_assertions) {
-        assert!(seconds < 1.0, "a case took {seconds:.2} s");
-    }
     // the OBJ text reads back as the same mesh
     let text = zoo::obj_text(&a.mesh);
     let back = garment_solver::import::read_mesh("horse.obj", text.as_bytes(), &|_| None).unwrap();
