@@ -660,13 +660,22 @@ impl Fitting {
             self.solver = Some(solver);
         }
 
-        // Last resort: project what is still inside out along its normal.
-        let hits = garment_hits(&y, &self.triangles, facing_sign, surface)?;
+        // Last resort: project what is still inside out along its normal; again, twice as far out,
+        // where that left a vertex inside (a fold of an inner garment whose interpolated normal
+        // leads back under it) or put it inside another layer, a few times.
         let mut projected = 0;
-        for (i, hit) in hits.iter().enumerate() {
-            if hit.signed_distance < 0.0 {
-                y[i] = hit.position + hit.normal * margin;
-                projected += 1;
+        for round in 0..6 {
+            let hits = garment_hits(&y, &self.triangles, facing_sign, surface)?;
+            let mut any = false;
+            for (i, hit) in hits.iter().enumerate() {
+                if hit.signed_distance < 0.0 {
+                    y[i] = hit.position + hit.normal * (margin * f64::from(1u32 << round));
+                    projected += 1;
+                    any = true;
+                }
+            }
+            if !any {
+                break;
             }
         }
         if let Some(v) = y.iter().position(|p| !p.is_finite()) {
