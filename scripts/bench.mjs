@@ -15,6 +15,11 @@
 //      thread's long tasks during a transfer in the app (scripts/bench-transfer-browser.mjs).
 //
 //   node scripts/bench.mjs [--runs N] [--only native|wasm]
+//
+// The benchmarks are not in the shipped builds (issue 19): natively the examples need the crate's
+// feature `bench` (cargo run --release --features bench ...); in Node they run on solver-wasm/pkg-bench,
+// the Node package with that feature, which this script builds first when it is missing or older than
+// the crate (`node scripts/setup.mjs --bench`, which also sets up the browser for section 5).
 
 import { spawnSync } from 'node:child_process';
 import fs from 'node:fs';
@@ -63,9 +68,22 @@ function table(report, title) {
 
 let failed = false;
 
+// Every native example runs with the same features, so they share one build of the crate.
+const NATIVE = ['run', '--quiet', '--release', '--features', 'bench', '--example'];
+/** The Node package with the benchmark exports (built just below, before any figure). */
+let solver = null;
+if (only !== 'native') {
+  const setup = spawnSync(process.execPath, [path.join(ROOT, 'scripts', 'setup.mjs'), '--bench'], { cwd: ROOT, stdio: 'inherit' });
+  if (setup.status !== 0) {
+    console.error('bench: `node scripts/setup.mjs --bench` failed: no Node build with the benchmarks (solver-wasm/pkg-bench)');
+    process.exit(1);
+  }
+  solver = createRequire(import.meta.url)(path.join(ROOT, 'solver-wasm', 'pkg-bench', 'garment_solver.js'));
+}
+
 if (only !== 'wasm') {
-  console.log('-- native (cargo run --release --example bench) --');
-  const native = spawnSync('cargo', ['run', '--quiet', '--release', '--example', 'bench', '--', '--runs', String(runs)], {
+  console.log('-- native (cargo run --release --features bench --example bench) --');
+  const native = spawnSync('cargo', [...NATIVE, 'bench', '--', '--runs', String(runs)], {
     cwd: path.join(ROOT, 'solver-wasm'),
     encoding: 'utf8',
     maxBuffer: 64 * 1024 * 1024,
@@ -85,12 +103,6 @@ if (only !== 'wasm') {
 }
 
 if (only !== 'native') {
-  const entry = path.join(ROOT, 'solver-wasm', 'pkg-node', 'garment_solver.js');
-  if (!fs.existsSync(entry)) {
-    console.error('bench: the Node build of the solver is missing: run `node scripts/setup.mjs --all`');
-    process.exit(1);
-  }
-  const solver = createRequire(import.meta.url)(entry);
   const read = (p) => new Uint8Array(fs.readFileSync(path.join(ROOT, 'public', 'assets', p)));
   const report = JSON.parse(solver.run_solver_benchmark(read('human/makehuman_base.obj'), read('garments/shirt.obj'), JSON.stringify({ runs })));
   table(report, 'sparse solvers, Node (wasm)');
@@ -107,14 +119,13 @@ function scaleTable(t, title) {
 
 const presetFile = path.join(ROOT, 'public', 'presets', 'shirt-human-to-cow.job.json');
 if (only !== 'wasm') {
-  const native = spawnSync('cargo', ['run', '--quiet', '--release', '--example', 'bench_stages', '--', '--runs', String(runs)], {
+  const native = spawnSync('cargo', [...NATIVE, 'bench_stages', '--', '--runs', String(runs)], {
     cwd: path.join(ROOT, 'solver-wasm'), encoding: 'utf8', stdio: ['ignore', 'pipe', 'inherit'],
   });
   if (native.status === 0) scaleTable(JSON.parse(native.stdout), 'native');
   else { console.error('bench: the native stage benchmark failed'); failed = true; }
 }
 if (only !== 'native') {
-  const solver = createRequire(import.meta.url)(path.join(ROOT, 'solver-wasm', 'pkg-node', 'garment_solver.js'));
   const body = new Uint8Array(fs.readFileSync(path.join(ROOT, 'public', 'assets', 'human', 'makehuman_base.obj')));
   scaleTable(JSON.parse(solver.run_scale_benchmark(body, fs.readFileSync(presetFile, 'utf8'), runs)), 'Node (wasm)');
 
@@ -131,7 +142,7 @@ if (only !== 'native') {
   transferTable(reports, 'Node (wasm)');
 }
 if (only !== 'wasm') {
-  const native = spawnSync('cargo', ['run', '--quiet', '--release', '--example', 'bench_transfer', '--', '--runs', String(runs)], {
+  const native = spawnSync('cargo', [...NATIVE, 'bench_transfer', '--', '--runs', String(runs)], {
     cwd: path.join(ROOT, 'solver-wasm'), encoding: 'utf8', stdio: ['ignore', 'pipe', 'inherit'],
   });
   if (native.status === 0) transferTable(JSON.parse(native.stdout), 'native');
@@ -163,7 +174,6 @@ process.exitCode = failed ? 1 : 0;
 // 4. texture stage (eq. 4) on the shirt moved onto the cow, Node (wasm): the whole stage and the
 //    re-solve after one more brush dab (warm start); the paper's figure is 248 ms.
 if (only !== 'native') {
-  const solver = createRequire(import.meta.url)(path.join(ROOT, 'solver-wasm', 'pkg-node', 'garment_solver.js'));
   const folder = path.dirname(presetFile);
   const resolve = (uri) => { try { return new Uint8Array(fs.readFileSync(path.resolve(folder, uri))); } catch { return undefined; } };
   if (solver.run_texture_benchmark) {
@@ -172,7 +182,7 @@ if (only !== 'native') {
     const state = (c) => (c === undefined ? '' : c ? ', converged' : ', not converged');
     console.log(`  whole stage ${ms(t.stage_ms)} ms (${t.stage_iterations} iterations${state(t.stage_converged)}; paper: 248 ms, ${(248 / t.stage_ms).toFixed(1)}x); one more dab: re-solve ${ms(t.resolve_ms)} ms (${t.resolve_iterations} iterations${state(t.resolve_converged)}, ${t.resolve_start ?? 'warm'} start)\n`);
   } else {
-    console.error('bench: the Node build has no run_texture_benchmark: rebuild it with `node scripts/setup.mjs --all`');
+    console.error('bench: the Node build has no run_texture_benchmark: rebuild it with `node scripts/setup.mjs --bench`');
     failed = true;
   }
   process.exitCode = failed ? 1 : 0;
@@ -215,11 +225,11 @@ if (only !== 'native' && process.env.BROWSER_TRANSFER_BENCH !== '0') {
 // takes a few minutes on 2 cores); GPU_BENCH=0 skips the section. `scripts/gpu-bench.sh` runs the
 // same on a machine with a real GPU.
 if (only !== 'wasm' && process.env.GPU_BENCH !== '0') {
-  console.log('-- GPU (cargo run --release --features gpu --example bench_gpu) --');
-  const gpuArgs = ['run', '--quiet', '--release', '--features', 'gpu', '--example', 'bench_gpu', '--', '--runs', String(Math.min(runs, 3))];
+  console.log('-- GPU (cargo run --release --features gpu,bench --example bench_gpu) --');
+  const gpuArgs = ['run', '--quiet', '--release', '--features', 'gpu,bench', '--example', 'bench_gpu', '--', '--runs', String(Math.min(runs, 3))];
   const gpu = spawnSync('cargo', gpuArgs, { cwd: path.join(ROOT, 'solver-wasm'), stdio: ['ignore', 'inherit', 'inherit'] });
   if (gpu.status !== 0) {
-    console.error('bench: the GPU benchmark failed (no Vulkan driver? node scripts/setup.mjs --all installs lavapipe)');
+    console.error('bench: the GPU benchmark failed (no Vulkan driver? node scripts/setup.mjs --bench installs lavapipe)');
     failed = true;
   }
   process.exitCode = failed ? 1 : 0;

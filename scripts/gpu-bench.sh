@@ -22,7 +22,7 @@ if command -v vulkaninfo >/dev/null 2>&1; then
   vulkaninfo --summary 2>/dev/null | grep -E "deviceName|deviceType" || true
 fi
 started=$(date +%s)
-cargo build --release --features gpu --example bench_gpu
+cargo build --release --features gpu,bench --example bench_gpu
 echo "gpu-bench: built in $(( $(date +%s) - started )) s"
 out="${GPU_BENCH_JSON:-/tmp/gpu-bench.json}"
 "${CARGO_TARGET_DIR:-target}/release/examples/bench_gpu" --runs "${GPU_BENCH_RUNS:-3}" --json "$out"

@@ -7,6 +7,11 @@
 //                                    then the wasm package for the browser (solver-wasm/pkg)
 //   node scripts/setup.mjs --all     all of --web, plus Chromium + chromedriver + lavapipe (apt,
 //                                    when root) and the Node build of the wasm (solver-wasm/pkg-node)
+//   node scripts/setup.mjs --test    all of --all, plus the test builds (`npm test`): the crate's
+//                                    features bench + debug-faults (the fault hook debug_panic), for
+//                                    the web (solver-wasm/pkg-test) and Node (solver-wasm/pkg-node-test)
+//   node scripts/setup.mjs --bench   all of --all, plus the Node build with the benchmark exports
+//                                    (feature bench, solver-wasm/pkg-bench) that `npm run bench` runs
 //   --verbose                        show the full output of cargo / wasm-pack / apt
 //
 // Exits non-zero with one line "setup: FAILED at <step>: ..." when a step fails.
@@ -28,20 +33,33 @@ const WASM_PACK_VERSION = '0.15.1';
 const WASM_TARGET = 'wasm32-unknown-unknown';
 const CRATE_DIR = 'solver-wasm';
 const BROWSER_APT_PACKAGES = ['chromium', 'chromium-driver', 'mesa-vulkan-drivers'];
+// pkg and pkg-node are shipped (the app, the command line): default features only. The others carry
+// what is not product code (issue 19) and are never shipped: the test builds have both features (the
+// fault hook for the robustness tests; the benchmark exports so that the test of the shipped
+// packages' exports sees the names it looks for), pkg-bench the benchmarks alone.
+const TEST_FEATURES = ['bench', 'debug-faults'];
 const WASM_BUILDS = {
   web: { target: 'web', outDir: 'pkg' },
   node: { target: 'nodejs', outDir: 'pkg-node' },
+  'web-test': { target: 'web', outDir: 'pkg-test', features: TEST_FEATURES },
+  'node-test': { target: 'nodejs', outDir: 'pkg-node-test', features: TEST_FEATURES },
+  'node-bench': { target: 'nodejs', outDir: 'pkg-bench', features: ['bench'] },
 };
 const STAMP_NAME = '.setup-stamp';
 
 // ---- arguments ------------------------------------------------------------------------------
-const USAGE = 'usage: node scripts/setup.mjs [--web | --all] [--verbose]';
+const USAGE = 'usage: node scripts/setup.mjs [--web | --all | --test | --bench] [--verbose]';
 const args = process.argv.slice(2);
 let mode = 'web';
+const extraBuilds = []; // --test, --bench: builds beyond --all's, in this order
 let verbose = process.env.SETUP_VERBOSE === '1';
 for (const a of args) {
   if (a === '--web') mode = mode === 'all' ? 'all' : 'web';
   else if (a === '--all') mode = 'all';
+  else if (a === '--test' || a === '--bench') {
+    mode = 'all';
+    for (const kind of a === '--test' ? ['web-test', 'node-test'] : ['node-bench']) if (!extraBuilds.includes(kind)) extraBuilds.push(kind);
+  }
   else if (a === '--verbose' || a === '-v') verbose = true;
   else if (a === '--help' || a === '-h') { console.log(USAGE); process.exit(0); }
   else { console.error(`setup: unknown argument ${a}\n${USAGE}`); process.exit(2); }
@@ -227,12 +245,13 @@ function stepCargoTool(crate, bin, version) {
 }
 
 function stepWasmBuild(kind) {
-  const { target, outDir } = WASM_BUILDS[kind];
+  const { target, outDir, features = [] } = WASM_BUILDS[kind];
   const out = path.join(CRATE_DIR, outDir);
-  const step = `wasm build (${out}, --target ${target})`;
+  const featureArgs = features.length ? ['--', '--features', features.join(',')] : [];
+  const step = `wasm build (${out}, --target ${target}${features.length ? `, features ${features.join(',')}` : ''})`;
   const stamp = path.join(out, STAMP_NAME);
   const crate = (f) => path.join(CRATE_DIR, f);
-  const stampText = () => `wasm-pack ${WASM_PACK_VERSION} wasm-bindgen ${wasmBindgenVersion()} --release --target ${target}\n`;
+  const stampText = () => `wasm-pack ${WASM_PACK_VERSION} wasm-bindgen ${wasmBindgenVersion()} --release --target ${target} ${featureArgs.join(' ')}`.trimEnd() + '\n';
   const newestInput = () => Math.max(newestUnder(crate('src')), mtime(crate('Cargo.toml')),
     mtime(crate('Cargo.lock')), mtime(crate('build.rs')));
   let stampOk = false;
@@ -243,9 +262,9 @@ function stepWasmBuild(kind) {
   if (!exists(crate('Cargo.toml'))) fail(step, `${crate('Cargo.toml')} not found`);
   const since = Date.now();
   const lockBefore = mtime(crate('Cargo.lock'));
-  say(`wasm-pack build ${CRATE_DIR} --release --target ${target} --out-dir ${outDir}`);
+  say(`wasm-pack build ${CRATE_DIR} --release --target ${target} --out-dir ${outDir}${featureArgs.map((a) => ` ${a}`).join('')}`);
   run(step, 'wasm-pack', [...(verbose ? [] : ['--quiet']), 'build', CRATE_DIR, '--release',
-    '--target', target, '--out-dir', outDir]);
+    '--target', target, '--out-dir', outDir, ...featureArgs]);
   // The stamp takes the build's start time, so a source edit made during the build triggers a
   // rebuild next time; a Cargo.lock written by this build itself does not.
   const lockAfter = mtime(crate('Cargo.lock'));
@@ -263,4 +282,6 @@ stepCargoTool('wasm-bindgen-cli', 'wasm-bindgen', wasmBindgenVersion());
 stepCargoTool('wasm-pack', 'wasm-pack', WASM_PACK_VERSION);
 stepWasmBuild('web');
 if (mode === 'all') stepWasmBuild('node');
-say(`${mode === 'all' ? '--all' : '--web'} done in ${secs(t0)}`);
+for (const kind of extraBuilds) stepWasmBuild(kind);
+const modeFlags = [...new Set(args.filter((a) => a === '--test' || a === '--bench'))];
+say(`${modeFlags.length ? modeFlags.join(' ') : `--${mode}`} done in ${secs(t0)}`);

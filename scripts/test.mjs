@@ -1,7 +1,8 @@
 #!/usr/bin/env node
 // scripts/test.mjs: run every test suite in order, streaming its output; stop at the first
 // failing suite with a non-zero exit. The last line printed is always "N passed, N failed"
-// (suites counted). `npm test` runs `node scripts/setup.mjs --all` first.
+// (suites counted). `npm test` runs `node scripts/setup.mjs --test` first (the shipped wasm builds and
+// the test builds with the features bench + debug-faults: solver-wasm/pkg-test, pkg-node-test).
 //
 //   node scripts/test.mjs                 all suites (what `npm test` and CI run)
 //   node scripts/test.mjs --only a,unit   a subset, by letter or name (while developing)
@@ -68,18 +69,28 @@ function needs(paths, cmd) {
   };
 }
 
+/** `plan`, once the wasm packages `dirs` (under solver-wasm/) are built. */
+function testPackages(dirs, plan) {
+  return () => {
+    const missing = dirs.filter((d) => !exists(`solver-wasm/${d}/package.json`));
+    return missing.length ? { fail: `missing ${missing.map((d) => `solver-wasm/${d}/`).join(', ')}: run node scripts/setup.mjs --test` } : plan();
+  };
+}
+
 // ==== THE TEST SUITES, run in this order ======================================================
 // To add a suite, add an entry: id (letter for --only), name (also accepted by --only), title,
 // and plan: a function returning { cmd, args, cwd?, env? } to run or { fail: why }. (A { skip: why }
 // is counted as a failure: a suite that cannot run says why and fails.)
+// Every Rust suite builds with the feature bench (its modules have tests, and tests/gpu.rs builds its
+// systems with them).
 const SUITES = [
   {
     id: 'a', name: 'rust', title: 'native Rust tests',
-    plan: needs(['solver-wasm/Cargo.toml'], { cmd: 'cargo', args: ['test', '--release'], cwd: 'solver-wasm' }),
+    plan: needs(['solver-wasm/Cargo.toml'], { cmd: 'cargo', args: ['test', '--release', '--features', 'bench'], cwd: 'solver-wasm' }),
   },
   {
     id: 'b', name: 'wasm', title: 'Rust tests under wasm (Node)',
-    plan: needs(['solver-wasm/Cargo.toml'], { cmd: 'wasm-pack', args: ['test', '--node', '--release', 'solver-wasm'] }),
+    plan: needs(['solver-wasm/Cargo.toml'], { cmd: 'wasm-pack', args: ['test', '--node', '--release', 'solver-wasm', '--features', 'bench'] }),
   },
   // ---- GPU suites (issue 7): the gpu feature on a software GPU (lavapipe natively, SwiftShader
   // WebGPU in headless Chromium), so they run on every machine and in CI.
@@ -87,8 +98,8 @@ const SUITES = [
     id: 'a2', name: 'rust-gpu', title: 'native Rust GPU tests (Vulkan; lavapipe where no GPU)',
     plan: () => {
       const icds = ['/usr/share/vulkan/icd.d', '/etc/vulkan/icd.d'].flatMap((d) => (fs.existsSync(d) ? fs.readdirSync(d) : []));
-      if (!icds.length) return { fail: 'no Vulkan driver (no ICD in /usr/share/vulkan/icd.d); run node scripts/setup.mjs --all (installs lavapipe, mesa-vulkan-drivers)' };
-      return needs(['solver-wasm/Cargo.toml'], { cmd: 'cargo', args: ['test', '--release', '--features', 'gpu', '--test', 'gpu'], cwd: 'solver-wasm' })();
+      if (!icds.length) return { fail: 'no Vulkan driver (no ICD in /usr/share/vulkan/icd.d); run node scripts/setup.mjs --test (installs lavapipe, mesa-vulkan-drivers)' };
+      return needs(['solver-wasm/Cargo.toml'], { cmd: 'cargo', args: ['test', '--release', '--features', 'gpu,bench', '--test', 'gpu'], cwd: 'solver-wasm' })();
     },
   },
   {
@@ -96,12 +107,12 @@ const SUITES = [
     plan: () => {
       const onPath = (bin) => (process.env.PATH || '').split(path.delimiter).map((d) => path.join(d, bin)).find((f) => fs.existsSync(f));
       const driver = onPath('chromedriver');
-      if (!driver || !onPath('chromium')) return { fail: 'chromium or chromedriver missing; run node scripts/setup.mjs --all' };
+      if (!driver || !onPath('chromium')) return { fail: 'chromium or chromedriver missing; run node scripts/setup.mjs --test' };
       // cargo runs the wasm test through wasm-bindgen-test-runner, which drives Chromium through
       // chromedriver; solver-wasm/webdriver.json gives Chromium its WebGPU-on-SwiftShader flags.
       // (Not wasm-pack test: it builds every test target, this suite needs only tests/gpu.rs.)
       return needs(['solver-wasm/Cargo.toml', 'solver-wasm/webdriver.json'], { cmd: 'cargo', cwd: 'solver-wasm',
-        args: ['test', '--target', 'wasm32-unknown-unknown', '--release', '--features', 'gpu', '--test', 'gpu'],
+        args: ['test', '--target', 'wasm32-unknown-unknown', '--release', '--features', 'gpu,bench', '--test', 'gpu'],
         env: { CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER: 'wasm-bindgen-test-runner', CHROMEDRIVER: driver } })();
     },
   },
@@ -116,8 +127,9 @@ const SUITES = [
         show: `node node_modules/vitest/vitest.mjs run --config ${config}` };
     },
   },
-  { id: 'd', name: 'node', title: 'Node tests of the wasm package and CLI', plan: nodeTestSuite('tests/node') },
-  { id: 'e', name: 'e2e', title: 'browser end-to-end tests', plan: nodeTestSuite('tests/e2e') },
+  // The fault hook's tests load the test packages (node: pkg-node-test, e2e: a site built on pkg-test).
+  { id: 'd', name: 'node', title: 'Node tests of the wasm package and CLI', plan: testPackages(['pkg-node', 'pkg-node-test'], nodeTestSuite('tests/node')) },
+  { id: 'e', name: 'e2e', title: 'browser end-to-end tests', plan: testPackages(['pkg', 'pkg-test'], nodeTestSuite('tests/e2e')) },
 ];
 // ==============================================================================================
 
@@ -176,7 +188,7 @@ for (const [i, suite] of selected.entries()) {
     const since = Date.now();
     const r = spawnSync(p.cmd, p.args, { cwd: path.join(ROOT, p.cwd || '.'), stdio: 'inherit', env: p.env ? { ...process.env, ...p.env } : process.env });
     const ok = !r.error && r.status === 0;
-    const why = r.error ? (r.error.code === 'ENOENT' ? `${p.cmd} not found; run node scripts/setup.mjs --all` : r.error.message)
+    const why = r.error ? (r.error.code === 'ENOENT' ? `${p.cmd} not found; run node scripts/setup.mjs --test` : r.error.message)
       : r.status !== 0 ? `exit ${r.status ?? r.signal}` : '';
     console.log(`-- ${tag}: ${ok ? 'passed' : `FAILED (${why})`} in ${secs(since)}`);
     if (ok) passed++; else failed++;

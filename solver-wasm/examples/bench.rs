@@ -1,5 +1,5 @@
 //! Native benchmark of the sparse solvers on the six systems (`npm run bench`):
-//! `cargo run --release --example bench [-- --runs N]`. Prints a table, then the report as JSON.
+//! `cargo run --release --features bench --example bench [-- --runs N]`. Prints a table, then the report as JSON.
 
 use std::time::Instant;
 

@@ -4,7 +4,7 @@
 //! BVH. Medians of `--runs` (default 3; the largest sizes run once), iterations, and the crossover:
 //! the smallest size at which the GPU PCG's total beat the best CPU PCG's.
 //!
-//! `cargo run --release --features gpu --example bench_gpu [-- --runs N --max-triangles N --json FILE
+//! `cargo run --release --features gpu,bench --example bench_gpu [-- --runs N --max-triangles N --json FILE
 //! --closest-only | --memory TRIANGLES]`
 //! (`GPU_BENCH_MAX_TRIANGLES` also caps the sizes). On a software adapter (lavapipe, SwiftShader)
 //! the GPU figures are a CPU emulating a GPU: they show correctness, not GPU speed.

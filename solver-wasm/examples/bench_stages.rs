@@ -1,4 +1,4 @@
-//! Native stage benchmarks (`npm run bench`): `cargo run --release --example bench_stages [-- --runs N]`.
+//! Native stage benchmarks (`npm run bench`): `cargo run --release --features bench --example bench_stages [-- --runs N]`.
 //! Prints the scale stage's medians as JSON.
 
 use std::time::Instant;

@@ -182,6 +182,7 @@ fn now_ms() -> f64 {
 
 /// Runs the sparse-solver benchmark (`bench_systems`) on the given body and shirt OBJ files and
 /// returns the report as JSON; `options` is a JSON `BenchOptions` (or empty for the defaults).
+#[cfg(feature = "bench")]
 #[wasm_bindgen]
 pub fn run_solver_benchmark(body_obj: &[u8], shirt_obj: &[u8], options: &str) -> Result<String, JsError> {
     let options: crate::bench_systems::BenchOptions =
@@ -191,6 +192,7 @@ pub fn run_solver_benchmark(body_obj: &[u8], shirt_obj: &[u8], options: &str) ->
 }
 
 /// Times the scale stage (`bench_stages::scale_stage_benchmark`) and returns the medians as JSON.
+#[cfg(feature = "bench")]
 #[wasm_bindgen]
 pub fn run_scale_benchmark(body_obj: &[u8], preset_json: &str, runs: u32) -> Result<String, JsError> {
     let timings = crate::bench_stages::scale_stage_benchmark(body_obj, preset_json, runs as usize, &now_ms).map_err(to_js)?;
@@ -199,6 +201,7 @@ pub fn run_scale_benchmark(body_obj: &[u8], preset_json: &str, runs: u32) -> Res
 
 /// Times the texture stage on a job's first garment (`texture_bench::texture_benchmark`): the
 /// whole stage and the re-solve after one more dab, medians of `runs`, as JSON.
+#[cfg(feature = "bench")]
 #[wasm_bindgen]
 pub fn run_texture_benchmark(job_text: &str, job_name: &str, resolve: &Function, runs: u32) -> Result<String, JsError> {
     let fetch = |uri: &str| -> Option<Vec<u8>> { resolve.call1(&JsValue::NULL, &JsValue::from_str(uri)).ok()?.dyn_ref::<Uint8Array>().map(Uint8Array::to_vec) };
@@ -644,7 +647,9 @@ pub fn memory_stats(reset: bool) -> String {
 // ---- end large meshes ----
 
 /// Test hook (issue 8): panics inside the module, so the app's recovery from a crashed solver can be
-/// tested end to end. The page sends it only when opened with `?debug-faults`.
+/// tested end to end. The page sends it only when opened with `?debug-faults`. Only in builds with the
+/// `debug-faults` feature (the test packages, never the shipped ones).
+#[cfg(feature = "debug-faults")]
 #[wasm_bindgen]
 pub fn debug_panic(why: &str) {
     panic!("debug panic: {why}");

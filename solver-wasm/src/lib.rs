@@ -17,6 +17,9 @@
 //!   refined against the body's own clips; `rigging`, the stage and
 //!   its figures at sampled frames.
 //! - `api`: the only file with `#[wasm_bindgen]` (compiled for wasm32 only).
+//! - `bench_systems`, `bench_stages`, `texture_bench`: `npm run bench`'s measurements, only with the
+//!   `bench` feature (off in the shipped wasm packages); the `debug-faults` feature adds the test-only
+//!   fault hook `api::debug_panic`.
 
 pub mod error;
 pub mod mesh;
@@ -29,6 +32,7 @@ pub mod preconditioner;
 pub mod pcg;
 pub mod laplacian;
 pub mod deformation_gradient;
+#[cfg(feature = "bench")]
 pub mod bench_systems;
 pub mod topology;
 pub mod bvh;
@@ -51,10 +55,12 @@ pub mod garment_metrics;
 pub mod job;
 pub mod scale_stage;
 pub mod transfer;
+#[cfg(feature = "bench")]
 pub mod bench_stages;
 pub mod texture;
 pub mod texture_metrics;
 pub mod procedural_texture;
+#[cfg(feature = "bench")]
 pub mod texture_bench;
 // rigging (issue 9): the target's skin, the garment's weights
 pub mod skin;

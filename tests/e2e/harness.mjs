@@ -14,10 +14,13 @@ import { chromium } from 'playwright-core';
 export const repoDir = fileURLToPath(new URL('../../', import.meta.url));
 export const CHROMIUM = process.env.CHROMIUM_PATH ?? '/usr/bin/chromium';
 
-/** Fails early, in words, when the wasm package the app imports has not been built. */
-export function assertSolverPackageBuilt() {
-  const pkg = join(repoDir, 'solver-wasm/pkg/garment_solver.js');
-  if (!existsSync(pkg)) throw new Error(`${pkg} is missing: run \`node scripts/setup.mjs --web\` first`);
+/**
+ * Fails early, in words, when the wasm package the app imports has not been built: the shipped
+ * solver-wasm/pkg, or `dir` (pkg-test: the test build with the fault hook, see buildSite).
+ */
+export function assertSolverPackageBuilt(dir = 'pkg') {
+  const pkg = join(repoDir, `solver-wasm/${dir}/garment_solver.js`);
+  if (!existsSync(pkg)) throw new Error(`${pkg} is missing: run \`node scripts/setup.mjs ${dir === 'pkg' ? '--web' : '--test'}\` first`);
 }
 
 export function freePort() {
@@ -53,12 +56,15 @@ export async function startVite() {
   return { url, stop, output: () => output };
 }
 
-/** Runs `vite build` into `outDir`. */
-export async function buildSite(outDir) {
+/**
+ * Runs `vite build` into `outDir`; `solverPkg` 'pkg-test' builds the app on the solver's test build
+ * (the fault hook debug_panic) instead of the shipped solver-wasm/pkg (web/vite.config.ts).
+ */
+export async function buildSite(outDir, { solverPkg = 'pkg' } = {}) {
   const child = spawn(
     process.execPath,
     ['node_modules/vite/bin/vite.js', 'build', '--config', 'web/vite.config.ts', '--outDir', outDir, '--emptyOutDir'],
-    { cwd: repoDir, stdio: ['ignore', 'pipe', 'pipe'], env: { ...process.env, FORCE_COLOR: '0' } },
+    { cwd: repoDir, stdio: ['ignore', 'pipe', 'pipe'], env: { ...process.env, FORCE_COLOR: '0', GARMENT_SOLVER_PKG: solverPkg } },
   );
   let output = '';
   child.stdout.on('data', (chunk) => (output += chunk));

@@ -3,8 +3,10 @@
 // worker after their (shortened) timeout; Cancel at each stage leaves the session as before Transfer;
 // autosave restores the job after the tab crashes; a file over the size limit is refused before it is
 // read. Faults are injected through the test-only hook of worker-common.ts, which the page enables
-// only when opened with `?debug-faults`. Runs on the production build on a static server (no dev
-// server, so it can run beside app.test.mjs, whose Vite holds the project's dev-server lock).
+// only when opened with `?debug-faults`; the panic needs the solver's fault hook `debug_panic`, which
+// only the test build has (solver-wasm/pkg-test, `setup.mjs --test`), so the site is built on it.
+// Runs on the production build on a static server (no dev server, so it can run beside app.test.mjs,
+// whose Vite holds the project's dev-server lock).
 import assert from 'node:assert/strict';
 import { mkdtempSync, rmSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
@@ -43,9 +45,9 @@ describe('robustness in the browser', { timeout: 900_000 }, () => {
   const env = {};
 
   before(async () => {
-    assertSolverPackageBuilt();
+    assertSolverPackageBuilt('pkg-test');
     env.outDir = mkdtempSync(join(tmpdir(), 'garment-robustness-'));
-    await buildSite(env.outDir);
+    await buildSite(env.outDir, { solverPkg: 'pkg-test' });
     env.site = await serveStatic(env.outDir, '/robustness/');
     env.browser = await launchBrowser();
   });

@@ -14,6 +14,14 @@ export function solver() {
   return createRequire(import.meta.url)(path.join(ROOT, 'solver-wasm', 'pkg-node', 'garment_solver.js'));
 }
 
+/**
+ * The Node test build of the solver: the shipped one plus the features bench and debug-faults (the
+ * fault hook `debug_panic`), built by `node scripts/setup.mjs --test`; never the command line's.
+ */
+export function testSolver() {
+  return createRequire(import.meta.url)(path.join(ROOT, 'solver-wasm', 'pkg-node-test', 'garment_solver.js'));
+}
+
 /** A command line run that takes longer than this is a hang: it fails the test instead of CI. */
 const CLI_TIMEOUT_MS = 5 * 60 * 1000;
 

@@ -7,7 +7,7 @@ import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
-import { ROOT, asset, cli, solver } from './helpers.mjs';
+import { ROOT, asset, cli, solver, testSolver } from './helpers.mjs';
 
 const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'gt-robust-'));
 const write = (name, content) => {
@@ -109,7 +109,7 @@ test('bad jobs: one line naming the job and the key or element, nothing written'
 });
 
 test('a panic inside the wasm module is an exception the host catches, and the next instance works', () => {
-  const core = solver();
+  const core = testSolver(); // the fault hook is only in the test build
   assert.throws(() => core.debug_panic('node test'), (error) => error instanceof WebAssembly.RuntimeError);
   // The command line starts a fresh instance per run: a crash in one run does not outlive it.
   const { status, stderr } = cli('inspect', asset('garments/shirt.obj'));

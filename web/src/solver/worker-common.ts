@@ -35,9 +35,10 @@ export function isDebugFault(message: unknown): message is DebugFault {
   const post = (message: unknown) => (self as unknown as { postMessage(message: unknown): void }).postMessage(message);
   void initSolver()
     .then(() => {
-      // Looked up, not imported by name: a package built before the hook still loads.
-      const panic = (core as unknown as { debug_panic?: (why: string) => void }).debug_panic;
-      if (!panic) throw new WorkerError('internal', 'this solver build has no debug_panic (rebuild it: node scripts/setup.mjs --web)');
+      // Looked up by a name the bundler does not resolve: only the solver's test build has the hook
+      // (feature debug-faults, solver-wasm/pkg-test); the shipped package has none, and still loads.
+      const panic = Reflect.get(core, 'debug_panic') as ((why: string) => void) | undefined;
+      if (!panic) throw new WorkerError('internal', 'this solver build has no debug_panic: only the test build has it (node scripts/setup.mjs --test, then build the app with GARMENT_SOLVER_PKG=pkg-test)');
       callCore(() => panic('a test asked for it (?debug-faults)'), 'internal');
     })
     .catch((error: unknown) => {
