@@ -81,12 +81,14 @@ function testPackages(dirs, plan) {
 // To add a suite, add an entry: id (letter for --only), name (also accepted by --only), title,
 // and plan: a function returning { cmd, args, cwd?, env? } to run or { fail: why }. (A { skip: why }
 // is counted as a failure: a suite that cannot run says why and fails.)
-// Every Rust suite builds with the feature bench (its modules have tests, and tests/gpu.rs builds its
-// systems with them).
+// The native suites build with the profile test-fast (solver-wasm/Cargo.toml: release without LTO, so
+// that linking each test binary is quick) and every Rust suite with the feature bench (its modules
+// have tests, and tests/gpu.rs builds its systems with them).
+const NATIVE_PROFILE = ['--profile', 'test-fast'];
 const SUITES = [
   {
     id: 'a', name: 'rust', title: 'native Rust tests',
-    plan: needs(['solver-wasm/Cargo.toml'], { cmd: 'cargo', args: ['test', '--release', '--features', 'bench'], cwd: 'solver-wasm' }),
+    plan: needs(['solver-wasm/Cargo.toml'], { cmd: 'cargo', args: ['test', ...NATIVE_PROFILE, '--features', 'bench'], cwd: 'solver-wasm' }),
   },
   {
     id: 'b', name: 'wasm', title: 'Rust tests under wasm (Node)',
@@ -99,7 +101,7 @@ const SUITES = [
     plan: () => {
       const icds = ['/usr/share/vulkan/icd.d', '/etc/vulkan/icd.d'].flatMap((d) => (fs.existsSync(d) ? fs.readdirSync(d) : []));
       if (!icds.length) return { fail: 'no Vulkan driver (no ICD in /usr/share/vulkan/icd.d); run node scripts/setup.mjs --test (installs lavapipe, mesa-vulkan-drivers)' };
-      return needs(['solver-wasm/Cargo.toml'], { cmd: 'cargo', args: ['test', '--release', '--features', 'gpu,bench', '--test', 'gpu'], cwd: 'solver-wasm' })();
+      return needs(['solver-wasm/Cargo.toml'], { cmd: 'cargo', args: ['test', ...NATIVE_PROFILE, '--features', 'gpu,bench', '--test', 'gpu'], cwd: 'solver-wasm' })();
     },
   },
   {

@@ -3,8 +3,8 @@
 //! closest-point queries give the CPU BVH's answers (same face, or a tie within f32 resolution);
 //! no adapter or a lost device falls back with a message, never a panic.
 //!
-//! Natively on any Vulkan adapter (lavapipe in CI): `cargo test --release --features gpu,bench
-//! --test gpu`. In the browser on WebGPU (SwiftShader in CI): `wasm-pack test --headless
+//! Natively on any Vulkan adapter (lavapipe in CI): `cargo test --profile test-fast --features
+//! gpu,bench --test gpu`. In the browser on WebGPU (SwiftShader in CI): `wasm-pack test --headless
 //! --chrome --release --features gpu,bench --test gpu` (webdriver.json gives Chrome its WebGPU flags).
 //! The systems come from `bench_systems` (feature `bench`; Cargo.toml requires both features). Each
 //! case is one async body run by `pollster` natively and awaited by wasm-bindgen-test in the browser.
