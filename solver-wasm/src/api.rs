@@ -279,7 +279,7 @@ pub fn transfer_job(job_text: &str, job_name: &str, resolve: &Function, progress
     let (rigged, rigging_report) = rig_transfer(&job, &target, &garments, &result, &fetch, &mut report_progress);
     // the figures are those of what is written: the rigged rest shape where there is one
     if let Some((_, rigged)) = &rigged {
-        result.remeasure(&job, &source, &target, &garments, &rigged.positions, "rigged rest shape").map_err(to_js)?;
+        result.remeasure(&job, &target, &garments, &rigged.positions, "rigged rest shape").map_err(to_js)?;
     }
     let mut items: Vec<ExportItem> = Vec::with_capacity(garments.len() + 1);
     for (k, (g, positions)) in garments.iter().zip(&result.garments).enumerate() {

@@ -396,12 +396,7 @@ impl Fitting {
     /// # Errors
     /// `Error::Input` for a bad index, a non-finite position or a negative weight.
     pub fn new(source_positions: &[DVec3], triangles: &[[u32; 3]], options: &FittingOptions) -> Result<Self> {
-        let weights = [options.damping, options.hem_weight, options.smoothness, options.min_clearance, options.push_out_weight];
-        if weights.iter().any(|w| !(*w >= 0.0) || !w.is_finite()) || !(options.damping > 0.0) {
-            return Err(Error::input(format!(
-                "fitting: weights must be finite and non-negative, damping positive: {options:?}"
-            )));
-        }
+        options.check().map_err(|why| Error::input(format!("fitting: {why}")))?;
         let mesh = plain_mesh("garment", source_positions, triangles);
         mesh.validate()?;
         let topology = Topology::new(&mesh);
@@ -633,7 +628,7 @@ impl Fitting {
             // they faced on the source).
             let sweeps = if options.drape { options.drape_sweeps } else { 0 };
             for _ in 0..=sweeps {
-                let edge_targets = if options.drape { drape.edge_targets(&y, surface, &self.source_facing, &self.triangle_edges) } else { drape.fallback.clone() };
+                let edge_targets = if options.drape { drape.edge_targets(&y, surface, &self.source_facing, &self.triangles, &self.triangle_edges) } else { drape.fallback.clone() };
                 let mut rhs = rhs.clone();
                 for ([a, b], d) in self.edges.iter().zip(&edge_targets) {
                     let d = *d * options.smoothness;
@@ -703,7 +698,6 @@ struct Drape {
     /// #Fg rest shapes: the edges corner 0 -> 1 and 0 -> 2 in the triangle's own 2D frame, as the
     /// columns `[[p00, p01], [p10, p11]]`; `None` for a triangle of (nearly) zero area.
     rest: Vec<Option<[[f64; 2]; 2]>>,
-    triangles: Vec<[u32; 3]>,
     /// #E `yhat_a - yhat_b`: the target of an edge none of whose triangles has a rest shape.
     fallback: Vec<DVec3>,
 }
@@ -727,19 +721,19 @@ impl Drape {
             })
             .collect();
         let fallback = edges.iter().map(|&[a, b]| positions[a as usize] - positions[b as usize]).collect();
-        Self { rest, triangles: triangles.to_vec(), fallback }
+        Self { rest, fallback }
     }
 
     /// Per garment edge (#E, `[a, b]`), the target of `y_a - y_b`: the mean over the edge's triangles
     /// of its rest edge turned by the triangle's fitted rotation. `surface` gives the body's side
     /// (its outward normal nearest to each triangle); `facing` is `Fitting`'s
-    /// `source_facing` (empty: no side imposed).
-    fn edge_targets(&self, y: &[DVec3], surface: &CollisionSurface, facing: &[f64], triangle_edges: &[[u32; 3]]) -> Vec<DVec3> {
+    /// `source_facing` (empty: no side imposed); `triangles` and `triangle_edges` the garment's.
+    fn edge_targets(&self, y: &[DVec3], surface: &CollisionSurface, facing: &[f64], triangles: &[[u32; 3]], triangle_edges: &[[u32; 3]]) -> Vec<DVec3> {
         let edge_count = self.fallback.len();
         let mut sum = vec![DVec3::ZERO; edge_count];
         let mut count = vec![0u32; edge_count];
         for (f, rest) in self.rest.iter().enumerate() {
-            let tri = self.triangles[f];
+            let tri = triangles[f];
             let Some(rest) = *rest else { continue };
             if triangle_edges[f].contains(&u32::MAX) {
                 continue;

@@ -52,8 +52,8 @@ pub struct MetricsInput<'a> {
     pub scale: &'a [f64],
     /// `eps_i`, each source vertex's distance to the source body (its sign is ignored).
     pub source_distances: &'a [f64],
-    /// The source body the garment was modelled on, with its BVH (for `garment_turned`).
-    pub source_body: (&'a Mesh, &'a Bvh),
+    /// #Fg `body_cosines` of the source garment on the source body (for `garment_turned`).
+    pub source_cosines: &'a [f64],
 }
 
 /// The figures of `input` against `target_body` (with its `bvh`).
@@ -111,7 +111,7 @@ pub fn garment_metrics(input: &MetricsInput, target_body: &Mesh, bvh: &Bvh) -> R
         .collect();
     let edge_stretch = percentile(&mut stretch, 0.95);
     let edge_stretch_median = percentile(&mut stretch, 0.5);
-    let turned = turned_triangles(input.source, input.result, input.triangles, input.source_body, (target_body, bvh));
+    let turned = turned_triangles(input.source_cosines, input.result, input.triangles, (target_body, bvh));
     let garment_turned = if turned.is_empty() { 0.0 } else { turned.iter().filter(|&&t| t).count() as f64 / turned.len() as f64 };
 
     let metrics = GarmentMetrics { penetration_rate, max_penetration, clearance_error, hem_planarity, edge_stretch, edge_stretch_median, garment_turned, diagonal };
@@ -139,8 +139,8 @@ pub fn body_cosines(positions: &[DVec3], triangles: &[[u32; 3]], body: &Mesh, bv
 
 /// Per garment triangle (#Fg): turned over against the body under it (SPEC section 5): facing the
 /// body's outside (cosine > 0.5) on the source and its inside (< -0.5) on the result, or the other way.
-pub fn turned_triangles(source: &[DVec3], result: &[DVec3], triangles: &[[u32; 3]], (source_body, source_bvh): (&Mesh, &Bvh), (target_body, target_bvh): (&Mesh, &Bvh)) -> Vec<bool> {
-    let before = body_cosines(source, triangles, source_body, source_bvh);
+/// `before` are the source garment's `body_cosines` on the source body.
+pub fn turned_triangles(before: &[f64], result: &[DVec3], triangles: &[[u32; 3]], (target_body, target_bvh): (&Mesh, &Bvh)) -> Vec<bool> {
     let after = body_cosines(result, triangles, target_body, target_bvh);
     before.iter().zip(&after).map(|(&s, &o)| (s > 0.5 && o < -0.5) || (s < -0.5 && o > 0.5)).collect()
 }

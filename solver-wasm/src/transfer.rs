@@ -52,8 +52,11 @@ pub struct GarmentMeasure {
     pub source_distances: Vec<f64>,
     /// #Fg triangles inside a brushed region, when there is one.
     pub weighted: Option<Vec<bool>>,
-    /// The source body and the source garments under this one (for `layers_crossed`).
-    pub source_layers: CollisionSurface,
+    /// #Fg cosines of the source garment against the source body (`body_cosines`).
+    pub source_cosines: Vec<f64>,
+    /// The source body and the source garments under this one, when there are any (for
+    /// `layers_crossed`).
+    pub source_layers: Option<CollisionSurface>,
 }
 
 /// Runs `job` on loaded meshes. `now_ms` is a monotonic clock; `progress` receives one line per stage.
@@ -121,16 +124,16 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
         let clearances: Vec<f64> = s.iter().zip(&eps).map(|(s, e)| s * e).collect();
         let inner: Vec<(&[DVec3], &[[u32; 3]])> = fitted.iter().zip(garments).map(|(p, g)| (p.as_slice(), g.triangles.as_slice())).collect();
         let surface = CollisionSurface::with_layers((&target.positions, &target.triangles), &inner)?;
-        let facing = body_cosines(&garment.positions, &garment.triangles, source, &source_body.bvh);
-        let mut fitting = Fitting::new(&garment.positions, &garment.triangles, &job.options.fitting)?.with_source_facing(&facing)?;
+        let source_cosines = body_cosines(&garment.positions, &garment.triangles, source, &source_body.bvh);
+        let mut fitting = Fitting::new(&garment.positions, &garment.triangles, &job.options.fitting)?.with_source_facing(&source_cosines)?;
         let result = fitting.fit(&transferred.positions, &clearances, &surface)?;
         crate::error::check_finite_points("fitting", &format!("{} vertex", garment.name), &result.positions)?; // robustness (issue 8)
         lap("fitting", &mut timings);
 
         let source_inner: Vec<(&[DVec3], &[[u32; 3]])> = garments[..k].iter().map(|g| (g.positions.as_slice(), g.triangles.as_slice())).collect();
-        let source_layers = CollisionSurface::with_layers((&source.positions, &source.triangles), &source_inner)?;
-        let mut measure = GarmentMeasure { scale: s, source_distances: eps, weighted: None, source_layers };
-        let mut entry = garment_figures(garment, &result.positions, &measure, &surface, (&source_body, &target_body))?;
+        let source_layers = if k == 0 { None } else { Some(CollisionSurface::with_layers((&source.positions, &source.triangles), &source_inner)?) };
+        let mut measure = GarmentMeasure { scale: s, source_distances: eps, weighted: None, source_cosines, source_layers };
+        let mut entry = garment_figures(garment, &result.positions, &measure, &surface, &target_body)?;
         entry["pushed_out"] = json!(result.pushed_out);
         entry["projected"] = json!(result.projected);
         metrics.push(entry);
@@ -171,20 +174,20 @@ impl TransferResult {
     /// rest shape of a skinned target, `positions` per garment in job order): the texture stage is
     /// solved again on it, every SPEC section 5 figure of the report's `metrics` is replaced by the
     /// one of `positions`, and each entry says what it was measured on (`measured_on`). `job`,
-    /// `source`, `garments` and `target` as given to `run_transfer`.
+    /// `garments` and `target` as given to `run_transfer`.
     ///
     /// # Errors
     /// `Error::Input` when the garment counts or sizes differ; as `garment_metrics`.
-    pub fn remeasure(&mut self, job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], positions: &[Vec<DVec3>], measured_on: &str) -> Result<()> {
+    pub fn remeasure(&mut self, job: &Job, target: &Mesh, garments: &[Mesh], positions: &[Vec<DVec3>], measured_on: &str) -> Result<()> {
         if positions.len() != garments.len() || self.measures.len() != garments.len() {
             return Err(Error::internal(format!("remeasure: {} garments, {} position sets, {} measures", garments.len(), positions.len(), self.measures.len())));
         }
-        let (source_body, target_body) = (PreparedBody::new(source), PreparedBody::new(target));
+        let target_body = PreparedBody::new(target);
         let entries = self.report["metrics"].as_array_mut().ok_or_else(|| Error::internal("report without metrics"))?;
         for (k, garment) in garments.iter().enumerate() {
             let inner: Vec<(&[DVec3], &[[u32; 3]])> = positions[..k].iter().zip(garments).map(|(p, g)| (p.as_slice(), g.triangles.as_slice())).collect();
             let surface = CollisionSurface::with_layers((&target.positions, &target.triangles), &inner)?;
-            let fresh = garment_figures(garment, &positions[k], &self.measures[k], &surface, (&source_body, &target_body))?;
+            let fresh = garment_figures(garment, &positions[k], &self.measures[k], &surface, &target_body)?;
             let entry = entries.get_mut(k).ok_or_else(|| Error::internal("metrics entry missing"))?;
             for (key, value) in fresh.as_object().into_iter().flatten() {
                 entry[key] = value.clone();
@@ -245,7 +248,7 @@ fn texture_stage(job: &Job, k: usize, garment: &Mesh, positions: &[DVec3], entry
 
 /// The SPEC section 5 figures of `garment` at `positions` (#Vg) on the target, as a report entry;
 /// `surface` is the body and the inner garments it was fitted against.
-fn garment_figures(garment: &Mesh, positions: &[DVec3], measure: &GarmentMeasure, surface: &CollisionSurface, (source_body, target_body): (&PreparedBody, &PreparedBody)) -> Result<Value> {
+fn garment_figures(garment: &Mesh, positions: &[DVec3], measure: &GarmentMeasure, surface: &CollisionSurface, target_body: &PreparedBody) -> Result<Value> {
     let figures = garment_metrics(
         &MetricsInput {
             result: positions,
@@ -253,7 +256,7 @@ fn garment_figures(garment: &Mesh, positions: &[DVec3], measure: &GarmentMeasure
             triangles: &garment.triangles,
             scale: &measure.scale,
             source_distances: &measure.source_distances,
-            source_body: (source_body.mesh, &source_body.bvh),
+            source_cosines: &measure.source_cosines,
         },
         target_body.mesh,
         &target_body.bvh,
@@ -262,7 +265,7 @@ fn garment_figures(garment: &Mesh, positions: &[DVec3], measure: &GarmentMeasure
     let inside_inner = if surface.layer_count() <= 1 { 0 } else { surface.signed_distances(positions).iter().filter(|&&d| d < -1e-4 * surface.extent()).count() };
     let mut entry = serde_json::to_value(&figures).map_err(|e| Error::internal(e.to_string()))?;
     entry["vertices_inside_inner_garments"] = json!(inside_inner);
-    let (near, crossed) = layers_crossed(&garment.positions, positions, &measure.source_layers, surface);
+    let (near, crossed) = measure.source_layers.as_ref().map_or((0, 0), |layers| layers_crossed(&garment.positions, positions, layers, surface));
     entry["layers_near"] = json!(near);
     entry["layers_crossed"] = json!(if near == 0 { 0.0 } else { crossed as f64 / near as f64 });
     entry["garment"] = json!(garment.name);

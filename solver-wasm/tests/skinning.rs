@@ -152,7 +152,7 @@ fn the_shirt_on_the_fox_follows_every_clip() {
     let flipped = shirt.triangles.iter().filter(|t| normal(transferred, t).dot(normal(fitted, t)) <= 0.0).count();
     assert_eq!(flipped, 0, "{flipped} of {} triangles turned over by the rest offsets", shirt.triangles.len());
     let mut remeasured = result.clone();
-    remeasured.remeasure(&job, &source, &fox_mesh, std::slice::from_ref(&shirt), &rigged.positions, "rigged rest shape").unwrap_or_else(|e| panic!("{e}"));
+    remeasured.remeasure(&job, &fox_mesh, std::slice::from_ref(&shirt), &rigged.positions, "rigged rest shape").unwrap_or_else(|e| panic!("{e}"));
     let (before, after) = (&result.report["metrics"][0], &remeasured.report["metrics"][0]);
     println!("fitted: {before}\nrigged: {after}");
     assert_eq!(after["measured_on"], "rigged rest shape");

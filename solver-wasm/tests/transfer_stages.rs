@@ -6,7 +6,7 @@
 
 use garment_solver::bvh::Bvh;
 use garment_solver::fitting::{garment_clearances, CollisionSurface, FittedGarment, Fitting, FittingOptions};
-use garment_solver::garment_metrics::{garment_metrics, GarmentMetrics, MetricsInput};
+use garment_solver::garment_metrics::{body_cosines, garment_metrics, GarmentMetrics, MetricsInput};
 use garment_solver::import::read_mesh;
 use garment_solver::mesh::Mesh;
 use garment_solver::shape_transfer::{BodyBinding, BodyGradients, ShapeTransfer, ShapeTransferOptions};
@@ -66,7 +66,7 @@ fn run(source_body: &Mesh, garment: &Mesh, deformed: &[DVec3], s: &[f64], option
         triangles: &garment.triangles,
         scale: &scale,
         source_distances: &binding.signed_distances,
-        source_body: (source_body, &Bvh::new(source_body)),
+        source_cosines: &body_cosines(&garment.positions, &garment.triangles, source_body, &bvh),
     };
     let metrics = garment_metrics(&input, &target, &Bvh::new(&target)).expect("metrics");
     Run { transferred, fitted, metrics, source_signed: binding.signed_distances }
