@@ -80,7 +80,9 @@ pub struct FittingOptions {
     pub push_out_weight: f64,
     /// Extra local/global sweeps per round of the drape (see the module notes), each one more local
     /// step and one more solve with the round's factor (no factorization). 0 keeps the rounds' own
-    /// sweep only. Default 2.
+    /// sweep only. Default 2, chosen on the 35 zoo characters (tests/support/zoo.rs, shirt): 0, 2
+    /// and 6 left 2, 15 and 13 of them with `garment_turned` <= 1% (median 1.51%, 1.18%, 1.24%) and
+    /// 23, 28 and 29 with every hem within 1.5.
     pub drape_sweeps: usize,
     /// The drape's local step on (default): the edge term's targets are the triangles' own shapes
     /// turned to fit (and to face their side of the body). Off, they are the shape-transferred edges
