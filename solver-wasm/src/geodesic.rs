@@ -145,12 +145,15 @@ pub fn snap_points(
         .enumerate()
         .map(|(i, p)| {
             if !p.is_finite() {
-                return Err(Error::input(format!("loop '{loop_name}': point {i} has a non-finite position {p:?}")));
+                return Err(Error::input(format!("loop '{loop_name}': point {i} has a non-finite position")));
             }
             match bvh.closest_point(*p) {
                 Some(hit) if hit.distance <= limit => Ok(hit.point),
                 Some(hit) => Err(Error::input(format!(
-                    "loop '{loop_name}': point {i} at {p:?} is not on {}: it is {:.4} from the surface (the limit is {:.4}, {}% of the bounding-box diagonal)",
+                    "loop '{loop_name}': point {i} at ({:.4}, {:.4}, {:.4}) is not on {}: it is {:.4} from its surface, farther than {:.4} ({}% of the body's size). Was the loop drawn on another body? Draw it again on this one, or delete it",
+                    p.x,
+                    p.y,
+                    p.z,
                     mesh.name,
                     hit.distance,
                     limit,
@@ -195,9 +198,8 @@ pub(crate) fn checked_points(
     let positions: Vec<DVec3> = out.iter().map(|p| solver.position(p)).collect();
     if !positions.iter().any(|p| *p != positions[0]) {
         return Err(Error::input(format!(
-            "loop '{loop_name}' needs at least 2 distinct points; it has {} point(s), all at {:?}",
-            points.len(),
-            positions.first().copied().unwrap_or(DVec3::ZERO)
+            "loop '{loop_name}' needs at least 2 distinct points; it has {} point(s), all at one place",
+            points.len()
         )));
     }
     let components: Vec<u32> = out

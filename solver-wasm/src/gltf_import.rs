@@ -153,7 +153,7 @@ fn describe_gltf_error(name: &str, bytes: &[u8], error: gltf::Error) -> Error {
     let what = match &error {
         gltf::Error::Deserialize(e) if looks_json => format!("the glTF JSON is invalid ({e})"),
         gltf::Error::Deserialize(e) => format!("not a glTF file ({e})"),
-        gltf::Error::Binary(e) => format!("the .glb container is corrupt or truncated ({e:?})"),
+        gltf::Error::Binary(e) => binary_problem(e),
         gltf::Error::Validation(errors) => {
             let list: Vec<String> = errors.iter().take(3).map(|(path, e)| format!("{}: {e}", path.as_str())).collect();
             format!("the glTF is invalid: {}", list.join("; "))
@@ -162,6 +162,25 @@ fn describe_gltf_error(name: &str, bytes: &[u8], error: gltf::Error) -> Error {
         other => format!("not a glTF file ({other})"),
     };
     Error::input(format!("{name}: {what}"))
+}
+
+/// A broken .glb container in words: what its header or a chunk says against what the file holds.
+fn binary_problem(error: &gltf::binary::Error) -> String {
+    use gltf::binary::Error as Binary;
+    match error {
+        Binary::Length { length, length_read } => {
+            // the parser counts both after the 12-byte header: these are the file's sizes
+            let (said, has) = (u64::from(*length) + 12, *length_read as u64 + 12);
+            format!("the file is truncated: its .glb header says {said} bytes, but it has {has} (download or copy it again)")
+        }
+        Binary::ChunkLength { ty, length, length_read } => {
+            let chunk = if matches!(ty, gltf::binary::ChunkType::Json) { "JSON" } else { "binary" };
+            format!("the file is truncated: its {chunk} chunk says {length} bytes, but only {length_read} follow (download or copy it again)")
+        }
+        Binary::Version(version) => format!("it is a .glb of version {version}; only glTF 2 is read"),
+        Binary::Magic(_) => "it does not start as a .glb file does (\"glTF\")".to_string(),
+        other => format!("the .glb container is corrupt ({other})"),
+    }
 }
 
 fn load_buffers(gltf: &gltf::Gltf, name: &str, resolve: &dyn Fn(&str) -> Option<Vec<u8>>) -> Result<Vec<Vec<u8>>> {

@@ -43,6 +43,15 @@ pub struct ScaleStage {
     pub default_ratio: f64,
 }
 
+/// An input error of one side of a loop, saying which side (the geodesic and tape messages name the
+/// loop, "loop 'chest': ...").
+fn on_side(error: Error, side: &str) -> Error {
+    match error {
+        Error::Input(message) => Error::input(format!("{message} (the loop's {side} side)")),
+        other => other,
+    }
+}
+
 /// Measures `loops` on `source` and `target` and solves the field with `solver` (built for `source`).
 ///
 /// # Errors
@@ -51,11 +60,13 @@ pub fn scale_stage(source: &PreparedBody, target: &PreparedBody, loops: &[LoopPa
     let mut reports = Vec::with_capacity(loops.len());
     let mut constraints = Vec::with_capacity(loops.len());
     for (k, pair) in loops.iter().enumerate() {
-        let name = if pair.name.is_empty() { format!("loop {k}") } else { format!("loop '{}'", pair.name) };
+        let bare = if pair.name.is_empty() { format!("{}", k + 1) } else { pair.name.clone() };
+        let name = format!("loop '{bare}'");
+        // The geodesic and tape messages name the loop ("loop 'chest': ..."); the side is said after.
         let measure = |body: &PreparedBody, points: &[[f64; 3]], side: &str| {
             let positions: Vec<_> = points.iter().map(point).collect();
-            let snapped = snap_points(body.mesh, &body.bvh, &positions, &format!("{name} ({side})"))?;
-            measure_loop(body.mesh, &body.topology, &format!("{name} ({side})"), &snapped, pair.measure)
+            let snapped = snap_points(body.mesh, &body.bvh, &positions, &bare).map_err(|e| on_side(e, side))?;
+            measure_loop(body.mesh, &body.topology, &bare, &snapped, pair.measure).map_err(|e| on_side(e, side))
         };
         let on_source = measure(source, &pair.source, "source")?;
         let on_target = measure(target, &pair.target, "target")?;

@@ -109,7 +109,10 @@ fn empty_files_say_so() {
 #[wasm_bindgen_test(unsupported = test)]
 fn truncated_and_corrupt_glb_are_refused() {
     let message = refused("truncated .glb (half of the Fox)", "fox.glb", &FOX[..FOX.len() / 2]);
-    assert!(message.contains("corrupt or truncated") || message.contains("truncated"), "{message}");
+    // In words, with the two sizes, not the parser's debug text ("Length { length: ..., length_read: ... }").
+    let half = FOX.len() / 2;
+    assert!(message.contains(&format!("the file is truncated: its .glb header says {} bytes, but it has {half}", FOX.len())), "{message}");
+    assert!(!message.contains('{') && !message.contains("length_read"), "{message}");
     let message = refused("truncated .glb (12-byte header only)", "head.glb", &FOX[..12]);
     assert!(message.contains("head.glb"), "{message}");
     let mut corrupt = TETRA_GLB.to_vec();
@@ -527,6 +530,9 @@ fn a_loop_off_the_body_is_named() {
     job.loops[0].target[2] = [0.0, 0.0, 9.0];
     let message = transfer_refused("loop point off the body", &job, &s);
     assert!(message.contains("equator") && message.contains("point 2"), "{message}");
+    // In words: the point as plain numbers, the side, what to do; not the loop named twice or glam's debug text.
+    assert!(message.contains("point 2 at (0.0000, 0.0000, 9.0000) is not on") && message.contains("(the loop's target side)"), "{message}");
+    assert!(!message.contains("DVec3") && !message.contains("loop 'loop"), "{message}");
 }
 
 // ---- sizes and faults -------------------------------------------------------------------------

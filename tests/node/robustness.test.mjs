@@ -45,7 +45,7 @@ test('bad mesh files: one line naming the file, exit 1', () => {
     ['dangling.gltf', TETRA.replace('"accessors":[', '"accessors":[],"unused":['), /dangling\.gltf: .*refers to accessor 0, but the file has 0 accessors/],
   ];
   const fox = fs.readFileSync(asset('quadrupeds/fox/Fox.glb'));
-  cases.push(['truncated.glb', fox.subarray(0, fox.length / 2), /truncated\.glb: the \.glb container is corrupt or truncated/]);
+  cases.push(['truncated.glb', fox.subarray(0, fox.length / 2), /truncated\.glb: the file is truncated: its \.glb header says \d+ bytes, but it has \d+ \(download or copy it again\)$/m]);
   for (const [name, content, pattern] of cases) refusedByCli(['inspect', write(name, content)], pattern);
   refusedByCli(['inspect', path.join(dir, 'nowhere.obj')], /nowhere\.obj: cannot read the file \(no such file\)/);
 });
