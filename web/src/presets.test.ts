@@ -1,7 +1,8 @@
-import { existsSync } from 'node:fs';
+import { existsSync, readFileSync, readdirSync } from 'node:fs';
 import { fileURLToPath } from 'node:url';
 import { describe, expect, it } from 'vitest';
 import {
+  BUILTIN_TEXTURES,
   DEFAULT_PRESET_ID,
   PRESETS,
   presetById,
@@ -19,7 +20,7 @@ describe('presets', () => {
     for (const ref of refs) {
       expect(ref.uri).not.toMatch(/^\//); // relative: the build is served from any path
       expect(existsSync(publicDir + ref.uri), ref.uri).toBe(true);
-      if (ref.texture && ref.texture !== 'checker') expect(existsSync(publicDir + ref.texture), ref.texture).toBe(true);
+      if (ref.texture && !(BUILTIN_TEXTURES as readonly string[]).includes(ref.texture)) expect(existsSync(publicDir + ref.texture), ref.texture).toBe(true);
     }
   });
 
@@ -34,6 +35,20 @@ describe('presets', () => {
     });
     expect(presetById('no-such-preset').id).toBe(DEFAULT_PRESET_ID);
     expect(presetById('fox').target.body.uri).toMatch(/Fox\.glb$/);
+  });
+
+  it('are every job in public/presets/, each with the meshes its job file names', () => {
+    const files = readdirSync(`${publicDir}presets`).filter((name) => name.endsWith('.job.json'));
+    expect(PRESETS.map((preset) => preset.job?.replace('presets/', '')).sort()).toEqual(files.sort());
+    for (const preset of PRESETS) {
+      const job = JSON.parse(readFileSync(publicDir + (preset.job as string), 'utf8'));
+      const rebased = (uri: string) => uri.replace(/^\.\.\//, '');
+      expect(preset.source.body.uri).toBe(rebased(job.source_body.uri));
+      expect(preset.target.body.uri).toBe(rebased(job.target_body.uri));
+      expect(preset.source.garments.map((g) => [g.uri, g.texture])).toEqual(job.garments.map((g: { uri: string; texture: string }) => [rebased(g.uri), g.texture]));
+      expect(job.markers.length, preset.id).toBeGreaterThanOrEqual(3);
+      expect(new Set(PRESETS.map((p) => p.id)).size).toBe(PRESETS.length);
+    }
   });
 
   it('resolve against the page, wherever the build is served', () => {

@@ -25,28 +25,37 @@ export type BuiltinTexture = (typeof BUILTIN_TEXTURES)[number];
 
 const VIEW_DIRECTION: ViewDirection = [-0.55, 0.3, -1];
 
-const HUMAN_WITH_SHIRT: Preset['source'] = {
-  body: { uri: 'assets/human/makehuman_base.obj' },
-  garments: [{ uri: 'assets/garments/shirt.obj', texture: 'checker' }],
+const HUMAN = { uri: 'assets/human/makehuman_base.obj' };
+const SHIRT = { uri: 'assets/garments/shirt.obj', texture: 'checker' };
+const PANTS = { uri: 'assets/garments/pants.obj', texture: 'stripes' };
+const HUMAN_WITH_SHIRT: Preset['source'] = { body: HUMAN, garments: [SHIRT] };
+// spot.obj names no material library: its texture comes from the preset.
+const COW: Preset['target'] = {
+  body: { uri: 'assets/quadrupeds/spot/spot.obj', texture: 'assets/quadrupeds/spot/spot.png' },
+  view: VIEW_DIRECTION,
 };
 
+/**
+ * Every job in public/presets/, each with its markers and loops (a unit test checks that none is
+ * left out and that each one's meshes are the ones its job file names).
+ */
 export const PRESETS: readonly Preset[] = [
+  { id: 'cow', label: 'Shirt: human to cow', job: 'presets/shirt-human-to-cow.job.json', source: HUMAN_WITH_SHIRT, target: COW },
+  { id: 'fox', label: 'Shirt: human to fox', job: 'presets/shirt-human-to-fox.job.json', source: HUMAN_WITH_SHIRT, target: { body: { uri: 'assets/quadrupeds/fox/Fox.glb' } } },
+  { id: 'pants-cow', label: 'Trousers: human to cow', job: 'presets/pants-human-to-cow.job.json', source: { body: HUMAN, garments: [PANTS] }, target: COW },
   {
-    id: 'cow',
-    label: 'Shirt: human to cow',
-    job: 'presets/shirt-human-to-cow.job.json',
-    source: HUMAN_WITH_SHIRT,
-    // spot.obj names no material library: its texture comes from the preset.
-    target: {
-      body: { uri: 'assets/quadrupeds/spot/spot.obj', texture: 'assets/quadrupeds/spot/spot.png' },
-      view: VIEW_DIRECTION,
-    },
+    id: 'layered-cow',
+    label: 'Trousers + shirt: human to cow',
+    job: 'presets/shirt-and-pants-human-to-cow.job.json',
+    source: { body: HUMAN, garments: [PANTS, SHIRT] },
+    target: COW,
   },
   {
-    id: 'fox',
-    label: 'Shirt: human to fox',
-    source: HUMAN_WITH_SHIRT,
-    target: { body: { uri: 'assets/quadrupeds/fox/Fox.glb' } },
+    id: 'layered-female',
+    label: 'Trousers + shirt: human to female',
+    job: 'presets/shirt-and-pants-human-to-female.job.json',
+    source: { body: HUMAN, garments: [PANTS, SHIRT] },
+    target: { body: { uri: 'assets/human/makehuman_female.obj' } },
   },
 ];
 
