@@ -247,6 +247,27 @@ export async function screenshotStats(page, png, rects) {
   );
 }
 
+/** Drops files (name -> bytes) on `selector` through a synthetic DataTransfer. */
+export async function dropFiles(page, selector, files) {
+  const payload = Object.entries(files).map(([name, bytes]) => ({ name, base64: Buffer.from(bytes).toString('base64') }));
+  await page.evaluate(
+    ({ selector, payload }) => {
+      const transfer = new DataTransfer();
+      for (const { name, base64 } of payload) {
+        const binary = atob(base64);
+        const bytes = new Uint8Array(binary.length);
+        for (let k = 0; k < binary.length; k++) bytes[k] = binary.charCodeAt(k);
+        transfer.items.add(new File([bytes], name));
+      }
+      const target = document.querySelector(selector);
+      for (const type of ['dragenter', 'dragover', 'drop']) {
+        target.dispatchEvent(new DragEvent(type, { bubbles: true, cancelable: true, dataTransfer: transfer }));
+      }
+    },
+    { selector, payload },
+  );
+}
+
 export async function viewportRects(page) {
   return page.evaluate(() =>
     ['source', 'target'].map((side) => {

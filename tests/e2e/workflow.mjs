@@ -8,7 +8,7 @@ import assert from 'node:assert/strict';
 import { mkdirSync, readFileSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { test } from 'node:test';
-import { openApp, repoDir, viewportRects } from './harness.mjs';
+import { dropFiles, openApp, repoDir, viewportRects } from './harness.mjs';
 
 const SHOTS = join(repoDir, 'docs/screenshots');
 
@@ -28,8 +28,14 @@ async function openPreset(env, preset, initScript = null) {
 }
 
 const openCow = (env) => openPreset(env, 'cow');
-/** The fox preset has no markers or loops yet: clicks land on the bodies, not on handles. */
-const openFox = (env) => openPreset(env, 'fox');
+/** The fox preset with its markers and loops cleared (Clear all): clicks land on the bodies, not on handles. */
+async function openFox(env) {
+  const opened = await openPreset(env, 'fox');
+  await opened.page.click('#annotations-clear');
+  const job = await jobOf(opened.page);
+  assert.deepEqual([job.markers.length, job.loops.length], [0, 0]);
+  return opened;
+}
 
 /** The centre of a viewport, plus an offset in CSS pixels. */
 async function viewportPoint(page, side, dx = 0, dy = 0) {
@@ -160,27 +166,6 @@ async function clearSession(page) {
       request.onsuccess = request.onerror = request.onblocked = () => done();
     });
   });
-}
-
-/** Drops files (name -> bytes) on `selector` through a synthetic DataTransfer. */
-async function dropFiles(page, selector, files) {
-  const payload = Object.entries(files).map(([name, bytes]) => ({ name, base64: Buffer.from(bytes).toString('base64') }));
-  await page.evaluate(
-    ({ selector, payload }) => {
-      const transfer = new DataTransfer();
-      for (const { name, base64 } of payload) {
-        const binary = atob(base64);
-        const bytes = new Uint8Array(binary.length);
-        for (let k = 0; k < binary.length; k++) bytes[k] = binary.charCodeAt(k);
-        transfer.items.add(new File([bytes], name));
-      }
-      const target = document.querySelector(selector);
-      for (const type of ['dragenter', 'dragover', 'drop']) {
-        target.dispatchEvent(new DragEvent(type, { bubbles: true, cancelable: true, dataTransfer: transfer }));
-      }
-    },
-    { selector, payload },
-  );
 }
 
 const asset = (path) => readFileSync(join(repoDir, 'public', path));

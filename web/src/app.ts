@@ -9,7 +9,7 @@ import { type Job, type JobSide, type Vec3, type WeightDab, jobProblem, serialis
 import { LocalFiles } from './files';
 import { type AssetRef, PRESETS, type SideContent, resolveUri, textureChoice } from './presets';
 import type { SolverClient } from './solver/client';
-import { FetchError, SolverInternalError } from './solver/errors';
+import { FetchError, SolverInternalError, transferFailure } from './solver/errors';
 import type { LoadedMesh, LoopMeasurement, RenderBuffers } from './solver/protocol';
 import { readAttribute, sceneMeshes, withOnlyMesh, withTexcoords } from './solver/glb';
 import { NoTextureEditor, type TextureSolve, TextureEdits } from './solver/texture-edits';
@@ -23,7 +23,7 @@ import type { ToolPointer } from './tools/tool';
 import type { ErrorList } from './ui/errors';
 import { renderFigures } from './ui/figures';
 import { type StageProgress, advanceStages, plannedStages } from './ui/progress';
-import { type Handle, type Highlight, type LoopDrawing, type MarkerDot, SideAnnotations } from './viewport/annotations';
+import { type Handle, type Highlight, type LoopDrawing, type MarkerDot, SideAnnotations, markerColor, markerKey } from './viewport/annotations';
 import { checkerTexture } from './viewport/checker';
 import { ANISOTROPY_CAP, anisotropyRamp, areaWeightedMean, heatColour, resultToSourceCorners, triangleAnisotropy } from './viewport/heat-map';
 import { MeshView } from './viewport/mesh-view';
@@ -48,6 +48,9 @@ export interface AppParts {
   baseUri: string;
   transfer?: TransferClient;
 }
+
+/** The name the job goes to the solver under (its messages may start with it). */
+const TRANSFER_JOB_NAME = 'job.json';
 
 export type ToolId = 'orbit' | 'marker' | 'loop' | 'brush';
 
@@ -178,10 +181,9 @@ export class App implements ToolHost {
         this.loadedKey[side] = null;
       }
       this.parts.errors.show(new SolverInternalError('the solver restarted after a crash; your markers, loops, weights and files are kept and the meshes are loading again'));
-      this.resultView = null;
-      this.resultLayers = [];
-      this.resultSolverId = null;
-      this.shown = null;
+      // The result's views went with the target's: so does its download.
+      this.clearResult();
+      if (this.transferState === 'done') this.transferState = 'idle';
       this.measured.clear();
       void this.loadMeshes();
     };
@@ -201,6 +203,7 @@ export class App implements ToolHost {
     this.markerTool.pending = null;
     this.markerTool.selected = null;
     this.loopTool.active = null;
+    this.discardResult();
     this.history.reset(job);
     await this.loadMeshes();
   }
@@ -310,7 +313,7 @@ export class App implements ToolHost {
     let result: TransferResult;
     try {
       result = await this.transferClient.run(
-        { jobText: serialiseJob(job), jobName: 'job.json', baseUri: this.parts.baseUri, localFiles: this.files.all() },
+        { jobText: serialiseJob(job), jobName: TRANSFER_JOB_NAME, baseUri: this.parts.baseUri, localFiles: this.files.all() },
         (line, atMs) => {
           if (run !== this.transferRun) return;
           this.stages = advanceStages(this.stages, line, atMs);
@@ -323,7 +326,7 @@ export class App implements ToolHost {
       this.transferState = cancelled ? 'cancelled' : 'failed';
       this.statusLine = cancelled ? 'Transfer cancelled' : 'Transfer failed';
       document.body.dataset.transfer = this.transferState;
-      if (!cancelled) this.parts.errors.show(error);
+      if (!cancelled) this.parts.errors.show(transferFailure(error, TRANSFER_JOB_NAME));
       this.emit();
       return false;
     }
@@ -445,7 +448,28 @@ export class App implements ToolHost {
     return pixelsTexture(proceduralPixels(name, placement), name);
   }
 
+  /**
+   * The result stops being the current job's (another demo, an opened job, a new body or garment):
+   * it goes from the view and from the download, and a run still going is dropped (issue 23: the
+   * download was the previous character's file).
+   */
+  private discardResult(): void {
+    if (this.transferring) {
+      this.transferRun++;
+      if (this.transferClient.cancel()) this.transferClient.warmUp();
+    }
+    this.clearResult();
+    if (this.transferState === 'idle' && this.stages.length === 0) return;
+    this.transferState = 'idle';
+    this.stages = [];
+    this.statusLine = '';
+    document.body.dataset.transfer = 'idle';
+  }
+
+  /** Takes the result off the target view; the download goes with it (they are one thing). */
   private clearResult(): void {
+    this.lastResult = null;
+    this.lastResultWithBody = null;
     this.animation?.clear(); // rigging (issue 9)
     if (this.resultView) this.parts.viewports.target.remove(this.resultView);
     if (this.resultSolverId !== null) void this.solver.freeMesh(this.resultSolverId).catch(() => {});
@@ -706,7 +730,12 @@ export class App implements ToolHost {
   }
 
   handleAt(side: JobSide, pointer: ToolPointer): Handle | null {
-    return this.annotations[side].handleAt(this.rayAt(side, pointer));
+    // A dot behind the body (a marker on its far side) is not under the pointer: the click is on the body.
+    const ray = this.rayAt(side, pointer);
+    const body = this.bodyView(side);
+    const hit = body ? pickSurface(body.object, ray) : null;
+    const reach = hit ? ray.ray.origin.distanceTo(new Vector3(...hit.position)) + 1.5 * this.annotations[side].radius : Infinity;
+    return this.annotations[side].handleAt(ray, reach);
   }
 
   setOrbit(side: JobSide, enabled: boolean): void {
@@ -746,12 +775,15 @@ export class App implements ToolHost {
   private onJobChange(command: Command | null): void {
     const meshesChange = (c: Command): boolean =>
       c.type === 'mesh.set' || c.type === 'garments.set' || c.type === 'job.replace' || (c.type === 'batch' && c.commands.some(meshesChange));
+    // A new print for the garment keeps the result until the transfer it starts (below) replaces it.
+    const printOnly = command?.type === 'garments.set' && command.from.length === command.to.length && command.from.every((g, k) => g.uri === command.to[k]?.uri);
+    if (command !== null && meshesChange(command) && !printOnly) this.discardResult();
     if (command === null || meshesChange(command)) void this.loadMeshes();
     if (command && (command.type === 'loop.point.move' || command.type === 'job.replace')) this.live = null;
     const weightsChange = (c: Command): boolean => c.type === 'weights.set' || (c.type === 'batch' && c.commands.some(weightsChange));
     if (command && weightsChange(command)) this.onWeightsChange();
     // A new print for the garment: the result is made again with it (the export carries the texture).
-    if (command?.type === 'garments.set' && this.shown && command.from.length === command.to.length && command.from.every((g, k) => g.uri === command.to[k]?.uri)) {
+    if (printOnly && this.shown) {
       void this.loadMeshes().then(() => this.transfer());
     }
     if (this.markerTool.selected !== null && this.markerTool.selected >= this.job.markers.length) this.markerTool.selected = null;
@@ -873,9 +905,11 @@ export class App implements ToolHost {
   private drawSide(side: SideId): void {
     const job = this.job;
     const showTools = true;
-    const markers: MarkerDot[] = showTools ? job.markers.map((marker, index) => ({ index, position: marker[side] })) : [];
+    const markers: MarkerDot[] = showTools
+      ? job.markers.map((marker, index) => ({ index, position: marker[side], color: markerColor(markerKey(marker)), ...(marker.name ? { name: marker.name } : {}) }))
+      : [];
     if (side === 'source' && this.markerTool.pending) {
-      markers.push({ index: job.markers.length, position: this.markerTool.pending, pending: true });
+      markers.push({ index: job.markers.length, position: this.markerTool.pending, color: '#ffffff', pending: true });
     }
     const loops: LoopDrawing[] = job.loops.map((_, index) => {
       const points = this.pointsOf(index, side);

@@ -2,10 +2,10 @@
 // (`#job=...`), else the preset named in the URL (`?preset=fox`), else the autosaved session, else
 // the default preset. `document.body.dataset.ready` becomes "true" once both sides are loaded and
 // drawn ("error" if one failed); `dataset.transfer` follows the transfer: the e2e tests wait on both.
-import { App, type SideDom, type ToolId } from './app';
+import { App, type SideDom, type ToolId, stemOf } from './app';
 import { saveFile, saveJob, savedFiles, savedJob } from './autosave';
 import { assignDrop, type Slot } from './files';
-import type { Command } from './job/commands';
+import { type Command, clearAnnotations } from './job/commands';
 import { type GarmentRef, type Job, JobFormatError, emptyJob, parseJob, rebaseJob, serialiseJob } from './job/job';
 import { BUILTIN_TEXTURES, PRESETS, type Preset, presetById, resolveUri } from './presets';
 import { type FileHashes, decodeShareHash, sha256Hex, shareUrl } from './share';
@@ -14,6 +14,7 @@ import { AppState, SIDES, type SideId } from './state';
 import { LOOP_NAMES } from './tools/loop-tool';
 import { ErrorList } from './ui/errors';
 import { type PanelDom, renderLoops, renderMarkers, renderSlots, renderTransfer } from './ui/panels';
+import { progressSummary } from './ui/progress';
 import { mountBackendSetting } from './ui/backend';
 import { type Shortcut, installShortcuts, keys, renderHelp, shortcut } from './ui/shortcuts';
 import { Viewport } from './viewport/viewport';
@@ -105,6 +106,9 @@ select.add(customOption);
 
 async function openPreset(preset: Preset): Promise<void> {
   select.value = preset.id;
+  // Not ready from the moment it is picked: the job file is fetched before show() starts.
+  document.body.dataset.ready = 'false';
+  status.textContent = `Loading ${preset.label}…`;
   try {
     await show(await presetJob(preset), preset.label);
   } catch (error) {
@@ -219,12 +223,18 @@ async function takeFiles(dropped: File[], droppedOn: 'source' | 'target' | null)
     void saveFile(name, bytesOf.get(name) as Uint8Array).catch(() => {});
   }
   for (const name of plan.jobs) {
+    let job: Job;
     try {
-      const job = parseJob(new TextDecoder().decode(bytesOf.get(name)), name);
-      app.execute({ type: 'job.replace', from: app.job, to: job });
+      job = parseJob(new TextDecoder().decode(bytesOf.get(name)), name);
     } catch (error) {
       errors.show(error);
+      continue;
     }
+    const started = performance.now();
+    document.body.dataset.ready = 'false';
+    status.textContent = `Opening ${name}…`;
+    app.execute({ type: 'job.replace', from: app.job, to: job });
+    await settle(started);
   }
   const asked = [...bytesOf.keys()].filter((name) => missing.has(name));
   if (asked.length > 0) {
@@ -242,7 +252,8 @@ async function takeFiles(dropped: File[], droppedOn: 'source' | 'target' | null)
   for (const refusal of refusals) errors.show(refusal);
   const commands: Command[] = [];
   const garments: GarmentRef[] = [];
-  status.textContent = `Reading ${plan.meshes.map((mesh) => mesh.name).join(', ')}…`;
+  const refused: string[] = [...plan.unknown];
+  if (plan.meshes.length > 0) status.textContent = `Reading ${plan.meshes.map((mesh) => mesh.name).join(', ')}…`;
   for (const { name, slot } of plan.meshes) {
     const bytes = bytesOf.get(name) as Uint8Array;
     // Checked by the solver before it goes into the job: a broken file is named in an error and the
@@ -252,6 +263,7 @@ async function takeFiles(dropped: File[], droppedOn: 'source' | 'target' | null)
       void solver.freeMesh(loaded.id).catch(() => {});
     } catch (error) {
       errors.show(error);
+      refused.push(name);
       continue;
     }
     app.files.set(name, bytes);
@@ -263,12 +275,48 @@ async function takeFiles(dropped: File[], droppedOn: 'source' | 'target' | null)
   if (commands.length > 0) {
     const started = performance.now();
     document.body.dataset.ready = 'false';
+    const before = app.job;
     app.execute(commands.length === 1 ? (commands[0] as Command) : { type: 'batch', label: 'open files', commands });
     await settle(started);
-  } else {
-    status.textContent = plan.meshes.length > 0 ? 'Nothing loaded' : status.textContent;
+    offerAnnotationsChoice(before, commands);
+  } else if (refused.length > 0) {
+    // What was loaded is still there: say so, not "Nothing loaded" (issue 23).
+    status.textContent = `Not loaded: ${refused.join(', ')} (see the error); the job is as it was`;
   }
 }
+
+// ---- markers and loops after a new body (issue 23): keep them or clear them, never silently ------
+
+const choiceBox = element<HTMLElement>('#annotations-choice');
+let choiceJob: Job | null = null;
+
+/** After `commands` replaced a body of `before`, asks whether its markers and loops stay. */
+function offerAnnotationsChoice(before: Job, commands: Command[]): void {
+  const bodies = commands.flatMap((command) => (command.type === 'mesh.set' ? [command] : []));
+  const markers = before.markers.length;
+  const loops = before.loops.length;
+  if (bodies.length === 0 || markers + loops === 0) return;
+  const what = [markers > 0 ? `${markers} marker${markers === 1 ? '' : 's'}` : '', loops > 0 ? `${loops} loop${loops === 1 ? '' : 's'}` : ''].filter(Boolean).join(' and ');
+  const changed = bodies.map((command) => `the ${command.slot === 'target_body' ? 'target' : 'source'} body is now ${command.to.uri} (was ${stemOf(command.from.uri)})`).join('; ');
+  element('#annotations-choice-text').textContent = `${changed[0]?.toUpperCase()}${changed.slice(1)}. The ${what} were placed on the old body and may not sit on the new one: keep them, or clear them and place new ones?`;
+  choiceBox.hidden = false;
+  choiceJob = app.job;
+}
+
+function clearAnnotationsStep(): void {
+  const command = clearAnnotations(app.job);
+  if (command) app.execute(command);
+}
+element('#annotations-keep').addEventListener('click', () => (choiceBox.hidden = true));
+element('#annotations-clear-new').addEventListener('click', () => {
+  choiceBox.hidden = true;
+  clearAnnotationsStep();
+});
+element('#annotations-clear').addEventListener('click', clearAnnotationsStep);
+// Any other edit (an undo of the drop, a marker placed) answers the question too.
+app.history.subscribe((job) => {
+  if (!choiceBox.hidden && job !== choiceJob) choiceBox.hidden = true;
+});
 
 function meshCommand(slot: Exclude<Slot, 'garments'>, uri: string): Command {
   return { type: 'mesh.set', slot, from: app.job[slot], to: { uri } };
@@ -478,6 +526,12 @@ function reflectTexturePanel(): void {
   }
 }
 
+const clearAllButton = element<HTMLButtonElement>('#annotations-clear');
+const progressStrip = element<HTMLElement>('#progress-strip');
+const progressText = element<HTMLElement>('#progress-strip-text');
+const progressBar = element<HTMLProgressElement>('#progress-strip-bar');
+element('#progress-strip-cancel').addEventListener('click', () => app.cancelTransfer());
+
 let lastStatus = '';
 function reflect(): void {
   document.body.dataset.tool = app.tool;
@@ -491,6 +545,13 @@ function reflect(): void {
   if (app.statusLine !== lastStatus) {
     lastStatus = app.statusLine;
     status.textContent = app.statusLine;
+  }
+  clearAllButton.disabled = app.job.markers.length + app.job.loops.length === 0;
+  progressStrip.hidden = !app.transferring;
+  if (app.transferring) {
+    const { text, share } = progressSummary(app.stages);
+    if (progressText.textContent !== text) progressText.textContent = text;
+    progressBar.value = share;
   }
   renderSlots(panel, app);
   renderMarkers(panel, app);

@@ -1,5 +1,5 @@
 import { describe, expect, it } from 'vitest';
-import { type Command, applyCommand, inverse } from './commands';
+import { type Command, applyCommand, clearAnnotations, inverse } from './commands';
 import { JobHistory } from './history';
 import { type Job, emptyJob } from './job';
 
@@ -21,7 +21,26 @@ const commands: Command[] = [
   { type: 'loop.point.move', index: 0, side: 'source', at: 1, from: [1, 0, 0], to: [1, 2, 0] },
   { type: 'mesh.set', slot: 'target_body', from: { uri: 'cow.obj' }, to: { uri: 'fox.glb' } },
   { type: 'garments.set', from: [{ uri: 'shirt.obj', texture: 'checker' }], to: [{ uri: 'pants.obj' }] },
+  { type: 'marker.rename', index: 0, from: undefined, to: 'left elbow' },
 ];
+
+describe('clearAnnotations', () => {
+  it('removes every marker and loop in one undo step, and undo brings them back in order', () => {
+    const start = job();
+    start.markers.push({ source: [5, 5, 5], target: [6, 6, 6], name: 'nose' }, { source: [7, 7, 7], target: [8, 8, 8] });
+    start.loops.push({ name: 'hips', source: [[1, 1, 1], [2, 2, 2]], target: [[3, 3, 3], [4, 4, 4]] });
+    const history = new JobHistory(start);
+    const clear = clearAnnotations(history.job);
+    expect(clear).not.toBeNull();
+    history.execute(clear as Command);
+    expect(history.job.markers).toEqual([]);
+    expect(history.job.loops).toEqual([]);
+    history.undo();
+    expect(history.job).toEqual(start);
+    expect(history.canUndo).toBe(false);
+    expect(clearAnnotations(applyCommand(start, clear as Command))).toBeNull();
+  });
+});
 
 describe('commands', () => {
   it('each is undone by its inverse and leaves the job it was given alone', () => {
@@ -36,7 +55,7 @@ describe('commands', () => {
   });
 
   it('a batch is one step, undone in reverse order', () => {
-    const batch: Command = { type: 'batch', label: 'open files', commands: commands.slice(8) };
+    const batch: Command = { type: 'batch', label: 'open files', commands: commands.slice(8, 10) };
     const after = applyCommand(job(), batch);
     expect(after.target_body.uri).toBe('fox.glb');
     expect(after.garments).toEqual([{ uri: 'pants.obj' }]);

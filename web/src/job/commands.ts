@@ -9,6 +9,7 @@ export type Command =
   | { type: 'marker.add'; index: number; marker: MarkerPair }
   | { type: 'marker.delete'; index: number; marker: MarkerPair }
   | { type: 'marker.move'; index: number; side: JobSide; from: Vec3; to: Vec3 }
+  | { type: 'marker.rename'; index: number; from: string | undefined; to: string | undefined }
   | { type: 'loop.add'; index: number; loop: LoopPair }
   | { type: 'loop.delete'; index: number; loop: LoopPair }
   | { type: 'loop.rename'; index: number; from: string; to: string }
@@ -33,6 +34,8 @@ export function describeCommand(command: Command): string {
       return `delete marker ${command.index + 1}`;
     case 'marker.move':
       return `move marker ${command.index + 1}`;
+    case 'marker.rename':
+      return `rename marker ${command.index + 1}`;
     case 'loop.add':
       return `add loop "${command.loop.name}"`;
     case 'loop.delete':
@@ -78,6 +81,7 @@ export function inverse(command: Command): Command {
     case 'batch':
       return { ...command, commands: command.commands.map(inverse).reverse() };
     case 'marker.move':
+    case 'marker.rename':
     case 'loop.rename':
     case 'loop.measure':
     case 'loop.point.move':
@@ -119,6 +123,11 @@ export function applyCommand(job: Job, command: Command): Job {
       const marker = markerAt(command.index);
       const moved = { ...marker, [command.side]: copy(command.to) };
       return { ...job, markers: job.markers.map((m, k) => (k === command.index ? moved : m)) };
+    }
+    case 'marker.rename': {
+      const { name: _, ...rest } = markerAt(command.index);
+      const renamed = command.to === undefined ? rest : { ...rest, name: command.to };
+      return { ...job, markers: job.markers.map((m, k) => (k === command.index ? renamed : m)) };
     }
     case 'loop.add':
       return { ...job, loops: insert(job.loops, command.index, cloneLoop(command.loop)) };
@@ -163,6 +172,17 @@ export function applyCommand(job: Job, command: Command): Job {
     case 'batch':
       return command.commands.reduce(applyCommand, job);
   }
+}
+
+/**
+ * One undo step that removes every marker and loop of `job` (null when it has none): the deletes
+ * run last to first, so each names the index it has at that point.
+ */
+export function clearAnnotations(job: Job): Command | null {
+  if (job.markers.length === 0 && job.loops.length === 0) return null;
+  const markers = job.markers.map((marker, index): Command => ({ type: 'marker.delete', index, marker })).reverse();
+  const loops = job.loops.map((loop, index): Command => ({ type: 'loop.delete', index, loop })).reverse();
+  return { type: 'batch', label: 'clear the markers and loops', commands: [...markers, ...loops] };
 }
 
 function insert<T>(list: readonly T[], index: number, item: T): T[] {

@@ -61,8 +61,16 @@ describe('rebaseJob', () => {
 describe('jobProblem', () => {
   it('names a loop that is not drawn on both sides', () => {
     const job = emptyJob({ uri: 'a.obj' }, [{ uri: 'b.obj' }], { uri: 'c.obj' });
+    for (let k = 0; k < 3; k++) job.markers.push({ source: [k, 0, 0], target: [0, k, 0] });
     expect(jobProblem(job)).toBeNull();
     job.loops.push({ name: 'waist', source: [[0, 0, 0], [1, 0, 0], [0, 1, 0]], target: [] });
     expect(jobProblem(job)).toMatch(/loop "waist" has 0 point\(s\) on the target/);
+  });
+
+  it('asks for 3 marker pairs before a transfer, in the words of the app', () => {
+    const job = emptyJob({ uri: 'a.obj' }, [{ uri: 'b.obj' }], { uri: 'c.obj' });
+    expect(jobProblem(job)).toMatch(/^place at least 3 marker pairs .*; the job has 0$/);
+    job.markers.push({ source: [0, 0, 0], target: [0, 0, 0] }, { source: [1, 0, 0], target: [1, 0, 0] });
+    expect(jobProblem(job)).toMatch(/the job has 2$/);
   });
 });

@@ -219,6 +219,9 @@ export function emptyJob(source: MeshRef, garments: GarmentRef[], target: MeshRe
 
 /** Why the job cannot run yet (an unfinished loop), or null. */
 export function jobProblem(job: Job): string | null {
+  if (job.markers.length < 3) {
+    return `place at least 3 marker pairs (Markers, M: a point on the source, then its partner on the target); the job has ${job.markers.length}`;
+  }
   for (const loop of job.loops) {
     for (const side of ['source', 'target'] as const) {
       if (loop.source.length + loop.target.length > 0 && loop[side].length < 2) {

@@ -72,3 +72,16 @@ export function describeError(error: unknown): string {
   }
   return error instanceof Error ? error.message : String(error);
 }
+
+/**
+ * A failed transfer for the page. The job is the app's own, not a file the user loaded: an input
+ * error of the job reads "Cannot transfer: <what is wrong>" (not "Cannot load: job.json: ..."); one
+ * that names a mesh file keeps "Cannot load", and other failures are described as usual.
+ */
+export function transferFailure(error: unknown, jobName: string): Error {
+  if (error instanceof SolverError && error.kind === 'input' && (error.file === undefined || error.file === jobName)) {
+    const message = error.message.startsWith(`${jobName}: `) ? error.message.slice(jobName.length + 2) : error.message;
+    return new Error(`Cannot transfer: ${message}`);
+  }
+  return new Error(describeError(error));
+}

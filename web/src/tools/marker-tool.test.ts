@@ -5,7 +5,7 @@ import { type Job, type JobSide, type Vec3, emptyJob } from '../job/job';
 import type { Handle } from '../viewport/annotations';
 import type { ToolHost } from './host';
 import { LoopTool } from './loop-tool';
-import { MarkerTool } from './marker-tool';
+import { MarkerTool, nextMarkerName } from './marker-tool';
 import type { ToolPointer } from './tool';
 
 /** A host whose bodies are the plane z = 0 (a pick at pixel (x, y) is the point (x, y, 0)). */
@@ -52,8 +52,14 @@ describe('MarkerTool', () => {
     expect(host.commands).toHaveLength(0);
     expect(tool.pending).toEqual([10, 20, 0]);
     clickAt(tool, 'target', 30, 40);
-    expect(host.commands).toEqual([{ type: 'marker.add', index: 0, marker: { source: [10, 20, 0], target: [30, 40, 0] } }]);
+    expect(host.commands).toEqual([{ type: 'marker.add', index: 0, marker: { source: [10, 20, 0], target: [30, 40, 0], name: 'marker 1' } }]);
     expect(tool.pending).toBeNull();
+  });
+
+  it('names a new marker with a number no marker has, so its name and colour never repeat', () => {
+    expect(nextMarkerName([])).toBe('marker 1');
+    expect(nextMarkerName([{ name: 'nose' }, {}])).toBe('marker 3');
+    expect(nextMarkerName([{ name: 'marker 7' }, { name: 'chin' }])).toBe('marker 8');
   });
 
   it('drags a marker as one move, with the camera held still meanwhile', () => {

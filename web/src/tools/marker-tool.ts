@@ -76,11 +76,11 @@ export class MarkerTool extends Tool {
       return;
     }
     const index = this.host.job.markers.length;
-    const marker = { source: this.pending, target: pick.position };
+    const marker = { source: this.pending, target: pick.position, name: nextMarkerName(this.host.job.markers) };
     this.pending = null;
     this.selected = index;
     this.host.execute({ type: 'marker.add', index, marker });
-    this.host.hint(`marker ${index + 1} placed`);
+    this.host.hint(`${marker.name} placed (rename it in the Markers list)`);
   }
 
   protected override onDrag(pointer: ToolPointer): void {
@@ -103,4 +103,17 @@ export class MarkerTool extends Tool {
     this.grab = null;
     this.host.endPreview();
   }
+}
+
+/**
+ * A name for a new marker that no marker has: "marker N", N one past the largest N in use (at least
+ * the count + 1), so names, and the colours made from them, never repeat.
+ */
+export function nextMarkerName(markers: readonly { name?: string }[]): string {
+  let largest = markers.length;
+  for (const { name } of markers) {
+    const numbered = /^marker (\d+)$/.exec(name ?? '');
+    if (numbered) largest = Math.max(largest, Number(numbered[1]));
+  }
+  return `marker ${largest + 1}`;
 }

@@ -4,7 +4,7 @@
 // ~40 ms of DOM work and garbage per transfer, in the tasks the long-task test measures.
 import type { App } from '../app';
 import { stemOf } from '../app';
-import { markerColor, loopColor } from '../viewport/annotations';
+import { loopColor, markerColor, markerKey } from '../viewport/annotations';
 import { renderReport } from './report';
 import { renderStages } from './progress';
 
@@ -61,11 +61,17 @@ export function renderMarkers(dom: PanelDom, app: App): void {
       if (app.highlight.marker === index || selected === index) row.classList.add('hot');
       const swatch = document.createElement('span');
       swatch.className = 'swatch';
-      swatch.style.background = markerColor(index);
+      swatch.style.background = markerColor(markerKey(marker));
       swatch.textContent = String(index + 1);
-      const name = document.createElement('span');
+      const name = document.createElement('input');
       name.className = 'name';
-      name.textContent = marker.name ?? `marker ${index + 1}`;
+      name.value = marker.name ?? '';
+      name.placeholder = `marker ${index + 1}`;
+      name.setAttribute('aria-label', `name of marker ${index + 1}`);
+      name.addEventListener('change', () => {
+        const to = name.value.trim() || undefined;
+        if (to !== marker.name) app.execute({ type: 'marker.rename', index, from: marker.name, to });
+      });
       const remove = document.createElement('button');
       remove.type = 'button';
       remove.className = 'remove';

@@ -1,5 +1,5 @@
 import { describe, expect, it } from 'vitest';
-import { advanceStages, plannedStages, stageOfLine } from './progress';
+import { advanceStages, plannedStages, progressSummary, stageOfLine } from './progress';
 
 describe('transfer progress', () => {
   it("reads the solver's progress lines", () => {
@@ -29,5 +29,17 @@ describe('transfer progress', () => {
     stages = advanceStages(stages, 'done', 4000);
     expect(stages.every((s) => s.state === 'done')).toBe(true);
     expect(stages[2]?.durationMs).toBe(3600);
+  });
+});
+
+describe('progressSummary', () => {
+  it('names the stage under way, k of n, and the share of stages done', () => {
+    let stages = plannedStages(['shirt']);
+    expect(progressSummary(stages)).toEqual({ text: 'Transferring: starting', share: 0 });
+    stages = advanceStages(stages, 'load: fetching the meshes', 0);
+    stages = advanceStages(stages, 'scale: measuring', 10);
+    stages = advanceStages(stages, 'correspondence: step 1', 20);
+    expect(progressSummary(stages)).toEqual({ text: 'Transferring: correspondence (3 of 5)', share: 2 / 5 });
+    expect(progressSummary(advanceStages(stages, 'done', 30))).toEqual({ text: 'Transferring: showing the result', share: 1 });
   });
 });

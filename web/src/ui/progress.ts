@@ -87,3 +87,15 @@ export function renderStages(container: HTMLElement, stages: StageProgress[]): v
     }),
   );
 }
+
+/**
+ * The progress strip's line and share while a transfer runs: the stage under way, how many of the
+ * planned stages are done ("correspondence (3 of 5)"), and that share of stages as the bar's value.
+ */
+export function progressSummary(stages: StageProgress[]): { text: string; share: number } {
+  const done = stages.filter((stage) => stage.state === 'done').length;
+  const running = stages.find((stage) => stage.state === 'running');
+  const total = Math.max(1, stages.length);
+  const at = running ? `${running.label} (${stages.indexOf(running) + 1} of ${stages.length})` : done === stages.length && done > 0 ? 'showing the result' : 'starting';
+  return { text: `Transferring: ${at}`, share: done / total };
+}

@@ -16,10 +16,20 @@ import {
 } from 'three';
 import type { Vec3 } from '../job/job';
 
-/** The colour of marker `index`: hues a golden angle apart, so neighbours never look alike. */
-export function markerColor(index: number): string {
-  const hue = (index * 137.508 + 20) % 360;
+/**
+ * The colour of a marker, from its key (`markerKey`): hashed to a hue, so it stays the same when
+ * another marker is deleted or the list is reordered (it was the list index, issue 23).
+ */
+export function markerColor(key: string): string {
+  let hash = 2166136261;
+  for (let k = 0; k < key.length; k++) hash = Math.imul(hash ^ key.charCodeAt(k), 16777619) >>> 0;
+  const hue = (hash % 3600) / 10;
   return `hsl(${hue.toFixed(1)}, 85%, 58%)`;
+}
+
+/** What a marker's colour is made from: its name, or where an unnamed one sits on the source. */
+export function markerKey(marker: { name?: string; source: Vec3 }): string {
+  return marker.name ?? marker.source.map((x) => x.toFixed(4)).join(',');
 }
 
 export const LOOP_COLORS = ['#ffd23f', '#3fe0d0', '#ff6bd6', '#9dff5c', '#ff9a3f', '#8aa0ff'];
@@ -31,6 +41,10 @@ export function loopColor(index: number): string {
 export interface MarkerDot {
   index: number;
   position: Vec3;
+  /** CSS colour (`markerColor`). */
+  color: string;
+  /** The marker's name (the label's tooltip). */
+  name?: string;
   pending?: boolean;
 }
 
@@ -72,7 +86,7 @@ export class SideAnnotations {
     this.clearObjects();
     for (const marker of markers) {
       const hot = highlight.marker === marker.index || selectedMarker === marker.index;
-      const material = new MeshBasicMaterial({ color: new Color(markerColor(marker.index)), depthTest: true });
+      const material = new MeshBasicMaterial({ color: new Color(marker.color), depthTest: true });
       const dot = new Mesh(this.sphere, material);
       dot.position.set(...marker.position);
       dot.scale.setScalar(this.radius * (hot ? 1.7 : 1));
@@ -82,7 +96,8 @@ export class SideAnnotations {
       const label = document.createElement('span');
       label.className = `marker-label${hot ? ' hot' : ''}${marker.pending ? ' pending' : ''}`;
       label.textContent = marker.pending ? '?' : String(marker.index + 1);
-      label.style.setProperty('--marker-color', markerColor(marker.index));
+      label.style.setProperty('--marker-color', marker.color);
+      if (marker.name) label.title = marker.name;
       label.dataset.marker = String(marker.index);
       label.dataset.side = this.side;
       this.labels.append(label);
@@ -109,15 +124,22 @@ export class SideAnnotations {
     }
   }
 
-  /** The handle a ray meets first, or null. */
-  handleAt(raycaster: import('three').Raycaster): Handle | null {
-    const hits = raycaster.intersectObjects(
-      this.handles.map((entry) => entry.object),
-      false,
-    );
-    const first = hits[0];
-    if (!first) return null;
-    return this.handles.find((entry) => entry.object === first.object)?.handle ?? null;
+  /**
+   * The handle whose dot the ray passes through, nearest the eye first, or null. A marker counts by
+   * its drawn size before hovering enlarges it, so a click beside a marker places a new one instead
+   * of selecting it; a dot farther along the ray than `maxDistance` (behind the body) does not count.
+   */
+  handleAt(raycaster: import('three').Raycaster, maxDistance = Infinity): Handle | null {
+    const ray = raycaster.ray;
+    let best: { handle: Handle; along: number } | null = null;
+    for (const { object, handle } of this.handles) {
+      const reach = handle.kind === 'marker' ? this.radius : object.scale.x;
+      const along = ray.direction.dot(object.position.clone().sub(ray.origin));
+      if (along < 0 || along - reach > maxDistance) continue;
+      if (ray.distanceSqToPoint(object.position) > reach * reach) continue;
+      if (!best || along < best.along) best = { handle, along };
+    }
+    return best?.handle ?? null;
   }
 
   /** Moves one marker dot (while it is dragged) without a redraw. */
