@@ -71,6 +71,7 @@ describe('the app as a new user meets it (issue 23)', { timeout: 900_000 }, () =
     assert.equal(shown.length, 2, `the target view shows ${shown.length} meshes`);
     // the file: the garment, then the target body (SPEC 3: its last node)
     assert.deepEqual(file, [shown[1], shown[0]], `the download's meshes have ${file} vertices, the view shows ${shown}`);
+    console.log(`# fox demo: download ${file.join(' + ')} vertices (garment + body), as shown`);
 
     // A new target dropped: the fox's result goes too.
     await dropFiles(page, '#side-target', { 'spot.obj': readFileSync(join(repoDir, 'public/assets/quadrupeds/spot/spot.obj')) });
@@ -244,6 +245,71 @@ describe('the app as a new user meets it (issue 23)', { timeout: 900_000 }, () =
     await page.close();
   });
 
+  test('your own character: drop it, clear the old markers, place new ones by clicking, transfer, download what is on screen', async () => {
+    const { page, ready, errors, problems } = await openApp(server.browser.context, `${server.vite.url}?preset=cow`);
+    assert.equal(ready, 'true', errors);
+    await dropFiles(page, '#side-target', { 'my-fox.glb': readFileSync(join(repoDir, 'public/assets/quadrupeds/fox/Fox.glb')) });
+    await page.waitForSelector('#annotations-choice:not([hidden])', { timeout: 60_000 });
+    await waitReady(page);
+    await page.click('#annotations-clear-new');
+    await page.keyboard.press('m');
+    const at = async (side, dx, dy) => {
+      const box = await page.locator(`[data-testid="viewport-${side}"]`).boundingBox();
+      return { x: box.x + box.width / 2 + dx, y: box.y + box.height / 2 + dy };
+    };
+    // head, chest, belly, hip on the human; head, chest, belly, rump on the fox (its head to the left in this view)
+    const pairs = [
+      [[0, -225], [-113, -55]],
+      [[0, -70], [-63, 5]],
+      [[0, -25], [7, 25]],
+      [[-27, 45], [60, -5]],
+    ];
+    for (const [source, target] of pairs) {
+      for (const [side, [dx, dy]] of [['source', source], ['target', target]]) {
+        const point = await at(side, dx, dy);
+        await page.mouse.move(point.x, point.y);
+        await page.mouse.down();
+        await page.mouse.up();
+      }
+    }
+    const job = await jobOf(page);
+    assert.equal(job.target_body.uri, 'my-fox.glb');
+    assert.deepEqual(job.markers.map((m) => m.name), ['marker 1', 'marker 2', 'marker 3', 'marker 4'], 'every click pair placed a named marker');
+    assert.equal(await transfer(page), 'done', await page.locator('#errors').innerText());
+    await page.check('#export-with-body');
+    const shown = await shownVertexCounts(page);
+    const file = glbVertexCounts(await downloadResult(page));
+    assert.deepEqual(file, [shown[1], shown[0]], `the download's meshes have ${file} vertices, the view shows ${shown}`);
+    console.log(`# own character: download ${file.join(' + ')} vertices (garment + body), as shown`);
+    assert.deepEqual(problems, []);
+    await page.close();
+  });
+
+  test('a first visit shows the three first steps; "Got it" hides them for good, the help shows them again', async () => {
+    const { page, ready, errors } = await openApp(server.browser.context, `${server.vite.url}?preset=cow`);
+    assert.equal(ready, 'true', errors);
+    await page.evaluate(() => localStorage.removeItem('garment-transfer:guide'));
+    await page.reload();
+    await waitReady(page);
+    const guide = page.locator('#guide');
+    assert.equal(await guide.isVisible(), true);
+    const steps = await guide.locator('li').allInnerTexts();
+    assert.equal(steps.length, 3);
+    assert.match(steps[0], /^Bodies\./);
+    assert.match(steps[1], /^Markers and loops\./);
+    assert.match(steps[2], /^Transfer \(T\)/);
+    await page.click('#guide-close');
+    assert.equal(await guide.isVisible(), false);
+    await page.reload();
+    await waitReady(page);
+    assert.equal(await guide.isVisible(), false, 'the guide came back after "Got it" and a reload');
+    await page.click('#help-button');
+    await page.click('#guide-show');
+    assert.equal(await guide.isVisible(), true);
+    assert.equal(await page.locator('#help').isVisible(), false);
+    await page.close();
+  });
+
   test('status and progress: no stale "Reading …" or "Nothing loaded"; a truncated file named in words; the progress strip in sight during a transfer', async () => {
     const { page, ready, errors } = await openApp(server.browser.context, `${server.vite.url}?preset=cow`);
     assert.equal(ready, 'true', errors);
@@ -259,6 +325,9 @@ describe('the app as a new user meets it (issue 23)', { timeout: 900_000 }, () =
     await dropFiles(page, 'main', { 'notes.txt': Buffer.from('hello') });
     await page.waitForFunction(() => /notes\.txt/.test(document.querySelector('#errors').textContent));
     assert.match(await status(), /^Not loaded: notes\.txt .*the job is as it was$/);
+    // and the line is shown whole, not cut to a few letters by the toolbar
+    const fits = await page.locator('#status').evaluate((line) => line.scrollWidth <= line.clientWidth + 1 && line.getBoundingClientRect().bottom <= window.innerHeight);
+    assert.ok(fits, `the status line is cut off: ${await status()}`);
 
     // A truncated .glb: refused in words, both sides still loaded, and no "Nothing loaded".
     const fox = readFileSync(join(repoDir, 'public/assets/quadrupeds/fox/Fox.glb'));

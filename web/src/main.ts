@@ -573,6 +573,32 @@ help.addEventListener('click', (event) => {
   if (event.target === help) help.hidden = true;
 });
 
+// ---- the first-run guide: three steps atop the side panel until "Got it" (kept in localStorage) ----
+
+const guide = element<HTMLElement>('#guide');
+const GUIDE_KEY = 'garment-transfer:guide';
+const guideDismissed = (): boolean => {
+  try {
+    return localStorage.getItem(GUIDE_KEY) === 'dismissed';
+  } catch {
+    return false; // no storage (private mode): shown each visit
+  }
+};
+guide.hidden = guideDismissed();
+element('#guide-close').addEventListener('click', () => {
+  guide.hidden = true;
+  try {
+    localStorage.setItem(GUIDE_KEY, 'dismissed');
+  } catch {
+    // no storage: hidden for this visit
+  }
+});
+element('#guide-show').addEventListener('click', () => {
+  guide.hidden = false;
+  help.hidden = true;
+  guide.scrollIntoView({ block: 'start' });
+});
+
 const shortcuts: Shortcut[] = [
   shortcut('V', 'orbit the cameras (no tool)', keys.plain('v'), () => app.setTool('orbit')),
   shortcut('M', 'marker tool: click the source, then the target', keys.plain('m'), () => app.setTool('marker')),
