@@ -27,6 +27,7 @@
 //!   Cholesky is analysed once; each weight step costs one numeric factorization, and its repeat
 //!   rounds a few PCG iterations preconditioned by that factor.
 
+pub mod crease_repair;
 pub mod fold_relaxation;
 
 use glam::{DMat3, DVec3};
@@ -38,7 +39,8 @@ use crate::deformation_gradient::{
     deformation_gradient_operator, edge_adjacent_triangle_pairs, gradient_targets, positions_with_fourth_vertices, smoothness_operator,
 };
 use crate::error::{Error, Result};
-use fold_relaxation::{foldedness, relax_folds, untangle, FoldRelaxation, FoldRelaxationOptions, Untangling};
+use crease_repair::{repair_creases, CreaseRepair, CreaseRepairOptions};
+use fold_relaxation::{foldedness, relax_folds, smoothstep, untangle, FoldRelaxation, FoldRelaxationOptions, Untangling};
 use crate::topology::Topology;
 use crate::mesh::{triangle_area, vertex_normals, Mesh};
 use crate::pcg::{PcgOptions, SpdSolver};
@@ -67,6 +69,9 @@ const SOLVE_TOLERANCE: f64 = 1e-10;
 const FACTOR_LAYOUT: CholeskyLayout = CholeskyLayout::Simplicial;
 #[cfg(not(target_arch = "wasm32"))]
 const FACTOR_LAYOUT: CholeskyLayout = CholeskyLayout::Chosen;
+
+/// Largest patch size of a crease repair pass, in rings (a patch of 16 rings is a body part).
+const MAX_CREASE_RINGS: usize = 16;
 
 /// A marker pair: a source-body vertex and the target position it must reach.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -107,6 +112,11 @@ pub struct CorrespondenceOptions {
     /// Most sweeps of untangling after the relaxation (`fold_relaxation::untangle`); 0 turns it off.
     /// Default 40 (the presets settle in 20 to 40).
     pub untangle_sweeps: usize,
+    /// Patch sizes of the crease repair after the untangling (`crease_repair`), in rings around the
+    /// flipped triangles, one pass each; empty turns it off. Default empty (off): on the zoo [2, 4]
+    /// left as many cases within the bounds as without it and took twice as long (the figures
+    /// are in `crease_repair`'s note).
+    pub crease_repair_rings: Vec<usize>,
 }
 
 impl Default for CorrespondenceOptions {
@@ -122,6 +132,7 @@ impl Default for CorrespondenceOptions {
             max_collapsed_share: 0.01,
             fold_relaxation_sweeps: 15,
             untangle_sweeps: 40,
+            crease_repair_rings: Vec::new(),
         }
     }
 }
@@ -152,6 +163,9 @@ impl CorrespondenceOptions {
         }
         if !(self.max_match_distance.is_finite() && self.max_match_distance > 0.0) {
             return Err(format!("max_match_distance is {}: it takes a share of the target's size > 0", self.max_match_distance));
+        }
+        if let Some(r) = self.crease_repair_rings.iter().find(|&&r| r > MAX_CREASE_RINGS) {
+            return Err(format!("crease_repair_rings has {r}: each pass takes a patch size from 0 to {MAX_CREASE_RINGS} rings"));
         }
         Ok(())
     }
@@ -196,6 +210,8 @@ pub struct Correspondence {
     pub relaxation: FoldRelaxation,
     /// What the untangling after the relaxation did.
     pub untangling: Untangling,
+    /// What the crease repair after the untangling did.
+    pub crease_repair: CreaseRepair,
     /// Where the time went, in milliseconds of the clock given.
     pub phases_ms: Phases,
 }
@@ -215,6 +231,8 @@ pub struct Phases {
     pub fold_relaxation: f64,
     /// `fold_relaxation::untangle`.
     pub untangling: f64,
+    /// `crease_repair::repair_creases`.
+    pub crease_repair: f64,
     /// The SPEC section 5 figures of the result.
     pub evaluation: f64,
 }
@@ -359,7 +377,7 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
     lap(&mut phases.matches);
 
     // Fold relaxation: iron out what the schedule folded (see `fold_relaxation`).
-    let (relaxation, untangling) = if options.fold_relaxation_sweeps > 0 {
+    let (relaxation, untangling, crease_repair) = if options.fold_relaxation_sweeps > 0 {
         let topology = Topology::new(source);
         let mut fixed = vec![false; n];
         for m in markers {
@@ -392,9 +410,20 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
         let by_face = |p: &[DVec3], f: usize| meter.fold_against_face(p, f, area_scale, &target_normals);
         let untangling = untangle(&mut x[..n], &source.triangles, &topology, &fixed, &by_face, &surface, options.untangle_sweeps);
         lap(&mut phases.untangling);
-        (relaxation, untangling)
+        // Crease repair: what no single vertex's move unfolds, a patch at a time (see `crease_repair`),
+        // judged by the report's own flags (collapsed or turned against the target face).
+        let flipped = |p: &[DVec3], f: usize| {
+            let corners = source.triangles[f].map(|v| p[v as usize]);
+            triangle_area(corners) < 0.01 * rest_areas[f] * area_scale || triangle_turned(corners, &target_bvh, &target_normals)
+        };
+        let flip_degree = |p: &[DVec3], f: usize| meter.flip_degree(p, f, area_scale, &target_normals);
+        let repair_surface = crease_repair::Surface { target: &work_target, target_bvh: &target_bvh, target_normals: &target_normals, flipped: &flipped, flip_degree: &flip_degree };
+        let crease_options = CreaseRepairOptions { rings: options.crease_repair_rings.clone(), ..Default::default() };
+        let crease = repair_creases(&mut x[..n], &rest, &source.triangles, &topology, &fixed, &repair_surface, &crease_options);
+        lap(&mut phases.crease_repair);
+        (relaxation, untangling, crease)
     } else {
-        (FoldRelaxation::default(), Untangling::default())
+        (FoldRelaxation::default(), Untangling::default(), CreaseRepair::default())
     };
     let state = evaluate(&x[..n], source, &rest_areas, target_area, &target_bvh, &target_normals);
 
@@ -414,6 +443,7 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
         alignment,
         relaxation,
         untangling,
+        crease_repair,
         phases_ms: {
             lap(&mut phases.evaluation);
             phases
@@ -607,16 +637,27 @@ impl<'a> FoldMeter<'a> {
 
     /// Triangle `f`'s foldedness at `positions`, areas judged against `area_scale` times the rest.
     fn fold(&self, positions: &[DVec3], f: usize, area_scale: f64) -> f64 {
-        self.fold_with(positions, f, area_scale, &|hit| self.interpolated_normal(hit))
+        self.fold_with(positions, f, area_scale, foldedness, &|hit| self.interpolated_normal(hit))
     }
 
     /// As `fold`, against the normal of the target face closest to the triangle's centroid (what
     /// SPEC section 5's flipped figure looks at; not continuous across the target's edges).
     fn fold_against_face(&self, positions: &[DVec3], f: usize, area_scale: f64, face_normals: &[DVec3]) -> f64 {
+        self.measure_against_face(positions, f, area_scale, face_normals, foldedness)
+    }
+
+    /// How nearly triangle `f` counts as flipped in the report (turned from the target face's normal or
+    /// collapsed below 1% of its share of the area), as a step a few percent wide around each threshold:
+    /// summed over triangles it is the report's count, continuous in the positions.
+    fn flip_degree(&self, positions: &[DVec3], f: usize, area_scale: f64, face_normals: &[DVec3]) -> f64 {
+        self.measure_against_face(positions, f, area_scale, face_normals, |cosine, share| smoothstep(0.05, -0.05, cosine).max(smoothstep(0.0125, 0.0075, share)))
+    }
+
+    fn measure_against_face(&self, positions: &[DVec3], f: usize, area_scale: f64, face_normals: &[DVec3], measure: fn(f64, f64) -> f64) -> f64 {
         // On an edge or a corner the closest point belongs to several faces, and which one the query
         // names depends on the tree's order (so on the target's frame): there the normal is the one
         // interpolated from the vertex normals, the same from every face.
-        self.fold_with(positions, f, area_scale, &|hit| {
+        self.fold_with(positions, f, area_scale, measure, &|hit| {
             if hit.point.barycentric.iter().all(|&w| w > 1e-9) {
                 face_normals[hit.point.face as usize]
             } else {
@@ -625,8 +666,9 @@ impl<'a> FoldMeter<'a> {
         })
     }
 
-    /// `foldedness` of triangle `f` against `normal_at` the target point closest to its centroid.
-    fn fold_with(&self, positions: &[DVec3], f: usize, area_scale: f64, normal_at: &dyn Fn(&ClosestPoint) -> DVec3) -> f64 {
+    /// `measure(cosine, area share)` of triangle `f` against `normal_at` the target point closest to its
+    /// centroid.
+    fn fold_with(&self, positions: &[DVec3], f: usize, area_scale: f64, measure: fn(f64, f64) -> f64, normal_at: &dyn Fn(&ClosestPoint) -> DVec3) -> f64 {
         let [a, b, c] = self.triangles[f].map(|v| positions[v as usize]);
         let cross = (b - a).cross(c - a);
         let hint = self.hints.borrow()[f];
@@ -634,7 +676,7 @@ impl<'a> FoldMeter<'a> {
             self.hints.borrow_mut()[f] = hit.point.face;
             cross.normalize_or_zero().dot(normal_at(&hit))
         });
-        foldedness(cosine, 0.5 * cross.length() / (self.rest_areas[f] * area_scale).max(f64::MIN_POSITIVE))
+        measure(cosine, 0.5 * cross.length() / (self.rest_areas[f] * area_scale).max(f64::MIN_POSITIVE))
     }
 
     /// The target's vertex normals interpolated at `hit`, of unit length.

@@ -368,7 +368,7 @@ fn report(scale: &ScaleStage, body: &Correspondence, under_garments: &[bool], mu
     solver["residuals"] = residuals;
     solver["correspondence_steps"] = json!(body.steps);
     solver["correspondence_phases_ms"] = json!(body.phases_ms);
-    solver["correspondence_folds"] = json!({ "relaxation": body.relaxation, "untangling": body.untangling });
+    solver["correspondence_folds"] = json!({ "relaxation": body.relaxation, "untangling": body.untangling, "crease_repair": body.crease_repair });
     let f = &body.figures;
     json!({
         "timings_ms": timings,

@@ -233,3 +233,28 @@ const LAYERED_BOUNDS: Bounds = Bounds { flipped_under_garments: 0.05, garment_tu
 /// Presets with moved markers (worst: flipped under 2.1% and turned 1.6% on the fox, seed 2); the
 /// hems and the stretch's spread are within the 1.5 and 2 on every one.
 const PRESET_BOUNDS: Bounds = Bounds { flipped_under_garments: 0.025, garment_turned: 0.02, hem: 1.5, stretch_spread: 2.0 };
+
+/// The crease repair (`correspondence::crease_repair`, off by default) on two zoo cases where it finds
+/// patches to keep: it keeps some, and the body comes out with fewer triangles flipped than without it.
+#[test]
+fn the_crease_repair_when_on_leaves_fewer_body_triangles_flipped() {
+    let (source, shirt) = (mesh("makehuman_base.obj", BODY), mesh("shirt.obj", SHIRT));
+    let template = human_job();
+    let cases = zoo::cases();
+    for name in ["dog_crouch", "cat_crouch_open"] {
+        let case = cases.iter().find(|c| c.name == name).expect("the case is in the zoo");
+        let figures = |rings: Value| {
+            let mut job = zoo::job_json(case, &template, None);
+            job["options"]["correspondence"]["crease_repair_rings"] = rings;
+            let job = Job::parse(&job.to_string(), name).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let result = run_transfer(&job, &source, &case.mesh, std::slice::from_ref(&shirt), &|| 0.0, &mut |_| {}).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let report = result.report;
+            (report["correspondence"]["flipped_triangles"].as_f64().expect("flipped"), report["solver"]["correspondence_folds"]["crease_repair"]["repaired"].as_u64().expect("repaired"))
+        };
+        let (off, none) = figures(serde_json::json!([]));
+        let (on, repaired) = figures(serde_json::json!([2, 4]));
+        assert_eq!(none, 0, "{name}: off by default and when empty");
+        assert!(repaired >= 1, "{name}: no patch kept");
+        assert!(on < off, "{name}: {on} of the body flipped with the repair, {off} without");
+    }
+}

@@ -80,7 +80,7 @@ pub fn foldedness(cosine: f64, area_share: f64) -> f64 {
 }
 
 /// Per vertex, the triangles that have it as a corner.
-fn faces_around_vertices(n: usize, triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
+pub(super) fn faces_around_vertices(n: usize, triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
     let mut faces: Vec<Vec<u32>> = vec![Vec::new(); n];
     for (f, t) in triangles.iter().enumerate() {
         for &v in t {
@@ -91,7 +91,7 @@ fn faces_around_vertices(n: usize, triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
 }
 
 /// 0 at `edge0`, 1 at `edge1` (either order), Hermite between.
-fn smoothstep(edge0: f64, edge1: f64, x: f64) -> f64 {
+pub(super) fn smoothstep(edge0: f64, edge1: f64, x: f64) -> f64 {
     let t = ((x - edge0) / (edge1 - edge0)).clamp(0.0, 1.0);
     t * t * (3.0 - 2.0 * t)
 }
