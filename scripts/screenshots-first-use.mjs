@@ -32,6 +32,14 @@ try {
   await shoot(page, '2-fox-demo');
   await page.close();
 
+  // 4: the cow's result as drawn (the download's print: two or three big cells on the cow)
+  ({ page } = await openApp(browser.context, `${vite.url}?preset=cow`));
+  await page.click('#transfer');
+  await transferred(page);
+  await settle(page);
+  await shoot(page, '4-print-preview');
+  await page.close();
+
   // 3: a new target (the fox) dropped on the cow demo's markers; then Transfer
   ({ page } = await openApp(browser.context, `${vite.url}?preset=cow`));
   await dropFiles(page, '#side-target', { 'Fox.glb': fox });

@@ -27,9 +27,39 @@ async function transfer(page) {
 function glbVertexCounts(bytes) {
   const buffer = Buffer.from(bytes);
   assert.equal(buffer.toString('latin1', 0, 4), 'glTF');
-  const jsonLength = buffer.readUInt32LE(12);
-  const gltf = JSON.parse(buffer.toString('utf8', 20, 20 + jsonLength));
+  const gltf = glbJson(buffer);
   return gltf.meshes.map((mesh) => mesh.primitives.reduce((sum, primitive) => sum + gltf.accessors[primitive.attributes.POSITION].count, 0));
+}
+
+function glbJson(buffer) {
+  return JSON.parse(buffer.toString('utf8', 20, 20 + buffer.readUInt32LE(12)));
+}
+
+/** The binary chunk's bytes of a .glb. */
+function glbBin(buffer) {
+  const start = 20 + buffer.readUInt32LE(12);
+  return buffer.subarray(start + 8, start + 8 + buffer.readUInt32LE(start));
+}
+
+/** Width and height of the .glb's first image (a PNG: its IHDR). */
+function glbImageSize(bytes) {
+  const buffer = Buffer.from(bytes);
+  const gltf = glbJson(buffer);
+  const view = gltf.bufferViews[gltf.images[0].bufferView];
+  const png = glbBin(buffer).subarray(view.byteOffset ?? 0, (view.byteOffset ?? 0) + view.byteLength);
+  assert.equal(png.toString('latin1', 1, 4), 'PNG');
+  return [png.readUInt32BE(16), png.readUInt32BE(20)];
+}
+
+/** TEXCOORD_0 of the .glb's first primitive (float VEC2, tightly packed). */
+function glbFirstUvs(bytes) {
+  const buffer = Buffer.from(bytes);
+  const gltf = glbJson(buffer);
+  const accessor = gltf.accessors[gltf.meshes[0].primitives[0].attributes.TEXCOORD_0];
+  const view = gltf.bufferViews[accessor.bufferView];
+  const bin = glbBin(buffer);
+  const offset = (view.byteOffset ?? 0) + (accessor.byteOffset ?? 0);
+  return Array.from(new Float32Array(bin.buffer.slice(bin.byteOffset + offset, bin.byteOffset + offset + accessor.count * 8)));
 }
 
 /** What the target view draws: each mesh's render vertex count, body first, then the result's garments. */
@@ -51,7 +81,7 @@ async function downloadResult(page) {
 describe('the app as a new user meets it (issue 23)', { timeout: 900_000 }, () => {
   const server = withAppServer();
 
-  test('Result ↓ is disabled once the result on screen is not the current job\'s, and downloads what is on screen', async () => {
+  test('Result ↓ is disabled once the result on screen is not the current job\'s, and downloads what is on screen, print included', async () => {
     const { page, ready, errors, problems } = await openApp(server.browser.context, `${server.vite.url}?preset=cow`);
     assert.equal(ready, 'true', errors);
     assert.equal(await transfer(page), 'done', await page.locator('#errors').innerText());
@@ -67,11 +97,24 @@ describe('the app as a new user meets it (issue 23)', { timeout: 900_000 }, () =
     assert.equal(await transfer(page), 'done', await page.locator('#errors').innerText());
     await page.check('#export-with-body');
     const shown = await shownVertexCounts(page);
-    const file = glbVertexCounts(await downloadResult(page));
+    const downloaded = await downloadResult(page);
+    const file = glbVertexCounts(downloaded);
     assert.equal(shown.length, 2, `the target view shows ${shown.length} meshes`);
     // the file: the garment, then the target body (SPEC 3: its last node)
     assert.deepEqual(file, [shown[1], shown[0]], `the download's meshes have ${file} vertices, the view shows ${shown}`);
     console.log(`# fox demo: download ${file.join(' + ')} vertices (garment + body), as shown`);
+    // and the print on screen is the file's: its image, at its density, on its UVs
+    const drawn = await page.evaluate(() => {
+      const view = window.garmentApp.app.parts.viewports.target.contents.find((v) => v.object.name === 'result');
+      const texture = view.currentTexture;
+      return { repeat: [texture.repeat.x, texture.repeat.y], size: [texture.image.width, texture.image.height], uvs: window.garmentApp.resultUvs() };
+    });
+    const image = glbImageSize(downloaded);
+    assert.deepEqual(drawn.repeat, [1, 1], `the preview repeats the print ${drawn.repeat} times, the export once`);
+    assert.deepEqual(drawn.size, image, `the preview's print is ${drawn.size} pixels, the export's ${image}`);
+    const fileUvs = glbFirstUvs(downloaded);
+    assert.equal(drawn.uvs.length, fileUvs.length);
+    assert.ok(drawn.uvs.every((u, k) => Math.abs(u - fileUvs[k]) < 1e-6), 'the drawn UVs are not the downloaded ones');
 
     // A new target dropped: the fox's result goes too.
     await dropFiles(page, '#side-target', { 'spot.obj': readFileSync(join(repoDir, 'public/assets/quadrupeds/spot/spot.obj')) });

@@ -396,14 +396,6 @@ export class App implements ToolHost {
       const layerTexture = await this.resultTexture(job.garments[k] ?? { uri: `result-${k}.glb` }, layer, null, job, k);
       const layerView = new MeshView(layer, 'garment', layerTexture, layerTexture !== this.resultChecker);
       layerView.object.name = `result ${k}`;
-      // a periodic print drawn as dense as on the source's garment k (as applyDisplay does for the first)
-      const sourceLayer = this.parts.viewports.source.contents.filter((v) => v.role === 'garment')[k]?.object.geometry;
-      const sourceUvs = sourceLayer?.getAttribute('uv')?.array as Float32Array | undefined;
-      const sourceIndices = sourceLayer?.getIndex()?.array as Uint32Array | undefined;
-      if (layerTexture && (layerTexture.name === 'checker' || layerTexture.name === 'stripes') && sourceUvs && sourceIndices && layer.buffers.uvs.length > 0) {
-        const density = Math.sqrt(uvArea(sourceUvs, sourceIndices) / Math.max(1e-12, uvArea(layer.buffers.uvs, layer.buffers.indices)));
-        layerTexture.repeat.set(density, density);
-      }
       further.push({ view: layerView, solverId: layer.id });
     }
     this.clearResult();
@@ -428,9 +420,17 @@ export class App implements ToolHost {
     for (const layer of further) await this.parts.viewports.target.addPrepared(layer.view);
   }
 
-  /** The result's texture: the app's own built-in (as on the source), else the one the glb carries. */
+  /**
+   * The result's texture: the image the export embeds, so the view shows the print the download has,
+   * at its density (issue 23: the preview drew the checker 3.85 times denser on the cow, 13 on a
+   * lion). Only a result whose glb carries no image falls back to the app's built-in.
+   */
   private async resultTexture(garment: Job['garments'][number], loaded: LoadedMesh, source: RenderBuffers | null, job: Job, index = 0): Promise<Texture | null> {
     if (!loaded.info.has_uvs) return null;
+    if (loaded.texture) {
+      const texture = await decodeTexture(new Blob([loaded.texture.bytes as BlobPart], { type: loaded.texture.mime }), garment.texture ?? 'image');
+      return texture;
+    }
     if (garment.texture === 'checker' && this.resultChecker) return index === 0 ? this.resultChecker : checkerTexture();
     if (isProcedural(garment.texture)) return this.proceduralTexture(garment.texture, source, job, index);
     try {
@@ -528,18 +528,7 @@ export class App implements ToolHost {
     if (shown) {
       const before = uvs === 'before' && shown.beforeUvs !== null;
       shown.view.setUvs(before ? (shown.beforeUvs as Float32Array) : shown.afterUvs);
-      // The texture stage keeps the print's world size, so on a smaller character the re-solved UVs
-      // cover a fraction of the chart and a checker shows two or three big blotches. The preview's
-      // periodic prints (checker, stripes) are drawn denser by the UV charts' size ratio (after
-      // against before), so the result shows as many cells as the source and its distortion reads at
-      // a glance; the export keeps the world size. Prints that sit somewhere (the logo, an image) are
-      // drawn as exported.
-      const texture = shown.view.currentTexture;
-      if (texture && (texture === this.resultChecker || texture.name === 'stripes')) {
-        const density = !before && shown.beforeUvs ? Math.sqrt(uvArea(shown.beforeUvs, shown.buffers.indices) / Math.max(1e-12, uvArea(shown.afterUvs, shown.buffers.indices))) : 1;
-        texture.repeat.set(density, density);
-        if (Math.abs(density - 1) > 0.05) legend.push(`${texture.name} drawn ${density.toFixed(2)}× denser than the export's world-size print (as many repeats as on the source)`);
-      }
+      // The print is drawn as exported (resultTexture): the same image at the same density.
       let colours: Float32Array | null = null;
       let per: 'triangle' | 'vertex' = 'triangle';
       if (heat === 'distortion' && shown.source && shown.corners) {
@@ -1157,17 +1146,6 @@ function gatherUvs(sourceUvs: Float32Array, corners: Uint32Array): Float32Array 
     out[2 * r + 1] = sourceUvs[2 * s + 1] as number;
   }
   return out;
-}
-
-/** The total UV area of the triangles `indices` with UVs `uvs` (#R x 2). */
-function uvArea(uvs: Float32Array, indices: Uint32Array): number {
-  let area = 0;
-  for (let t = 0; t + 2 < indices.length; t += 3) {
-    const [a, b, c] = [indices[t] as number, indices[t + 1] as number, indices[t + 2] as number];
-    const [ax, ay] = [uvs[2 * a] as number, uvs[2 * a + 1] as number];
-    area += Math.abs(((uvs[2 * b] as number) - ax) * ((uvs[2 * c + 1] as number) - ay) - ((uvs[2 * c] as number) - ax) * ((uvs[2 * b + 1] as number) - ay)) / 2;
-  }
-  return area;
 }
 
 /** #R x 3 source positions of a result's render vertices, through `corners`. */
