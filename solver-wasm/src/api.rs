@@ -260,6 +260,7 @@ pub fn transfer_job(job_text: &str, job_name: &str, resolve: &Function, progress
         let value = resolve.call1(&JsValue::NULL, &JsValue::from_str(uri)).ok()?;
         value.dyn_ref::<Uint8Array>().map(Uint8Array::to_vec)
     };
+    let load_start = now_ms();
     let job = crate::job::Job::parse(job_text, job_name).map_err(to_js)?;
     let load = |uri: &str, role: &str| -> Result<Mesh, Error> {
         let bytes = fetch(uri).ok_or_else(|| Error::input(format!("{job_name}: the {role} file '{uri}' is missing")))?;
@@ -269,6 +270,9 @@ pub fn transfer_job(job_text: &str, job_name: &str, resolve: &Function, progress
     let source = load(&job.source_body.uri, "source body").map_err(to_js)?;
     let target = load(&job.target_body.uri, "target body").map_err(to_js)?;
     let garments: Vec<Mesh> = job.garments.iter().map(|g| load(&g.uri, "garment")).collect::<Result<_, _>>().map_err(to_js)?;
+    // SPEC section 4's `load`: parsing the job and reading its meshes, which happen here, before the
+    // stages run_transfer times
+    let load_ms = now_ms() - load_start;
     let mut report_progress = |line: &str| {
         if let Some(callback) = &progress {
             let _ = callback.call1(&JsValue::NULL, &JsValue::from_str(line));
@@ -306,6 +310,7 @@ pub fn transfer_job(job_text: &str, job_name: &str, resolve: &Function, progress
     let deformed_body_glb = write_glb(&[deformed]).map_err(to_js)?;
     let mut report = result.report.clone();
     report["rigging"] = rigging_report;
+    crate::transfer::add_load_time(&mut report, load_ms);
     let report = serde_json::to_string_pretty(&report).map_err(|e| JsError::new(&e.to_string()))?;
     let texture_seeds = texture_seeds(&job, &garments, &result);
     Ok(TransferOutput { glb, report, deformed_body_glb, texture_seeds })

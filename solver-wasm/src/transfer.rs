@@ -354,6 +354,15 @@ fn check_garment_on_body(garment: &Mesh, body: &PreparedBody) -> Result<()> {
     Ok(())
 }
 
+/// Adds `load_ms` (reading the job and its files, done before `run_transfer`) to the report's
+/// `timings_ms.load` and `total`.
+pub fn add_load_time(report: &mut Value, load_ms: f64) {
+    for key in ["load", "total"] {
+        let slot = &mut report["timings_ms"][key];
+        *slot = json!(slot.as_f64().unwrap_or(0.0) + load_ms);
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn report(scale: &ScaleStage, body: &Correspondence, under_garments: &[bool], mut timings: serde_json::Map<String, Value>, total_ms: f64, [iterations, mut residuals]: [Value; 2], metrics: Vec<Value>, mut solver: Value) -> Value {
     let under: Vec<bool> = body.flipped.iter().zip(under_garments).filter(|(_, &u)| u).map(|(&f, _)| f).collect();

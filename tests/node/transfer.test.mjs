@@ -39,6 +39,10 @@ test('the shirt moves onto the cow: a valid .glb, a complete finite report, noth
   const r = JSON.parse(fs.readFileSync(report, 'utf8'));
   assert.ok(allFinite(r), 'every figure is finite');
   for (const key of ['timings_ms', 'solver', 'loops', 'scale', 'correspondence', 'metrics']) assert.ok(key in r, key);
+  // SPEC section 4: reading the job and its meshes is timed too (it was always 0), and the total holds it
+  assert.ok(r.timings_ms.load > 0, `timings_ms.load is ${r.timings_ms.load}`);
+  const stages = ['load', 'scale', 'correspondence', 'shape_transfer', 'fitting', 'texture'].reduce((sum, k) => sum + r.timings_ms[k], 0);
+  assert.ok(r.timings_ms.total - stages >= -1e-6, `the total ${r.timings_ms.total} holds its stages ${stages}`);
   assert.equal(r.loops.length, preset.loops.length);
   for (const l of r.loops) assert.ok(l.ratio > 0 && l.source_length > 0 && l.target_length > 0);
   assert.ok(r.scale.min >= Math.min(...r.loops.map((l) => l.ratio)) * 0.98);
