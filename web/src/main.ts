@@ -2,10 +2,10 @@
 // (`#job=...`), else the preset named in the URL (`?preset=fox`), else the autosaved session, else
 // the default preset. `document.body.dataset.ready` becomes "true" once both sides are loaded and
 // drawn ("error" if one failed); `dataset.transfer` follows the transfer: the e2e tests wait on both.
-import { App, type SideDom, type ToolId, stemOf } from './app';
+import { App, type SideDom, type ToolId } from './app';
 import { saveFile, saveJob, savedFiles, savedJob } from './autosave';
 import { assignDrop, type Slot } from './files';
-import { type Command, clearAnnotations } from './job/commands';
+import type { Command } from './job/commands';
 import { type GarmentRef, type Job, JobFormatError, emptyJob, parseJob, rebaseJob, serialiseJob } from './job/job';
 import { BUILTIN_TEXTURES, PRESETS, type Preset, presetById, resolveUri } from './presets';
 import { type FileHashes, decodeShareHash, sha256Hex, shareUrl } from './share';
@@ -15,7 +15,9 @@ import { LOOP_NAMES } from './tools/loop-tool';
 import { ErrorList } from './ui/errors';
 import { type PanelDom, renderLoops, renderMarkers, renderSlots, renderTransfer } from './ui/panels';
 import { progressSummary } from './ui/progress';
+import { mountAnnotationsChoice } from './ui/annotations-choice';
 import { mountBackendSetting } from './ui/backend';
+import { mountFirstSteps } from './ui/first-steps';
 import { type Shortcut, installShortcuts, keys, renderHelp, shortcut } from './ui/shortcuts';
 import { Viewport } from './viewport/viewport';
 
@@ -287,36 +289,16 @@ async function takeFiles(dropped: File[], droppedOn: 'source' | 'target' | null)
 
 // ---- markers and loops after a new body (issue 23): keep them or clear them, never silently ------
 
-const choiceBox = element<HTMLElement>('#annotations-choice');
-let choiceJob: Job | null = null;
-
-/** After `commands` replaced a body of `before`, asks whether its markers and loops stay. */
-function offerAnnotationsChoice(before: Job, commands: Command[]): void {
-  const bodies = commands.flatMap((command) => (command.type === 'mesh.set' ? [command] : []));
-  const markers = before.markers.length;
-  const loops = before.loops.length;
-  if (bodies.length === 0 || markers + loops === 0) return;
-  const what = [markers > 0 ? `${markers} marker${markers === 1 ? '' : 's'}` : '', loops > 0 ? `${loops} loop${loops === 1 ? '' : 's'}` : ''].filter(Boolean).join(' and ');
-  const changed = bodies.map((command) => `the ${command.slot === 'target_body' ? 'target' : 'source'} body is now ${command.to.uri} (was ${stemOf(command.from.uri)})`).join('; ');
-  element('#annotations-choice-text').textContent = `${changed[0]?.toUpperCase()}${changed.slice(1)}. The ${what} were placed on the old body and may not sit on the new one: keep them, or clear them and place new ones?`;
-  choiceBox.hidden = false;
-  choiceJob = app.job;
-}
-
-function clearAnnotationsStep(): void {
-  const command = clearAnnotations(app.job);
-  if (command) app.execute(command);
-}
-element('#annotations-keep').addEventListener('click', () => (choiceBox.hidden = true));
-element('#annotations-clear-new').addEventListener('click', () => {
-  choiceBox.hidden = true;
-  clearAnnotationsStep();
-});
-element('#annotations-clear').addEventListener('click', clearAnnotationsStep);
-// Any other edit (an undo of the drop, a marker placed) answers the question too.
-app.history.subscribe((job) => {
-  if (!choiceBox.hidden && job !== choiceJob) choiceBox.hidden = true;
-});
+const offerAnnotationsChoice = mountAnnotationsChoice(
+  {
+    box: element('#annotations-choice'),
+    text: element('#annotations-choice-text'),
+    keep: element('#annotations-keep'),
+    clear: element('#annotations-clear-new'),
+    clearAll: element('#annotations-clear'),
+  },
+  app,
+);
 
 function meshCommand(slot: Exclude<Slot, 'garments'>, uri: string): Command {
   return { type: 'mesh.set', slot, from: app.job[slot], to: { uri } };
@@ -573,31 +555,7 @@ help.addEventListener('click', (event) => {
   if (event.target === help) help.hidden = true;
 });
 
-// ---- the first-run guide: three steps atop the side panel until "Got it" (kept in localStorage) ----
-
-const guide = element<HTMLElement>('#guide');
-const GUIDE_KEY = 'garment-transfer:guide';
-const guideDismissed = (): boolean => {
-  try {
-    return localStorage.getItem(GUIDE_KEY) === 'dismissed';
-  } catch {
-    return false; // no storage (private mode): shown each visit
-  }
-};
-guide.hidden = guideDismissed();
-element('#guide-close').addEventListener('click', () => {
-  guide.hidden = true;
-  try {
-    localStorage.setItem(GUIDE_KEY, 'dismissed');
-  } catch {
-    // no storage: hidden for this visit
-  }
-});
-element('#guide-show').addEventListener('click', () => {
-  guide.hidden = false;
-  help.hidden = true;
-  guide.scrollIntoView({ block: 'start' });
-});
+mountFirstSteps({ guide: element('#guide'), close: element('#guide-close'), show: element('#guide-show') }, () => (help.hidden = true));
 
 const shortcuts: Shortcut[] = [
   shortcut('V', 'orbit the cameras (no tool)', keys.plain('v'), () => app.setTool('orbit')),
