@@ -47,7 +47,11 @@
 //! degrees apart (no height field), and it kept 1 patch there, 1 on the giraffe grazing. What this suggests next: a
 //! repair that may move the rim too (the whole ring solved on an annulus chart of the leg's top, with
 //! the rest of the body as soft rather than fixed boundary), or folds prevented during the schedule
-//! (a barrier on orientation in the closest-point solves) rather than repaired after it.
+//! (a barrier on orientation in the closest-point solves) rather than repaired after it. A cheap form
+//! of the latter was tried and dropped: lowering the closest-point pull on folded parts after each
+//! solve of the schedule (each vertex's weight times `1 - 0.9 f`, `f` the foldedness around it) left
+//! fewer zoo cases within the bounds (`flipped_under_garments` within 1%: 4 -> 2 of 35,
+//! `garment_turned` within 1%: 15 -> 8).
 
 
 use glam::{DMat2, DVec2, DVec3};
