@@ -20,6 +20,10 @@ const USAGE = `usage:
   garment-transfer inspect FILE [--json]   print a mesh's figures (.obj, .glb, .gltf)
   garment-transfer transfer JOB.json --out OUT.glb [--report REPORT.json] [--with-body] [--deformed-body BODY.glb]
   garment-transfer batch JOB.json... --out-dir DIR [--with-body] [--threads N]
+  garment-transfer pattern OUT.glb --svg PATTERN.svg [--job JOB.json] [--units M] [--allowance M] [--report FIGURES.json]
+                                           the garment of OUT.glb (written without --with-body) as sewing
+                                           pattern panels; M: metres per model unit (or the job's
+                                           options.units), the seam allowance in metres (default 0.01)
   garment-transfer help`;
 
 class UsageError extends Error {}
@@ -110,6 +114,40 @@ function inspect(args) {
   });
   if (json) console.log(JSON.stringify(all.length === 1 ? all[0].figures : all.map((a) => a.figures), null, 2));
   else console.log(all.map((a) => formatFigures(a.figures, a.file)).join('\n\n'));
+}
+
+/** `pattern OUT.glb --svg PATTERN.svg`: the transferred garment as sewing pattern panels (issue 22). */
+function pattern(args) {
+  const { positional, options } = parseOptions(args, ['--svg', '--job', '--units', '--allowance', '--report'], []);
+  if (positional.length !== 1) throw new UsageError('pattern: name one transferred garment file (OUT.glb)');
+  if (!options.svg) throw new UsageError('pattern: --svg PATTERN.svg is required');
+  const number = (text, what) => {
+    const value = Number(text);
+    if (!Number.isFinite(value) || value <= 0) throw new UsageError(`pattern: ${what} is '${text}'; give a number > 0`);
+    return value;
+  };
+  let units = options.units === undefined ? undefined : number(options.units, '--units (metres per model unit)');
+  if (units === undefined && options.job) {
+    let job;
+    try {
+      job = JSON.parse(fs.readFileSync(options.job, 'utf8'));
+    } catch (error) {
+      throw new Error(`${options.job}: cannot read the job (${error.code ?? error.message})`);
+    }
+    units = job?.options?.units;
+    if (units !== undefined && !(Number.isFinite(units) && units > 0)) throw new Error(`${options.job}: options.units is ${JSON.stringify(units)}; give metres per model unit, a number > 0`);
+  }
+  if (units === undefined) throw new UsageError('pattern: the size of a model unit is not known; pass --units M (metres per model unit, 0.01 for centimetres) or a --job whose options.units says it');
+  const allowance = options.allowance === undefined ? 0.01 : Number(options.allowance);
+  if (!Number.isFinite(allowance) || allowance < 0) throw new UsageError(`pattern: --allowance is '${options.allowance}'; give metres >= 0`);
+  const { Session } = loadSolver();
+  const session = new Session();
+  const id = loadMesh(session, positional[0]);
+  const result = JSON.parse(session.pattern(id, units, allowance));
+  writeAtomically(options.svg, result.svg);
+  if (options.report) writeAtomically(options.report, JSON.stringify(result.figures, null, 2));
+  const f = result.figures;
+  console.error(`pattern: ${f.panels.length} panels, ${f.seams.length} seams, sheet ${(100 * f.sheet_m[0]).toFixed(1)} x ${(100 * f.sheet_m[1]).toFixed(1)} cm -> ${options.svg}`);
 }
 
 /** Parses `--flag value` and `--switch` options; refuses unknown ones. */
@@ -257,6 +295,9 @@ export async function main(argv) {
         return 0;
       case 'transfer':
         transfer(rest);
+        return 0;
+      case 'pattern':
+        pattern(rest);
         return 0;
       case 'help':
       case '--help':

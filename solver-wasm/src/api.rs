@@ -86,6 +86,18 @@ impl Session {
         }
     }
 
+    /// The sewing pattern of a loaded garment (issue 22, `pattern.rs`) at `metres_per_unit`, with a
+    /// seam allowance in metres: JSON `{ "svg": sheet, "figures": per panel and seam }`.
+    pub fn pattern(&self, id: u32, metres_per_unit: f64, seam_allowance: f64) -> Result<String, JsError> {
+        let mesh = &self.loaded(id)?.mesh;
+        let options = crate::pattern::PatternOptions { seam_allowance, ..crate::pattern::PatternOptions::new(metres_per_unit) };
+        if !(seam_allowance.is_finite() && seam_allowance >= 0.0) {
+            return Err(to_js(Error::input(format!("pattern: the seam allowance is {seam_allowance} m; give a length >= 0 (0.01 for 1 cm)"))));
+        }
+        let pattern = crate::pattern::make_pattern(mesh, &mesh.positions, &options).map_err(to_js)?;
+        serde_json::to_string(&serde_json::json!({ "svg": crate::pattern::svg(&pattern), "figures": crate::pattern::figures(&pattern) })).map_err(|e| JsError::new(&e.to_string()))
+    }
+
     /// The mesh's figures as JSON (see `inspect::MeshFigures`).
     pub fn inspect(&self, id: u32) -> Result<String, JsError> {
         let loaded = self.loaded(id)?;

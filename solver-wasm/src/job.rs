@@ -77,6 +77,9 @@ pub struct JobOptions {
     /// system is above the measured crossover, else the CPU), `cpu`, or `gpu` (the GPU wherever one
     /// is usable; the CPU, with the reason in the report, where not). See `gpu::backend`.
     pub backend: SolverBackend,
+    /// Metres per model unit (0.01 for a model in centimetres), for what is made in real units: the
+    /// sewing pattern (`pattern`). None: not given (the pattern then asks for it).
+    pub units: Option<f64>,
 }
 
 /// The `backend` job option.
@@ -241,6 +244,9 @@ impl Job {
         }
         self.options.correspondence.check().map_err(|why| Error::input(format!("{name}: options.correspondence.{why}")))?;
         self.options.fitting.check().map_err(|why| Error::input(format!("{name}: options.fitting.{why}")))?;
+        if let Some(units) = self.options.units.filter(|u| !(u.is_finite() && *u > 0.0)) {
+            return Err(Error::input(format!("{name}: options.units is {units}: it takes metres per model unit, a number > 0 (0.01 for a model in centimetres)")));
+        }
         for (k, d) in self.texture_weights.iter().enumerate() {
             if d.garment >= self.garments.len() {
                 return Err(Error::input(format!("{name}: texture weight {k} names garment {}, but the job has {}", d.garment, self.garments.len())));

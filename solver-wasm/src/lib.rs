@@ -52,6 +52,7 @@ pub mod correspondence;
 pub mod shape_transfer;
 pub mod fitting;
 pub mod garment_metrics;
+pub mod pattern;
 pub mod job;
 pub mod scale_stage;
 pub mod transfer;

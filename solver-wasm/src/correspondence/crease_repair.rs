@@ -559,8 +559,9 @@ fn rest_triangle(rest: &[DVec3], [a, b, c]: [u32; 3]) -> DMat2 {
     DMat2::from_cols(DVec2::new(e1.length(), 0.0), DVec2::new(e2.dot(x), e2.dot(y)))
 }
 
+/// A triangle corner of an untangling problem: an unknown, or a point that stays.
 #[derive(Clone, Copy)]
-enum Corner {
+pub(crate) enum Corner {
     Free(usize),
     Rim(DVec2),
 }
@@ -577,11 +578,12 @@ fn signed_area(c: &[Corner; 3], x: &[DVec2]) -> f64 {
     0.5 * (b - a).perp_dot(d - a)
 }
 
-struct Shape {
+/// A triangle's reference shape in an untangling problem.
+pub(crate) struct Shape {
     /// Inverse of the scaled rest edge matrix: `J = X * inverse`.
-    inverse: DMat2,
+    pub(crate) inverse: DMat2,
     /// Its area.
-    weight: f64,
+    pub(crate) weight: f64,
 }
 
 fn chi(d: f64, eps: f64) -> f64 {
@@ -592,9 +594,10 @@ fn chi_derivative(d: f64, eps: f64) -> f64 {
     0.5 * (1.0 + d / (eps * eps + d * d).sqrt())
 }
 
-struct Problem<'a> {
-    corners: &'a [[Corner; 3]],
-    shapes: &'a [Shape],
+/// Garanzha et al. 2021's untangling problem over 2D unknowns (see the module's note).
+pub(crate) struct Problem<'a> {
+    pub(crate) corners: &'a [[Corner; 3]],
+    pub(crate) shapes: &'a [Shape],
 }
 
 impl Problem<'_> {
@@ -603,7 +606,7 @@ impl Problem<'_> {
         DMat2::from_cols(b - a, c - a) * self.shapes[t].inverse
     }
 
-    fn min_det(&self, x: &[DVec2]) -> f64 {
+    pub(crate) fn min_det(&self, x: &[DVec2]) -> f64 {
         (0..self.corners.len()).map(|t| self.jacobian(t, x).determinant()).fold(f64::INFINITY, f64::min)
     }
 
@@ -645,7 +648,7 @@ impl Problem<'_> {
     /// Garanzha et al. 2021's loop: minimize at `eps`, lower `eps` by how far the minimum moved and by
     /// the smallest determinant, until every determinant is positive and the energy has settled.
     /// Returns whether every triangle came out with `det J > 0`.
-    fn untangle(&self, x: &mut [DVec2], max_iterations: usize) -> bool {
+    pub(crate) fn untangle(&self, x: &mut [DVec2], max_iterations: usize) -> bool {
         let d0 = self.min_det(x);
         let mut eps = if d0 > 0.0 { 1e-9 } else { (1e-8 + 0.04 * d0 * d0).sqrt() };
         let mut iterations = 0;

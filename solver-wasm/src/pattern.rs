@@ -1,0 +1,671 @@
+//! Sewing pattern: the transferred garment cut into flat panels that sew back into it (issue 22).
+//!
+//! - **Panels** are the garment's UV charts (the shipped garments' charts are their panels: the shirt's
+//!   front, back and sleeves, the trousers' legs): triangles joined across an edge whose two sides share
+//!   both UV wedges. A garment without UVs has no seams to cut along and is refused with that reason.
+//! - **Flattening**, per panel, in true scale: the chart's own UVs scaled to the panel's 3D area as the
+//!   start, then local/global ARAP iterations (Liu et al. 2008, "A Local/Global Approach to Mesh
+//!   Parameterization": per triangle the rotation nearest its current shape, then one sparse solve of
+//!   the cotangent Laplacian, by PCG) against the fitted garment's own triangles, so lengths and areas
+//!   are those of the garment as it sits on the target.
+//! - **Seams** are the 3D edges whose two triangles lie in different panels (or on both sides of a
+//!   chart's own cut), in chains of edges that meet end to end between the same two panels. Each chain
+//!   gets a letter, `A` on one side and `A'` on the other, with a notch at its middle on both; its two
+//!   flattened lengths are reported, and their difference is ease.
+//! - **The sheet**: every panel turned so its longest extent (its grain line) runs down the sheet,
+//!   outlined at the sewing line and at the cutting line (a seam allowance outside it), laid out in
+//!   rows without overlap, with a 10 cm calibration square. Written as SVG in millimetres.
+//!
+//! Lengths are in metres: the job's `options.units` (metres per model unit) converts the garment's.
+
+use std::collections::HashMap;
+use std::fmt::Write as _;
+
+use glam::{DMat2, DVec2, DVec3};
+use nalgebra_sparse::{CooMatrix, CsrMatrix};
+
+use crate::error::{Error, Result};
+use crate::mesh::Mesh;
+use crate::pcg::{PcgOptions, SpdSolver};
+use crate::preconditioner::PreconditionerKind;
+
+/// What the pattern is made with.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PatternOptions {
+    /// Metres per model unit (0.01 for a model in centimetres).
+    pub metres_per_unit: f64,
+    /// Seam allowance, metres. Default 0.01.
+    pub seam_allowance: f64,
+    /// ARAP iterations per panel. Default 30.
+    pub iterations: usize,
+    /// Gap between panels on the sheet, metres. Default 0.02.
+    pub gap: f64,
+}
+
+impl PatternOptions {
+    pub fn new(metres_per_unit: f64) -> Self {
+        Self { metres_per_unit, seam_allowance: 0.01, iterations: 30, gap: 0.02 }
+    }
+}
+
+/// One flat panel.
+#[derive(Debug, Clone)]
+pub struct Panel {
+    pub name: String,
+    /// The garment's triangles in the panel.
+    pub faces: Vec<u32>,
+    /// Per panel vertex (a UV wedge of the garment), its garment vertex.
+    pub vertices: Vec<u32>,
+    /// Per panel vertex, its place on the sheet, metres.
+    pub flat: Vec<DVec2>,
+    /// The panel's triangles in panel vertices.
+    pub triangles: Vec<[u32; 3]>,
+    /// Its rims (sewing lines), each a loop of panel vertices, counter-clockwise around the panel.
+    pub rims: Vec<Vec<u32>>,
+    /// The cutting line around each rim (the seam allowance outside it), sheet metres.
+    pub cut: Vec<Vec<DVec2>>,
+    /// The grain line: from, to (sheet metres).
+    pub grain: [DVec2; 2],
+    pub figures: PanelFigures,
+}
+
+/// How true to the garment a panel is.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct PanelFigures {
+    /// Area-weighted mean of |log(sigma_1 sigma_2)| over its triangles (0: every area kept).
+    pub area_log_mean: f64,
+    /// 95th percentile of |flat length / garment length - 1| over its edges.
+    pub edge_error_p95: f64,
+    /// Triangles whose flat orientation is turned over.
+    pub flipped: usize,
+    /// Width and height on the sheet (with the allowance), metres.
+    pub width: f64,
+    pub height: f64,
+}
+
+/// One side of a seam: a chain of rim edges of a panel.
+#[derive(Debug, Clone)]
+pub struct SeamSide {
+    pub panel: usize,
+    /// Panel vertices along the chain, in order.
+    pub chain: Vec<u32>,
+    /// Flat length, metres.
+    pub length: f64,
+}
+
+/// A seam: two rim chains sewn together, `label` on the first side and `label'` on the second.
+#[derive(Debug, Clone)]
+pub struct Seam {
+    pub label: String,
+    pub sides: [SeamSide; 2],
+}
+
+impl Seam {
+    /// Length difference of the two sides over their mean (ease where by design).
+    pub fn ease(&self) -> f64 {
+        let [a, b] = [&self.sides[0], &self.sides[1]];
+        (a.length - b.length).abs() / (0.5 * (a.length + b.length)).max(f64::MIN_POSITIVE)
+    }
+}
+
+/// The pattern of one garment.
+#[derive(Debug, Clone)]
+pub struct Pattern {
+    pub garment: String,
+    pub panels: Vec<Panel>,
+    pub seams: Vec<Seam>,
+    /// Openings: rim chains that sew to nothing (hems, collar, cuffs), per panel with their length.
+    pub openings: Vec<(usize, Vec<u32>, f64)>,
+    /// Sheet size, metres.
+    pub sheet: DVec2,
+    /// The calibration square's corner on the sheet (its side is 0.1 m).
+    pub calibration: DVec2,
+}
+
+/// The panels (UV charts) of `garment`: per triangle its chart, numbered in order of first triangle.
+fn charts(garment: &Mesh) -> Vec<u32> {
+    let mut parent: Vec<u32> = (0..garment.triangle_count() as u32).collect();
+    fn find(parent: &mut [u32], mut a: u32) -> u32 {
+        while parent[a as usize] != a {
+            parent[a as usize] = parent[parent[a as usize] as usize];
+            a = parent[a as usize];
+        }
+        a
+    }
+    // an edge (as its two wedges) seen from two triangles joins them
+    let mut seen: HashMap<(u32, u32), u32> = HashMap::new();
+    for (f, w) in garment.triangle_uvs.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (w[k], w[(k + 1) % 3]);
+            let key = (a.min(b), a.max(b));
+            if let Some(&g) = seen.get(&key) {
+                let (ra, rb) = (find(&mut parent, f as u32), find(&mut parent, g));
+                parent[ra as usize] = rb;
+            } else {
+                seen.insert(key, f as u32);
+            }
+        }
+    }
+    let mut number: HashMap<u32, u32> = HashMap::new();
+    (0..garment.triangle_count() as u32)
+        .map(|f| {
+            let root = find(&mut parent, f);
+            let next = number.len() as u32;
+            *number.entry(root).or_insert(next)
+        })
+        .collect()
+}
+
+/// A triangle's corners in a frame of its own plane: columns are its edges from corner 0.
+fn in_plane(a: DVec3, b: DVec3, c: DVec3) -> [DVec2; 3] {
+    let e1 = b - a;
+    let e2 = c - a;
+    let x = e1.normalize_or_zero();
+    let y = (e2 - x * e2.dot(x)).normalize_or_zero();
+    [DVec2::ZERO, DVec2::new(e1.length(), 0.0), DVec2::new(e2.dot(x), e2.dot(y))]
+}
+
+fn cross2(a: DVec2, b: DVec2) -> f64 {
+    a.perp_dot(b)
+}
+
+/// Makes the pattern of `garment` (its triangles and UV charts) at `positions` (the transferred
+/// garment, model units).
+///
+/// # Errors
+/// `Error::Input` when the garment has no UVs (no charts to cut along) or `metres_per_unit` is not a
+/// positive number; solver errors from the flattening.
+pub fn make_pattern(garment: &Mesh, positions: &[DVec3], options: &PatternOptions) -> Result<Pattern> {
+    if !(options.metres_per_unit.is_finite() && options.metres_per_unit > 0.0) {
+        return Err(Error::input(format!("pattern: the units are {} metres per model unit; give a number > 0 (0.01 for a model in centimetres)", options.metres_per_unit)));
+    }
+    if !garment.has_uvs() {
+        return Err(Error::input(format!("pattern: {} has no UVs, so no charts to cut it into panels along; unwrap it (each UV chart becomes a panel)", garment.name)));
+    }
+    if positions.len() != garment.vertex_count() {
+        return Err(Error::input(format!("pattern: {} has {} vertices, the positions given {}", garment.name, garment.vertex_count(), positions.len())));
+    }
+    let metres: Vec<DVec3> = positions.iter().map(|&p| p * options.metres_per_unit).collect();
+    let chart = charts(garment);
+    let count = chart.iter().copied().max().map_or(0, |c| c as usize + 1);
+    let mut panels = Vec::with_capacity(count);
+    for c in 0..count {
+        let faces: Vec<u32> = (0..garment.triangle_count() as u32).filter(|&f| chart[f as usize] == c as u32).collect();
+        panels.push(flatten_panel(garment, &metres, &faces, format!("{} {}", garment.name, c + 1), options)?);
+    }
+    // names by size: the largest panels first
+    let mut order: Vec<usize> = (0..panels.len()).collect();
+    order.sort_by(|&a, &b| panels[b].faces.len().cmp(&panels[a].faces.len()).then(a.cmp(&b)));
+    let mut panels: Vec<Panel> = order.iter().map(|&k| panels[k].clone()).collect();
+    for (k, p) in panels.iter_mut().enumerate() {
+        p.name = format!("{} panel {}", garment.name, k + 1);
+    }
+    let (seams, openings) = seams(garment, &panels);
+    let (sheet, calibration) = lay_out(&mut panels, options);
+    Ok(Pattern { garment: garment.name.clone(), panels, seams, openings, sheet, calibration })
+}
+
+fn flatten_panel(garment: &Mesh, metres: &[DVec3], faces: &[u32], name: String, options: &PatternOptions) -> Result<Panel> {
+    // panel vertices: the chart's wedges
+    let mut local: HashMap<u32, u32> = HashMap::new();
+    let mut wedges: Vec<u32> = Vec::new();
+    let triangles: Vec<[u32; 3]> = faces
+        .iter()
+        .map(|&f| {
+            garment.triangle_uvs[f as usize].map(|w| {
+                *local.entry(w).or_insert_with(|| {
+                    wedges.push(w);
+                    wedges.len() as u32 - 1
+                })
+            })
+        })
+        .collect();
+    let vertices: Vec<u32> = wedges.iter().map(|&w| garment.uv_vertex[w as usize]).collect();
+    let rest: Vec<[DVec2; 3]> = triangles.iter().map(|t| { let [a, b, c] = t.map(|v| metres[vertices[v as usize] as usize]); in_plane(a, b, c) }).collect();
+    let area_3d: f64 = rest.iter().map(|r| 0.5 * cross2(r[1], r[2]).abs()).sum();
+    // start: the chart's UVs, scaled to the panel's area (and mirrored if the chart is wound clockwise)
+    let mut flat: Vec<DVec2> = wedges.iter().map(|&w| garment.uvs[w as usize]).collect();
+    let area_uv: f64 = triangles.iter().map(|t| 0.5 * cross2(flat[t[1] as usize] - flat[t[0] as usize], flat[t[2] as usize] - flat[t[0] as usize])).sum();
+    if area_uv < 0.0 {
+        for p in &mut flat {
+            p.x = -p.x;
+        }
+    }
+    let scale = if area_uv.abs() > 0.0 { (area_3d / area_uv.abs()).sqrt() } else { 1.0 };
+    for p in &mut flat {
+        *p *= scale;
+    }
+    arap(&mut flat, &triangles, &rest, options.iterations)?;
+    untangle_flips(&mut flat, &triangles, &rest);
+    let rims = rims(&triangles);
+    let figures = panel_figures(&flat, &triangles, &rest);
+    Ok(Panel { name, faces: faces.to_vec(), vertices, flat, triangles, rims, cut: Vec::new(), grain: [DVec2::ZERO; 2], figures })
+}
+
+/// Cotangent weight of the angle at corner `k` of a rest triangle, clamped at 0 (obtuse angles make
+/// the weight negative and the system indefinite).
+fn cot(r: &[DVec2; 3], k: usize) -> f64 {
+    let (o, a, b) = (r[k], r[(k + 1) % 3], r[(k + 2) % 3]);
+    let (u, v) = (a - o, b - o);
+    (u.dot(v) / cross2(u, v).abs().max(f64::MIN_POSITIVE)).max(0.0)
+}
+
+/// Local/global ARAP from `flat`, against the rest triangles `rest`; vertex 0 stays where it is.
+fn arap(flat: &mut [DVec2], triangles: &[[u32; 3]], rest: &[[DVec2; 3]], iterations: usize) -> Result<()> {
+    let n = flat.len();
+    if n < 3 || iterations == 0 {
+        return Ok(());
+    }
+    let mut coo = CooMatrix::new(n, n);
+    let mut total = 0.0;
+    for (t, r) in triangles.iter().zip(rest) {
+        for k in 0..3 {
+            // edge (i, j) opposite corner k
+            let (i, j) = (t[(k + 1) % 3] as usize, t[(k + 2) % 3] as usize);
+            let w = 0.5 * cot(r, k);
+            total += w;
+            coo.push(i, i, w);
+            coo.push(j, j, w);
+            coo.push(i, j, -w);
+            coo.push(j, i, -w);
+        }
+    }
+    // the pin: vertex 0 held by a weight of the mean edge weight's order
+    let pin = total / (3 * triangles.len()).max(1) as f64;
+    coo.push(0, 0, pin);
+    let matrix = CsrMatrix::from(&coo);
+    let solver = SpdSolver::new(matrix, PreconditionerKind::IncompleteCholesky)?.with_options(PcgOptions { tolerance: 1e-10, ..Default::default() }).named("pattern flattening");
+    for _ in 0..iterations {
+        let mut rhs = [vec![0.0; n], vec![0.0; n]];
+        for (t, r) in triangles.iter().zip(rest) {
+            // local: the rotation nearest the map from the rest triangle to the current one
+            let p = t.map(|v| flat[v as usize]);
+            let mut s = DMat2::ZERO;
+            for k in 0..3 {
+                let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+                let w = cot(r, k);
+                let (e, q) = (p[i] - p[j], r[i] - r[j]);
+                s += DMat2::from_cols(e * q.x, e * q.y) * w;
+            }
+            let angle = (s.x_axis.y - s.y_axis.x).atan2(s.x_axis.x + s.y_axis.y);
+            let rotation = DMat2::from_angle(angle);
+            for k in 0..3 {
+                let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+                let w = 0.5 * cot(r, k);
+                let d = rotation * (r[i] - r[j]) * w;
+                for axis in 0..2 {
+                    rhs[axis][t[i] as usize] += d[axis];
+                    rhs[axis][t[j] as usize] -= d[axis];
+                }
+            }
+        }
+        for axis in 0..2 {
+            rhs[axis][0] += pin * flat[0][axis];
+        }
+        let warm: Vec<Vec<f64>> = (0..2).map(|axis| flat.iter().map(|p| p[axis]).collect()).collect();
+        let solutions = solver.solve_many(&rhs.to_vec(), Some(&warm))?;
+        for (k, p) in flat.iter_mut().enumerate() {
+            *p = DVec2::new(solutions[0].x[k], solutions[1].x[k]);
+        }
+    }
+    Ok(())
+}
+
+/// Where ARAP left triangles turned over (it does not prevent it), the foldover-free energy of the
+/// correspondence's crease repair (Garanzha et al. 2021) from there, every vertex free but the first,
+/// against the true-scale triangles: it ends with none turned wherever it converges.
+fn untangle_flips(flat: &mut [DVec2], triangles: &[[u32; 3]], rest: &[[DVec2; 3]]) {
+    use crate::correspondence::crease_repair::{Corner, Problem, Shape};
+    let turned = |flat: &[DVec2]| triangles.iter().any(|t| { let p = t.map(|v| flat[v as usize]); !(cross2(p[1] - p[0], p[2] - p[0]) > 0.0) });
+    if !turned(flat) || flat.is_empty() {
+        return;
+    }
+    let pinned = flat[0];
+    let corners: Vec<[Corner; 3]> = triangles.iter().map(|t| t.map(|v| if v == 0 { Corner::Rim(pinned) } else { Corner::Free(v as usize - 1) })).collect();
+    let shapes: Vec<Shape> = rest
+        .iter()
+        .map(|r| {
+            let reference = DMat2::from_cols(r[1] - r[0], r[2] - r[0]);
+            Shape { inverse: reference.inverse(), weight: 0.5 * reference.determinant().abs() }
+        })
+        .collect();
+    let problem = Problem { corners: &corners, shapes: &shapes };
+    let mut x: Vec<DVec2> = flat[1..].to_vec();
+    problem.untangle(&mut x, 4000);
+    if problem.min_det(&x) > 0.0 {
+        flat[1..].copy_from_slice(&x);
+    }
+}
+
+fn panel_figures(flat: &[DVec2], triangles: &[[u32; 3]], rest: &[[DVec2; 3]]) -> PanelFigures {
+    let mut weighted = 0.0;
+    let mut area = 0.0;
+    let mut flipped = 0;
+    let mut errors = Vec::with_capacity(3 * triangles.len());
+    for (t, r) in triangles.iter().zip(rest) {
+        let p = t.map(|v| flat[v as usize]);
+        let a_flat = 0.5 * cross2(p[1] - p[0], p[2] - p[0]);
+        let a_rest = 0.5 * cross2(r[1] - r[0], r[2] - r[0]).abs();
+        if !(a_flat > 0.0) {
+            flipped += 1;
+        }
+        if a_rest > 0.0 {
+            weighted += a_rest * (a_flat.abs().max(f64::MIN_POSITIVE) / a_rest).ln().abs();
+            area += a_rest;
+        }
+        for k in 0..3 {
+            let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+            let l = (r[i] - r[j]).length();
+            if l > 0.0 {
+                errors.push(((p[i] - p[j]).length() / l - 1.0).abs());
+            }
+        }
+    }
+    errors.sort_by(f64::total_cmp);
+    let p95 = errors.get(((errors.len() as f64 * 0.95) as usize).min(errors.len().saturating_sub(1))).copied().unwrap_or(0.0);
+    PanelFigures { area_log_mean: if area > 0.0 { weighted / area } else { 0.0 }, edge_error_p95: p95, flipped, width: 0.0, height: 0.0 }
+}
+
+/// Directed rim edges of `triangles` (edges of one triangle only), chained into loops.
+fn rims(triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
+    let mut directed: HashMap<(u32, u32), usize> = HashMap::new();
+    for t in triangles {
+        for k in 0..3 {
+            *directed.entry((t[k], t[(k + 1) % 3])).or_default() += 1;
+        }
+    }
+    let mut next: HashMap<u32, u32> = HashMap::new();
+    let mut starts: Vec<u32> = Vec::new();
+    for &(a, b) in directed.keys() {
+        if !directed.contains_key(&(b, a)) {
+            next.insert(a, b);
+            starts.push(a);
+        }
+    }
+    starts.sort_unstable();
+    let mut used: std::collections::HashSet<u32> = std::collections::HashSet::new();
+    let mut loops = Vec::new();
+    for s in starts {
+        if used.contains(&s) {
+            continue;
+        }
+        let mut rim = vec![s];
+        used.insert(s);
+        let mut v = next[&s];
+        while v != s && used.insert(v) {
+            rim.push(v);
+            match next.get(&v) {
+                Some(&w) => v = w,
+                None => break,
+            }
+        }
+        loops.push(rim);
+    }
+    loops
+}
+
+/// The seams between panels and the openings (rim chains that sew to nothing).
+fn seams(garment: &Mesh, panels: &[Panel]) -> (Vec<Seam>, Vec<(usize, Vec<u32>, f64)>) {
+    // each rim edge by its garment vertices: which panel edges it is
+    let mut by_edge: HashMap<(u32, u32), Vec<(usize, u32, u32)>> = HashMap::new();
+    for (p, panel) in panels.iter().enumerate() {
+        for rim in &panel.rims {
+            for k in 0..rim.len() {
+                let (a, b) = (rim[k], rim[(k + 1) % rim.len()]);
+                let (ga, gb) = (panel.vertices[a as usize], panel.vertices[b as usize]);
+                by_edge.entry((ga.min(gb), ga.max(gb))).or_default().push((p, a, b));
+            }
+        }
+    }
+    let _ = garment;
+    // walk each rim: runs of consecutive edges that sew to the same other panel (or to nothing)
+    let mut seams: Vec<Seam> = Vec::new();
+    let mut openings = Vec::new();
+    let mut done: std::collections::HashSet<(usize, u32, u32)> = std::collections::HashSet::new();
+    for (p, panel) in panels.iter().enumerate() {
+        for rim in &panel.rims {
+            let m = rim.len();
+            let partner = |k: usize| -> Option<(usize, u32, u32)> {
+                let (a, b) = (rim[k], rim[(k + 1) % m]);
+                let (ga, gb) = (panel.vertices[a as usize], panel.vertices[b as usize]);
+                by_edge[&(ga.min(gb), ga.max(gb))].iter().copied().find(|&(q, c, d)| !(q == p && c == a && d == b))
+            };
+            let kind = |k: usize| partner(k).map(|(q, _, _)| q);
+            // start the walk where the kind changes, so that no run is split at the loop's start
+            let start = (0..m).find(|&k| kind(k) != kind((k + m - 1) % m)).unwrap_or(0);
+            let mut k = 0;
+            while k < m {
+                let first = (start + k) % m;
+                let this = kind(first);
+                let mut run = vec![rim[first]];
+                let mut edges = Vec::new();
+                while k < m && kind((start + k) % m) == this {
+                    let e = (start + k) % m;
+                    run.push(rim[(e + 1) % m]);
+                    edges.push(e);
+                    k += 1;
+                }
+                let length: f64 = run.windows(2).map(|w| panel.flat[w[0] as usize].distance(panel.flat[w[1] as usize])).sum();
+                match this {
+                    None => openings.push((p, run, length)),
+                    Some(q) => {
+                        if done.contains(&(p, rim[edges[0]], rim[(edges[0] + 1) % m])) {
+                            continue;
+                        }
+                        // the partner's chain: the partner edges of this run, in the partner's order
+                        let partner_edges: Vec<(usize, u32, u32)> = edges.iter().filter_map(|&e| partner(e)).collect();
+                        for &(q2, c, d) in &partner_edges {
+                            done.insert((q2, c, d));
+                        }
+                        for &e in &edges {
+                            done.insert((p, rim[e], rim[(e + 1) % m]));
+                        }
+                        let mut chain: Vec<u32> = partner_edges.iter().rev().flat_map(|&(_, c, d)| [c, d]).collect();
+                        chain.dedup();
+                        let other = &panels[q];
+                        let other_length: f64 = partner_edges.iter().map(|&(_, c, d)| other.flat[c as usize].distance(other.flat[d as usize])).sum();
+                        let label = seam_label(seams.len());
+                        seams.push(Seam { label, sides: [SeamSide { panel: p, chain: run, length }, SeamSide { panel: q, chain, length: other_length }] });
+                    }
+                }
+            }
+        }
+    }
+    (seams, openings)
+}
+
+/// A, B, ..., Z, AA, AB, ...
+fn seam_label(k: usize) -> String {
+    let letters = b"ABCDEFGHIJKLMNOPQRSTUVWXYZ";
+    if k < 26 {
+        (letters[k] as char).to_string()
+    } else {
+        format!("{}{}", letters[k / 26 - 1] as char, letters[k % 26] as char)
+    }
+}
+
+/// Turns each panel so its longest extent runs down the sheet, adds the cutting lines, and lays the
+/// panels out in rows; returns the sheet's size and the calibration square's corner.
+fn lay_out(panels: &mut [Panel], options: &PatternOptions) -> (DVec2, DVec2) {
+    for panel in panels.iter_mut() {
+        // principal axis of the flat vertices, turned to the sheet's vertical
+        let centre = panel.flat.iter().sum::<DVec2>() / panel.flat.len().max(1) as f64;
+        let (mut xx, mut xy, mut yy) = (0.0, 0.0, 0.0);
+        for p in &panel.flat {
+            let d = *p - centre;
+            xx += d.x * d.x;
+            xy += d.x * d.y;
+            yy += d.y * d.y;
+        }
+        let axis_angle = 0.5 * (2.0 * xy).atan2(xx - yy);
+        let turn = DMat2::from_angle(std::f64::consts::FRAC_PI_2 - axis_angle);
+        for p in panel.flat.iter_mut() {
+            *p = turn * (*p - centre);
+        }
+        panel.cut = panel.rims.iter().map(|rim| offset_outline(&rim.iter().map(|&v| panel.flat[v as usize]).collect::<Vec<_>>(), options.seam_allowance)).collect();
+    }
+    let bounds = |panel: &Panel| {
+        let mut lo = DVec2::splat(f64::INFINITY);
+        let mut hi = DVec2::splat(f64::NEG_INFINITY);
+        for p in panel.cut.iter().flatten().chain(panel.flat.iter()) {
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+        (lo, hi)
+    };
+    let total: f64 = panels.iter().map(|p| { let (lo, hi) = bounds(p); (hi - lo).x * (hi - lo).y }).sum();
+    let widest = panels.iter().map(|p| { let (lo, hi) = bounds(p); hi.x - lo.x }).fold(0.1, f64::max);
+    let row_width = widest.max(1.3 * total.sqrt()) + 2.0 * options.gap;
+    // rows, tallest first; the calibration square first in the first row
+    let mut order: Vec<usize> = (0..panels.len()).collect();
+    order.sort_by(|&a, &b| { let (la, ha) = bounds(&panels[a]); let (lb, hb) = bounds(&panels[b]); (hb.y - lb.y).total_cmp(&(ha.y - la.y)).then(a.cmp(&b)) });
+    let margin = options.gap;
+    let calibration = DVec2::new(margin, margin);
+    let mut x = margin + 0.1 + options.gap;
+    let mut y = margin;
+    let mut row_height: f64 = 0.1;
+    let mut width: f64 = x;
+    for k in order {
+        let (lo, hi) = bounds(&panels[k]);
+        let size = hi - lo;
+        if x + size.x + margin > row_width && x > margin {
+            y += row_height + options.gap;
+            x = margin;
+            row_height = 0.0;
+        }
+        let shift = DVec2::new(x, y) - lo;
+        let panel = &mut panels[k];
+        for p in panel.flat.iter_mut() {
+            *p += shift;
+        }
+        for p in panel.cut.iter_mut().flatten() {
+            *p += shift;
+        }
+        panel.figures.width = size.x;
+        panel.figures.height = size.y;
+        let centre_x = x + 0.5 * size.x;
+        panel.grain = [DVec2::new(centre_x, y + 0.2 * size.y), DVec2::new(centre_x, y + 0.8 * size.y)];
+        x += size.x + options.gap;
+        width = width.max(x);
+        row_height = row_height.max(size.y);
+    }
+    (DVec2::new(width + margin, y + row_height + margin), calibration)
+}
+
+/// `outline` (a loop, counter-clockwise around what it bounds) moved outward by `distance`, corners
+/// mitred up to three times the distance.
+fn offset_outline(outline: &[DVec2], distance: f64) -> Vec<DVec2> {
+    let m = outline.len();
+    (0..m)
+        .map(|k| {
+            let (prev, here, next) = (outline[(k + m - 1) % m], outline[k], outline[(k + 1) % m]);
+            let out = |a: DVec2, b: DVec2| { let d = (b - a).normalize_or_zero(); DVec2::new(d.y, -d.x) };
+            let (n1, n2) = (out(prev, here), out(here, next));
+            let sum = n1 + n2;
+            let denominator = 1.0 + n1.dot(n2);
+            let miter = if denominator > 1e-6 { sum * (distance / denominator) } else { n1 * distance };
+            here + miter.clamp_length_max(3.0 * distance)
+        })
+        .collect()
+}
+
+/// The pattern as an SVG sheet in millimetres.
+pub fn svg(pattern: &Pattern) -> String {
+    let mm = |v: f64| v * 1000.0;
+    let mut out = String::new();
+    let size = pattern.sheet;
+    let _ = writeln!(out, r#"<svg xmlns="http://www.w3.org/2000/svg" width="{:.1}mm" height="{:.1}mm" viewBox="0 0 {:.1} {:.1}" font-family="Helvetica, Arial, sans-serif">"#, mm(size.x), mm(size.y), mm(size.x), mm(size.y));
+    let _ = writeln!(out, "<title>Sewing pattern: {} ({} panels)</title>", escape(&pattern.garment), pattern.panels.len());
+    let _ = writeln!(out, r#"<rect width="100%" height="100%" fill="white"/>"#);
+    let path = |points: &[DVec2]| -> String {
+        let mut d = String::new();
+        for (k, p) in points.iter().enumerate() {
+            let _ = write!(d, "{}{:.2},{:.2} ", if k == 0 { "M" } else { "L" }, mm(p.x), mm(p.y));
+        }
+        d.push('Z');
+        d
+    };
+    // the calibration square
+    let c = pattern.calibration;
+    let _ = writeln!(out, r#"<g id="calibration"><rect x="{:.2}" y="{:.2}" width="100" height="100" fill="none" stroke="black" stroke-width="0.5"/><text x="{:.2}" y="{:.2}" font-size="6" text-anchor="middle">10 cm</text></g>"#, mm(c.x), mm(c.y), mm(c.x) + 50.0, mm(c.y) + 52.0);
+    for (k, panel) in pattern.panels.iter().enumerate() {
+        let _ = writeln!(out, r#"<g id="panel-{}">"#, k + 1);
+        for cut in &panel.cut {
+            let _ = writeln!(out, r#"<path class="cut" d="{}" fill="none" stroke="black" stroke-width="0.6"/>"#, path(cut));
+        }
+        for rim in &panel.rims {
+            let points: Vec<DVec2> = rim.iter().map(|&v| panel.flat[v as usize]).collect();
+            let _ = writeln!(out, r##"<path class="sew" d="{}" fill="#f4f1ea" stroke="#555" stroke-width="0.35" stroke-dasharray="3 2"/>"##, path(&points));
+        }
+        let [g0, g1] = panel.grain;
+        let _ = writeln!(out, r#"<line class="grain" x1="{:.2}" y1="{:.2}" x2="{:.2}" y2="{:.2}" stroke="black" stroke-width="0.4"/><path d="M{:.2},{:.2} l-2,-5 l4,0 Z M{:.2},{:.2} l-2,5 l4,0 Z" fill="black"/>"#, mm(g0.x), mm(g0.y), mm(g1.x), mm(g1.y), mm(g1.x), mm(g1.y), mm(g0.x), mm(g0.y));
+        let middle = (g0 + g1) * 0.5;
+        let _ = writeln!(out, r#"<text x="{:.2}" y="{:.2}" font-size="7" text-anchor="middle">{}</text><text x="{:.2}" y="{:.2}" font-size="5" text-anchor="middle">{:.1} x {:.1} cm, grain line</text>"#, mm(middle.x) + 4.0, mm(middle.y), escape(&panel.name), mm(middle.x) + 4.0, mm(middle.y) + 7.0, 100.0 * panel.figures.width, 100.0 * panel.figures.height);
+        let _ = writeln!(out, "</g>");
+    }
+    // seam labels and notches at each side's middle
+    for seam in &pattern.seams {
+        for (s, side) in seam.sides.iter().enumerate() {
+            let panel = &pattern.panels[side.panel];
+            let Some((point, normal)) = chain_middle(panel, &side.chain) else { continue };
+            let label = if s == 0 { seam.label.clone() } else { format!("{}'", seam.label) };
+            let inside = point - normal * 0.012;
+            let (n0, n1) = (point, point + normal * 0.006);
+            let _ = writeln!(out, r#"<line class="notch" x1="{:.2}" y1="{:.2}" x2="{:.2}" y2="{:.2}" stroke="black" stroke-width="0.6"/><text x="{:.2}" y="{:.2}" font-size="6" text-anchor="middle" dominant-baseline="middle">{}</text>"#, mm(n0.x), mm(n0.y), mm(n1.x), mm(n1.y), mm(inside.x), mm(inside.y), escape(&label));
+        }
+    }
+    for (k, (p, chain, length)) in pattern.openings.iter().enumerate() {
+        let panel = &pattern.panels[*p];
+        let Some((point, normal)) = chain_middle(panel, chain) else { continue };
+        let inside = point - normal * 0.015;
+        let _ = writeln!(out, r##"<text class="opening" x="{:.2}" y="{:.2}" font-size="4.5" text-anchor="middle" fill="#333">opening {} ({:.1} cm)</text>"##, mm(inside.x), mm(inside.y), k + 1, 100.0 * length);
+    }
+    out.push_str("</svg>\n");
+    out
+}
+
+/// The point half way along `chain` (by length) on `panel` and the outward normal there.
+fn chain_middle(panel: &Panel, chain: &[u32]) -> Option<(DVec2, DVec2)> {
+    let points: Vec<DVec2> = chain.iter().map(|&v| panel.flat[v as usize]).collect();
+    let total: f64 = points.windows(2).map(|w| w[0].distance(w[1])).sum();
+    let mut along = 0.0;
+    for w in points.windows(2) {
+        let l = w[0].distance(w[1]);
+        if along + l >= 0.5 * total && l > 0.0 {
+            let t = (0.5 * total - along) / l;
+            let d = (w[1] - w[0]) / l;
+            // rims run counter-clockwise around the panel: outward is to the right
+            return Some((w[0].lerp(w[1], t), DVec2::new(d.y, -d.x)));
+        }
+        along += l;
+    }
+    None
+}
+
+fn escape(text: &str) -> String {
+    text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+/// The pattern's figures for the report: per panel, per seam, the sheet.
+pub fn figures(pattern: &Pattern) -> serde_json::Value {
+    serde_json::json!({
+        "garment": pattern.garment,
+        "sheet_m": [pattern.sheet.x, pattern.sheet.y],
+        "panels": pattern.panels.iter().map(|p| serde_json::json!({
+            "name": p.name,
+            "triangles": p.triangles.len(),
+            "area_log_mean": p.figures.area_log_mean,
+            "edge_error_p95": p.figures.edge_error_p95,
+            "flipped": p.figures.flipped,
+            "width_m": p.figures.width,
+            "height_m": p.figures.height,
+        })).collect::<Vec<_>>(),
+        "seams": pattern.seams.iter().map(|s| serde_json::json!({
+            "label": s.label,
+            "panels": [pattern.panels[s.sides[0].panel].name, pattern.panels[s.sides[1].panel].name],
+            "lengths_m": [s.sides[0].length, s.sides[1].length],
+            "ease": s.ease(),
+        })).collect::<Vec<_>>(),
+        "openings": pattern.openings.iter().map(|(p, _, l)| serde_json::json!({ "panel": pattern.panels[*p].name, "length_m": l })).collect::<Vec<_>>(),
+    })
+}

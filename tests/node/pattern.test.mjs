@@ -1,0 +1,65 @@
+// `garment-transfer pattern` (issue 22): the shirt transferred onto the cow as sewing pattern panels,
+// from the file the transfer wrote, and its refusals of bad input.
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import { ROOT, cli } from './helpers.mjs';
+
+const PRESET = path.join(ROOT, 'public', 'presets', 'shirt-human-to-cow.job.json');
+const work = fs.mkdtempSync(path.join(os.tmpdir(), 'gt-pattern-'));
+const glb = path.join(work, 'shirt-on-cow.glb');
+
+test('the shirt on the cow becomes panels on one sheet: flat without flips, seams paired, 10 cm square', () => {
+  const run = cli('transfer', PRESET, '--out', glb);
+  assert.equal(run.status, 0, run.stderr);
+  const svg = path.join(work, 'pattern.svg');
+  const report = path.join(work, 'pattern.json');
+  const made = cli('pattern', glb, '--svg', svg, '--units', '1', '--report', report);
+  assert.equal(made.status, 0, made.stderr);
+  assert.match(made.stderr, /pattern: \d+ panels, \d+ seams/);
+  const figures = JSON.parse(fs.readFileSync(report, 'utf8'));
+  assert.ok(figures.panels.length >= 4, `${figures.panels.length} panels`);
+  for (const p of figures.panels) {
+    assert.equal(p.flipped, 0, `${p.name}: ${p.flipped} flipped`);
+    assert.ok(p.width_m > 0 && p.height_m > 0 && p.width_m <= figures.sheet_m[0] && p.height_m <= figures.sheet_m[1], p.name);
+  }
+  assert.ok(figures.seams.length >= 4, `${figures.seams.length} seams`);
+  for (const s of figures.seams) {
+    const [a, b] = s.lengths_m;
+    assert.ok(Math.abs(s.ease - Math.abs(a - b) / ((a + b) / 2)) < 1e-9, `seam ${s.label}: the ease is the two sides' difference`);
+  }
+  const sheet = fs.readFileSync(svg, 'utf8');
+  assert.match(sheet, /^<svg xmlns="http:\/\/www.w3.org\/2000\/svg" width="[\d.]+mm"/);
+  assert.ok(sheet.includes('width="100" height="100"'), 'the calibration square is 100 sheet millimetres');
+  assert.equal((sheet.match(/class="cut"/g) ?? []).length, (sheet.match(/class="sew"/g) ?? []).length, 'a cutting line around every sewing line');
+  for (const s of figures.seams) assert.ok(sheet.includes(`>${s.label}<`) && sheet.includes(`>${s.label}'<`), `seam ${s.label} labelled on both panels`);
+  // true scale: the same garment read as centimetres is 100 times smaller (no allowance, which is in metres)
+  const size = (units) => {
+    const out = path.join(work, `size-${units}.json`);
+    assert.equal(cli('pattern', glb, '--svg', path.join(work, `size-${units}.svg`), '--units', units, '--allowance', '0', '--report', out).status, 0);
+    return JSON.parse(fs.readFileSync(out, 'utf8')).panels.map((p) => p.height_m);
+  };
+  const [metre, centimetre] = [size('1'), size('0.01')];
+  metre.forEach((h, k) => assert.ok(Math.abs(centimetre[k] / h / 0.01 - 1) < 1e-3, `panel ${k + 1}: ${centimetre[k]} m at 0.01 m a unit, ${h} m at 1 m`));
+});
+
+test('pattern refuses what it cannot size or read, saying what is wrong', () => {
+  const svg = path.join(work, 'refused.svg');
+  const noUnits = cli('pattern', PRESET.replace('.job.json', '.missing.glb'), '--svg', svg);
+  assert.equal(noUnits.status, 2);
+  assert.match(noUnits.stderr, /size of a model unit is not known; pass --units/);
+  const badUnits = cli('pattern', glb, '--svg', svg, '--units', 'metre');
+  assert.equal(badUnits.status, 2);
+  assert.match(badUnits.stderr, /--units \(metres per model unit\) is 'metre'/);
+  const missing = cli('pattern', path.join(work, 'nothing.glb'), '--svg', svg, '--units', '1');
+  assert.equal(missing.status, 1);
+  assert.match(missing.stderr, /nothing\.glb: cannot read the file \(no such file\)/);
+  const job = path.join(work, 'bad-units.job.json');
+  fs.writeFileSync(job, JSON.stringify({ options: { units: -1 } }));
+  const fromJob = cli('pattern', glb, '--svg', svg, '--job', job);
+  assert.equal(fromJob.status, 1);
+  assert.match(fromJob.stderr, /options\.units is -1/);
+  assert.ok(!fs.existsSync(svg), 'nothing written on a refusal');
+});
