@@ -20,10 +20,12 @@ const USAGE = `usage:
   garment-transfer inspect FILE [--json]   print a mesh's figures (.obj, .glb, .gltf)
   garment-transfer transfer JOB.json --out OUT.glb [--report REPORT.json] [--with-body] [--deformed-body BODY.glb]
   garment-transfer batch JOB.json... --out-dir DIR [--with-body] [--threads N]
-  garment-transfer pattern OUT.glb --svg PATTERN.svg [--job JOB.json] [--units M] [--allowance M] [--report FIGURES.json]
+  garment-transfer pattern OUT.glb --svg PATTERN.svg [--pdf PATTERN.pdf] [--paper a4|letter] [--job JOB.json]
+                           [--units M] [--allowance M] [--report FIGURES.json]
                                            the garment of OUT.glb (written without --with-body) as sewing
-                                           pattern panels; M: metres per model unit (or the job's
-                                           options.units), the seam allowance in metres (default 0.01)
+                                           pattern panels on one SVG sheet, and tiled on pages in a PDF;
+                                           M: metres per model unit (or the job's options.units), the
+                                           seam allowance in metres (default 0.01)
   garment-transfer help`;
 
 class UsageError extends Error {}
@@ -118,7 +120,9 @@ function inspect(args) {
 
 /** `pattern OUT.glb --svg PATTERN.svg`: the transferred garment as sewing pattern panels (issue 22). */
 function pattern(args) {
-  const { positional, options } = parseOptions(args, ['--svg', '--job', '--units', '--allowance', '--report'], []);
+  const { positional, options } = parseOptions(args, ['--svg', '--pdf', '--paper', '--job', '--units', '--allowance', '--report'], []);
+  const paper = options.paper ?? 'a4';
+  if (!['a4', 'letter'].includes(paper)) throw new UsageError(`pattern: --paper is '${paper}'; give a4 or letter`);
   if (positional.length !== 1) throw new UsageError('pattern: name one transferred garment file (OUT.glb)');
   if (!options.svg) throw new UsageError('pattern: --svg PATTERN.svg is required');
   const number = (text, what) => {
@@ -144,10 +148,12 @@ function pattern(args) {
   const session = new Session();
   const id = loadMesh(session, positional[0]);
   const result = JSON.parse(session.pattern(id, units, allowance));
+  const pdf = options.pdf ? session.pattern_pdf(id, units, allowance, paper) : undefined;
   writeAtomically(options.svg, result.svg);
+  if (pdf) writeAtomically(options.pdf, pdf);
   if (options.report) writeAtomically(options.report, JSON.stringify(result.figures, null, 2));
   const f = result.figures;
-  console.error(`pattern: ${f.panels.length} panels, ${f.seams.length} seams, sheet ${(100 * f.sheet_m[0]).toFixed(1)} x ${(100 * f.sheet_m[1]).toFixed(1)} cm -> ${options.svg}`);
+  console.error(`pattern: ${f.panels.length} panels, ${f.seams.length} seams, sheet ${(100 * f.sheet_m[0]).toFixed(1)} x ${(100 * f.sheet_m[1]).toFixed(1)} cm -> ${options.svg}${pdf ? `, ${options.pdf} (${paper})` : ''}`);
 }
 
 /** Parses `--flag value` and `--switch` options; refuses unknown ones. */

@@ -98,6 +98,19 @@ impl Session {
         serde_json::to_string(&serde_json::json!({ "svg": crate::pattern::svg(&pattern), "figures": crate::pattern::figures(&pattern) })).map_err(|e| JsError::new(&e.to_string()))
     }
 
+    /// The sewing pattern of `pattern` tiled on `paper` ("a4" or "letter") as PDF bytes.
+    pub fn pattern_pdf(&self, id: u32, metres_per_unit: f64, seam_allowance: f64, paper: &str) -> Result<Vec<u8>, JsError> {
+        let paper = match paper {
+            "a4" => crate::pattern::Paper::A4,
+            "letter" => crate::pattern::Paper::Letter,
+            other => return Err(to_js(Error::input(format!("pattern: the paper '{other}' is not known; give a4 or letter")))),
+        };
+        let mesh = &self.loaded(id)?.mesh;
+        let options = crate::pattern::PatternOptions { seam_allowance, ..crate::pattern::PatternOptions::new(metres_per_unit) };
+        let pattern = crate::pattern::make_pattern(mesh, &mesh.positions, &options).map_err(to_js)?;
+        Ok(crate::pattern::pdf(&pattern, paper))
+    }
+
     /// The mesh's figures as JSON (see `inspect::MeshFigures`).
     pub fn inspect(&self, id: u32) -> Result<String, JsError> {
         let loaded = self.loaded(id)?;

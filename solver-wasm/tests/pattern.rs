@@ -11,7 +11,7 @@
 #[path = "support/shirt_on_the_cow.rs"]
 mod shirt_on_the_cow;
 
-use garment_solver::pattern::{figures, make_pattern, svg, PatternOptions};
+use garment_solver::pattern::{figures, make_pattern, pdf, svg, Paper, PatternOptions};
 use glam::DVec2;
 
 #[test]
@@ -79,4 +79,32 @@ fn a_garment_without_uvs_or_units_is_refused_with_the_reason() {
     shirt.triangle_uvs.clear();
     let error = make_pattern(&shirt, &positions, &PatternOptions::new(1.0)).unwrap_err().to_string();
     assert!(error.contains("no UVs"), "{error}");
+}
+
+/// The PDF tiles the sheet on A4 at true scale: enough pages to cover it, and the calibration square
+/// drawn 10 cm wide in the file's own units (72 / 2.54 points a centimetre).
+#[test]
+fn the_pdf_tiles_the_sheet_at_true_scale() {
+    let (_, shirt, positions) = shirt_on_the_cow::shirt_on_the_cow();
+    let pattern = make_pattern(&shirt, &positions, &PatternOptions::new(0.5)).expect("pattern");
+    for paper in [Paper::A4, Paper::Letter] {
+        let bytes = pdf(&pattern, paper);
+        let text = String::from_utf8_lossy(&bytes);
+        assert!(text.starts_with("%PDF-"));
+        let pages = text.matches("/Type /Page\n").count() + text.matches("/Type /Page ").count() + text.matches("/Type /Page/").count();
+        let window = paper.size() - DVec2::splat(0.02);
+        let step = window - DVec2::splat(0.01);
+        let expected = (((pattern.sheet.x - 0.01) / step.x).ceil() * ((pattern.sheet.y - 0.01) / step.y).ceil()) as usize;
+        let counted = text.matches("/MediaBox").count();
+        assert_eq!(counted, expected, "{paper:?}: one page per window of the sheet ({pages} page objects seen)");
+        // every `x y w h re` of the content streams; the calibration square is one 283.46 pt each way
+        let numbers: Vec<&str> = text.split_whitespace().collect();
+        let ten_cm = 0.1 * 72.0 / 0.0254;
+        let squares = numbers.windows(5).filter(|w| w[4] == "re").filter(|w| {
+            let (width, height) = (w[2].parse::<f64>().unwrap_or(0.0), w[3].parse::<f64>().unwrap_or(0.0));
+            (width - ten_cm).abs() < 0.01 && (height - ten_cm).abs() < 0.01
+        }).count();
+        assert!(squares >= 1, "{paper:?}: the 10 cm square is drawn at {ten_cm:.3} pt");
+        assert!(text.contains("page 1 of"), "pages are numbered");
+    }
 }

@@ -16,7 +16,8 @@ test('the shirt on the cow becomes panels on one sheet: flat without flips, seam
   assert.equal(run.status, 0, run.stderr);
   const svg = path.join(work, 'pattern.svg');
   const report = path.join(work, 'pattern.json');
-  const made = cli('pattern', glb, '--svg', svg, '--units', '1', '--report', report);
+  const pdf = path.join(work, 'pattern.pdf');
+  const made = cli('pattern', glb, '--svg', svg, '--pdf', pdf, '--paper', 'letter', '--units', '1', '--report', report);
   assert.equal(made.status, 0, made.stderr);
   assert.match(made.stderr, /pattern: \d+ panels, \d+ seams/);
   const figures = JSON.parse(fs.readFileSync(report, 'utf8'));
@@ -30,6 +31,10 @@ test('the shirt on the cow becomes panels on one sheet: flat without flips, seam
     const [a, b] = s.lengths_m;
     assert.ok(Math.abs(s.ease - Math.abs(a - b) / ((a + b) / 2)) < 1e-9, `seam ${s.label}: the ease is the two sides' difference`);
   }
+  const pages = fs.readFileSync(pdf, 'latin1');
+  assert.ok(pages.startsWith('%PDF-'), 'a PDF');
+  assert.match(pages, /\/MediaBox \[0 0 612 792\]/, 'US letter pages, 612 x 792 pt');
+  assert.ok(/ 283\.46\d* 283\.46\d* re/.test(pages), 'the 10 cm square is 283.46 pt each way');
   const sheet = fs.readFileSync(svg, 'utf8');
   assert.match(sheet, /^<svg xmlns="http:\/\/www.w3.org\/2000\/svg" width="[\d.]+mm"/);
   assert.ok(sheet.includes('width="100" height="100"'), 'the calibration square is 100 sheet millimetres');
@@ -50,6 +55,9 @@ test('pattern refuses what it cannot size or read, saying what is wrong', () => 
   const noUnits = cli('pattern', PRESET.replace('.job.json', '.missing.glb'), '--svg', svg);
   assert.equal(noUnits.status, 2);
   assert.match(noUnits.stderr, /size of a model unit is not known; pass --units/);
+  const badPaper = cli('pattern', glb, '--svg', svg, '--units', '1', '--paper', 'a3');
+  assert.equal(badPaper.status, 2);
+  assert.match(badPaper.stderr, /--paper is 'a3'; give a4 or letter/);
   const badUnits = cli('pattern', glb, '--svg', svg, '--units', 'metre');
   assert.equal(badUnits.status, 2);
   assert.match(badUnits.stderr, /--units \(metres per model unit\) is 'metre'/);
