@@ -21,11 +21,12 @@ const USAGE = `usage:
   garment-transfer transfer JOB.json --out OUT.glb [--report REPORT.json] [--with-body] [--deformed-body BODY.glb]
   garment-transfer batch JOB.json... --out-dir DIR [--with-body] [--threads N]
   garment-transfer pattern OUT.glb --svg PATTERN.svg [--pdf PATTERN.pdf] [--paper a4|letter] [--job JOB.json]
-                           [--units M] [--allowance M] [--report FIGURES.json]
+                           [--units M] [--allowance M] [--cut-depth N] [--report FIGURES.json]
                                            the garment of OUT.glb (written without --with-body) as sewing
                                            pattern panels on one SVG sheet, and tiled on pages in a PDF;
                                            M: metres per model unit (or the job's options.units), the
-                                           seam allowance in metres (default 0.01)
+                                           seam allowance in metres (default 0.01); N: cut a panel that
+                                           flattens badly in two, up to N times (default 0)
   garment-transfer help`;
 
 class UsageError extends Error {}
@@ -120,7 +121,7 @@ function inspect(args) {
 
 /** `pattern OUT.glb --svg PATTERN.svg`: the transferred garment as sewing pattern panels (issue 22). */
 function pattern(args) {
-  const { positional, options } = parseOptions(args, ['--svg', '--pdf', '--paper', '--job', '--units', '--allowance', '--report'], []);
+  const { positional, options } = parseOptions(args, ['--svg', '--pdf', '--paper', '--job', '--units', '--allowance', '--cut-depth', '--report'], []);
   const paper = options.paper ?? 'a4';
   if (!['a4', 'letter'].includes(paper)) throw new UsageError(`pattern: --paper is '${paper}'; give a4 or letter`);
   if (positional.length !== 1) throw new UsageError('pattern: name one transferred garment file (OUT.glb)');
@@ -144,11 +145,13 @@ function pattern(args) {
   if (units === undefined) throw new UsageError('pattern: the size of a model unit is not known; pass --units M (metres per model unit, 0.01 for centimetres) or a --job whose options.units says it');
   const allowance = options.allowance === undefined ? 0.01 : Number(options.allowance);
   if (!Number.isFinite(allowance) || allowance < 0) throw new UsageError(`pattern: --allowance is '${options.allowance}'; give metres >= 0`);
+  const depth = options['cut-depth'] === undefined ? 0 : Number(options['cut-depth']);
+  if (!Number.isInteger(depth) || depth < 0 || depth > 8) throw new UsageError(`pattern: --cut-depth is '${options['cut-depth']}'; give a whole number from 0 to 8`);
   const { Session } = loadSolver();
   const session = new Session();
   const id = loadMesh(session, positional[0]);
-  const result = JSON.parse(session.pattern(id, units, allowance));
-  const pdf = options.pdf ? session.pattern_pdf(id, units, allowance, paper) : undefined;
+  const result = JSON.parse(session.pattern(id, units, allowance, depth));
+  const pdf = options.pdf ? session.pattern_pdf(id, units, allowance, depth, paper) : undefined;
   writeAtomically(options.svg, result.svg);
   if (pdf) writeAtomically(options.pdf, pdf);
   if (options.report) writeAtomically(options.report, JSON.stringify(result.figures, null, 2));

@@ -87,10 +87,11 @@ impl Session {
     }
 
     /// The sewing pattern of a loaded garment (issue 22, `pattern.rs`) at `metres_per_unit`, with a
-    /// seam allowance in metres: JSON `{ "svg": sheet, "figures": per panel and seam }`.
-    pub fn pattern(&self, id: u32, metres_per_unit: f64, seam_allowance: f64) -> Result<String, JsError> {
+    /// seam allowance in metres, each chart cut in two up to `cut_depth` times where it flattens
+    /// badly: JSON `{ "svg": sheet, "figures": per panel and seam }`.
+    pub fn pattern(&self, id: u32, metres_per_unit: f64, seam_allowance: f64, cut_depth: u32) -> Result<String, JsError> {
         let mesh = &self.loaded(id)?.mesh;
-        let options = crate::pattern::PatternOptions { seam_allowance, ..crate::pattern::PatternOptions::new(metres_per_unit) };
+        let options = crate::pattern::PatternOptions { seam_allowance, max_cut_depth: cut_depth as usize, ..crate::pattern::PatternOptions::new(metres_per_unit) };
         if !(seam_allowance.is_finite() && seam_allowance >= 0.0) {
             return Err(to_js(Error::input(format!("pattern: the seam allowance is {seam_allowance} m; give a length >= 0 (0.01 for 1 cm)"))));
         }
@@ -99,14 +100,14 @@ impl Session {
     }
 
     /// The sewing pattern of `pattern` tiled on `paper` ("a4" or "letter") as PDF bytes.
-    pub fn pattern_pdf(&self, id: u32, metres_per_unit: f64, seam_allowance: f64, paper: &str) -> Result<Vec<u8>, JsError> {
+    pub fn pattern_pdf(&self, id: u32, metres_per_unit: f64, seam_allowance: f64, cut_depth: u32, paper: &str) -> Result<Vec<u8>, JsError> {
         let paper = match paper {
             "a4" => crate::pattern::Paper::A4,
             "letter" => crate::pattern::Paper::Letter,
             other => return Err(to_js(Error::input(format!("pattern: the paper '{other}' is not known; give a4 or letter")))),
         };
         let mesh = &self.loaded(id)?.mesh;
-        let options = crate::pattern::PatternOptions { seam_allowance, ..crate::pattern::PatternOptions::new(metres_per_unit) };
+        let options = crate::pattern::PatternOptions { seam_allowance, max_cut_depth: cut_depth as usize, ..crate::pattern::PatternOptions::new(metres_per_unit) };
         let pattern = crate::pattern::make_pattern(mesh, &mesh.positions, &options).map_err(to_js)?;
         Ok(crate::pattern::pdf(&pattern, paper))
     }

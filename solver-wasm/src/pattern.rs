@@ -40,11 +40,27 @@ pub struct PatternOptions {
     pub iterations: usize,
     /// Gap between panels on the sheet, metres. Default 0.02.
     pub gap: f64,
+    /// A panel whose flattening changes areas more than this (area-weighted mean |log(s1 s2)|) or
+    /// edge lengths more than `max_edge_error` (p95) is cut in two across its longest extent, and so
+    /// on. Defaults 0.02 and 0.03: what issue 22 asks of a panel that sews into its garment.
+    pub max_area_error: f64,
+    pub max_edge_error: f64,
+    /// A panel of fewer triangles than this is not cut further. Default 16.
+    pub min_panel_triangles: usize,
+    /// How many times a chart may be cut in two, and its halves again (each half in its pieces joined
+    /// through edges). Default 0: the charts are the panels, as the garment's author cut them.
+    /// Measured on the shirt on the cow (20 Dec 2026; depth: panels, worst area |log| mean, worst edge
+    /// p95, triangle-weighted area / edge, largest seam ease): 0: 4, 0.161, 0.267, 0.115 / 0.183,
+    /// 17.5%; 1: 13, 0.108, 0.166, 0.071 / 0.102, 26%; 2: 23, 0.093, 0.108, 0.055 / 0.067, 21%; 3: 39,
+    /// 0.256, 0.103, 0.051 / 0.049, 33%. Cutting lowers the mean distortion but not the worst (the
+    /// crumpled parts of the fitted shirt are not flat at any size) and multiplies the panels, so it
+    /// is the user's choice (`--cut-depth`).
+    pub max_cut_depth: usize,
 }
 
 impl PatternOptions {
     pub fn new(metres_per_unit: f64) -> Self {
-        Self { metres_per_unit, seam_allowance: 0.01, iterations: 30, gap: 0.02 }
+        Self { metres_per_unit, seam_allowance: 0.01, iterations: 30, gap: 0.02, max_area_error: 0.02, max_edge_error: 0.03, min_panel_triangles: 16, max_cut_depth: 0 }
     }
 }
 
@@ -189,9 +205,20 @@ pub fn make_pattern(garment: &Mesh, positions: &[DVec3], options: &PatternOption
     let chart = charts(garment);
     let count = chart.iter().copied().max().map_or(0, |c| c as usize + 1);
     let mut panels = Vec::with_capacity(count);
-    for c in 0..count {
-        let faces: Vec<u32> = (0..garment.triangle_count() as u32).filter(|&f| chart[f as usize] == c as u32).collect();
-        panels.push(flatten_panel(garment, &metres, &faces, format!("{} {}", garment.name, c + 1), options)?);
+    // each chart flattened; a panel the flattening distorts past the bounds cut in two, and again
+    let mut work: Vec<(Vec<u32>, usize)> = (0..count).map(|c| ((0..garment.triangle_count() as u32).filter(|&f| chart[f as usize] == c as u32).collect(), 0)).collect();
+    while let Some((faces, depth)) = work.pop() {
+        let panel = flatten_panel(garment, &metres, &faces, String::new(), options)?;
+        let f = panel.figures;
+        let distorted = f.flipped > 0 || f.area_log_mean > options.max_area_error || f.edge_error_p95 > options.max_edge_error;
+        if distorted && depth < options.max_cut_depth && faces.len() >= 2 * options.min_panel_triangles {
+            let halves = split(garment, &metres, &faces);
+            if halves.len() > 1 {
+                work.extend(halves.into_iter().map(|h| (h, depth + 1)));
+                continue;
+            }
+        }
+        panels.push(panel);
     }
     // names by size: the largest panels first
     let mut order: Vec<usize> = (0..panels.len()).collect();
@@ -203,6 +230,76 @@ pub fn make_pattern(garment: &Mesh, positions: &[DVec3], options: &PatternOption
     let (seams, openings) = seams(garment, &panels);
     let (sheet, calibration) = lay_out(&mut panels, options);
     Ok(Pattern { garment: garment.name.clone(), panels, seams, openings, sheet, calibration })
+}
+
+/// `faces` cut in two across their longest extent (the plane through the median of the triangles'
+/// centres, across their principal axis), each side in its pieces joined through edges.
+fn split(garment: &Mesh, metres: &[DVec3], faces: &[u32]) -> Vec<Vec<u32>> {
+    let centres: Vec<DVec3> = faces.iter().map(|&f| garment.triangles[f as usize].iter().map(|&v| metres[v as usize]).sum::<DVec3>() / 3.0).collect();
+    let mean = centres.iter().sum::<DVec3>() / centres.len().max(1) as f64;
+    // principal axis by power iteration on the covariance
+    let mut covariance = glam::DMat3::ZERO;
+    for c in &centres {
+        let d = *c - mean;
+        covariance += glam::DMat3::from_cols(d * d.x, d * d.y, d * d.z);
+    }
+    let mut axis = DVec3::new(1.0, 0.7, 0.3).normalize();
+    for _ in 0..50 {
+        axis = (covariance * axis).normalize_or_zero();
+        if axis == DVec3::ZERO {
+            return vec![faces.to_vec()];
+        }
+    }
+    let mut along: Vec<f64> = centres.iter().map(|c| (*c - mean).dot(axis)).collect();
+    let projections = along.clone();
+    along.sort_by(f64::total_cmp);
+    let median = along[along.len() / 2];
+    let mut pieces = Vec::new();
+    for side in [false, true] {
+        let members: Vec<u32> = faces.iter().zip(&projections).filter(|(_, &t)| (t >= median) == side).map(|(&f, _)| f).collect();
+        pieces.extend(edge_connected(garment, &members));
+    }
+    pieces.retain(|p| !p.is_empty());
+    pieces
+}
+
+/// `faces` in the pieces joined through edges of the UV chart (shared wedges).
+fn edge_connected(garment: &Mesh, faces: &[u32]) -> Vec<Vec<u32>> {
+    let mut by_edge: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+    for (k, &f) in faces.iter().enumerate() {
+        let w = garment.triangle_uvs[f as usize];
+        for e in 0..3 {
+            let (a, b) = (w[e], w[(e + 1) % 3]);
+            by_edge.entry((a.min(b), a.max(b))).or_default().push(k);
+        }
+    }
+    let mut piece = vec![usize::MAX; faces.len()];
+    let mut out: Vec<Vec<u32>> = Vec::new();
+    for start in 0..faces.len() {
+        if piece[start] != usize::MAX {
+            continue;
+        }
+        let id = out.len();
+        piece[start] = id;
+        let mut stack = vec![start];
+        let mut members = Vec::new();
+        while let Some(k) = stack.pop() {
+            members.push(faces[k]);
+            let w = garment.triangle_uvs[faces[k] as usize];
+            for e in 0..3 {
+                let (a, b) = (w[e], w[(e + 1) % 3]);
+                for &j in &by_edge[&(a.min(b), a.max(b))] {
+                    if piece[j] == usize::MAX {
+                        piece[j] = id;
+                        stack.push(j);
+                    }
+                }
+            }
+        }
+        members.sort_unstable();
+        out.push(members);
+    }
+    out
 }
 
 fn flatten_panel(garment: &Mesh, metres: &[DVec3], faces: &[u32], name: String, options: &PatternOptions) -> Result<Panel> {

@@ -108,3 +108,24 @@ fn the_pdf_tiles_the_sheet_at_true_scale() {
         assert!(text.contains("page 1 of"), "pages are numbered");
     }
 }
+
+/// Cutting panels that flatten badly (`max_cut_depth`): more panels, every triangle in one of them,
+/// none turned over, and less distortion on the whole (triangle-weighted) than the charts as they are.
+#[test]
+fn cutting_badly_flattened_panels_lowers_the_distortion() {
+    let (_, shirt, positions) = shirt_on_the_cow::shirt_on_the_cow();
+    let weighted = |depth: usize| {
+        let options = PatternOptions { max_cut_depth: depth, ..PatternOptions::new(1.0) };
+        let pattern = make_pattern(&shirt, &positions, &options).expect("pattern");
+        assert_eq!(pattern.panels.iter().map(|p| p.triangles.len()).sum::<usize>(), shirt.triangle_count());
+        assert!(pattern.panels.iter().all(|p| p.figures.flipped == 0));
+        let total = shirt.triangle_count() as f64;
+        let area = pattern.panels.iter().map(|p| p.figures.area_log_mean * p.triangles.len() as f64).sum::<f64>() / total;
+        let edge = pattern.panels.iter().map(|p| p.figures.edge_error_p95 * p.triangles.len() as f64).sum::<f64>() / total;
+        (pattern.panels.len(), area, edge)
+    };
+    let (charts, area0, edge0) = weighted(0);
+    let (cut, area2, edge2) = weighted(2);
+    assert!(cut > charts, "{charts} charts became {cut} panels");
+    assert!(area2 < area0 && edge2 < edge0, "area {area0} -> {area2}, edge {edge0} -> {edge2}");
+}

@@ -58,6 +58,9 @@ test('pattern refuses what it cannot size or read, saying what is wrong', () => 
   const badPaper = cli('pattern', glb, '--svg', svg, '--units', '1', '--paper', 'a3');
   assert.equal(badPaper.status, 2);
   assert.match(badPaper.stderr, /--paper is 'a3'; give a4 or letter/);
+  const badDepth = cli('pattern', glb, '--svg', svg, '--units', '1', '--cut-depth', '1.5');
+  assert.equal(badDepth.status, 2);
+  assert.match(badDepth.stderr, /--cut-depth is '1\.5'; give a whole number from 0 to 8/);
   const badUnits = cli('pattern', glb, '--svg', svg, '--units', 'metre');
   assert.equal(badUnits.status, 2);
   assert.match(badUnits.stderr, /--units \(metres per model unit\) is 'metre'/);
