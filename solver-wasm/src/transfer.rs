@@ -132,7 +132,10 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
 
         let source_inner: Vec<(&[DVec3], &[[u32; 3]])> = garments[..k].iter().map(|g| (g.positions.as_slice(), g.triangles.as_slice())).collect();
         let source_layers = if k == 0 { None } else { Some(CollisionSurface::with_layers((&source.positions, &source.triangles), &source_inner)?) };
-        let mut measure = GarmentMeasure { scale: s, source_distances: eps, weighted: None, source_cosines, source_layers };
+        // SPEC section 5's eps_i for clearance_error: the plain distance of the source vertex to the
+        // source body (the fitting's own clearances above are signed and normal-compatible)
+        let source_distances: Vec<f64> = garment.positions.iter().map(|&p| source_body.bvh.closest_point(p).map_or(0.0, |hit| hit.distance)).collect();
+        let mut measure = GarmentMeasure { scale: s, source_distances, weighted: None, source_cosines, source_layers };
         let mut entry = garment_figures(garment, &result.positions, &measure, &surface, &target_body)?;
         entry["pushed_out"] = json!(result.pushed_out);
         entry["projected"] = json!(result.projected);
