@@ -6,7 +6,9 @@
 //   garment-transfer batch JOB... --out-dir DIR [--with-body] [--threads N]   many jobs on worker threads
 //   garment-transfer help                     this text
 //
-// Exit status: 0 on success; 1 with one line on standard error for bad input; 2 for bad usage.
+// Exit status: 0 on success; 1 with one line on standard error for bad input; 2 for bad usage; 3 when
+// the solver itself failed (a solve that did not converge, a NaN, an internal error: the core's
+// error `kind` is not `input`), which is not the user's input to fix.
 
 import fs from 'node:fs';
 import path from 'node:path';
@@ -329,7 +331,7 @@ export async function main(argv) {
       return 2;
     }
     console.error(`garment-transfer: ${error.message}`);
-    return 1;
+    return error?.kind !== undefined && error.kind !== 'input' ? 3 : 1;
   }
 }
 

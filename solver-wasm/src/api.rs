@@ -18,8 +18,13 @@ use crate::inspect::mesh_figures;
 use crate::mesh::{Mesh, RenderBuffers};
 use crate::topology::Topology;
 
+/// The core's error as a JS `Error` carrying its message and, as `kind`, `Error::kind_name`, so that
+/// the app and the command line tell bad input (the user's to fix) from a solver failure (ours).
 fn to_js(error: Error) -> JsError {
-    JsError::new(&error.to_string())
+    let thrown = JsError::new(&error.to_string());
+    let value: JsValue = thrown.clone().into();
+    let _ = js_sys::Reflect::set(&value, &JsValue::from_str("kind"), &JsValue::from_str(error.kind_name()));
+    thrown
 }
 
 struct LoadedMesh {

@@ -40,6 +40,17 @@ impl Error {
     pub fn is_input(&self) -> bool {
         matches!(self, Error::Input(_))
     }
+
+    /// The kind's name as the wasm boundary hands it on (the thrown `Error`'s `kind`): `input`,
+    /// `not_converged`, `non_finite` or `internal`.
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            Error::Input(_) => "input",
+            Error::NotConverged { .. } => "not_converged",
+            Error::NonFinite { .. } => "non_finite",
+            Error::Internal(_) => "internal",
+        }
+    }
 }
 
 impl fmt::Display for Error {

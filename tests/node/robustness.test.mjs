@@ -115,3 +115,17 @@ test('a panic inside the wasm module is an exception the host catches, and the n
   const { status, stderr } = cli('inspect', asset('garments/shirt.obj'));
   assert.equal(status, 0, stderr);
 });
+
+test("the core's errors carry their kind: bad input is 'input' (the app and the CLI tell it from a solver failure)", () => {
+  const { Session } = solver();
+  const session = new Session();
+  let thrown;
+  try {
+    session.load_mesh('notes.obj', new TextEncoder().encode('Dear diary, today I modelled nothing.\n'));
+  } catch (error) {
+    thrown = error;
+  }
+  assert.ok(thrown instanceof Error, 'a JS Error');
+  assert.match(thrown.message, /notes\.obj: no faces found/);
+  assert.equal(thrown.kind, 'input');
+});

@@ -85,3 +85,13 @@ export function transferFailure(error: unknown, jobName: string): Error {
   }
   return new Error(describeError(error));
 }
+
+/**
+ * The kind the core gave a thrown error (its `kind`, set by the core's `Error::kind_name`): `input` for
+ * bad input, `internal` for anything else; none when the core named none, so the call site decides.
+ */
+export function coreKind(error: unknown): ErrorKind | undefined {
+  const named = typeof error === 'object' && error !== null ? (error as { kind?: unknown }).kind : undefined;
+  if (typeof named !== 'string') return undefined;
+  return named === 'input' ? 'input' : 'internal';
+}

@@ -5,6 +5,7 @@ import * as core from '../../../solver-wasm/pkg/garment_solver.js';
 import init from '../../../solver-wasm/pkg/garment_solver.js';
 import wasmUrl from '../../../solver-wasm/pkg/garment_solver_bg.wasm?url';
 import { extensionOf, fileNameOf, referencedFiles } from './dependencies';
+import { coreKind } from './errors';
 import type { NamedFile, WireError } from './protocol';
 
 /**
@@ -74,8 +75,10 @@ export function initSolver(): Promise<void> {
 }
 
 /**
- * Calls the core. Its thrown `Error`s carry the core's message and are of `kind`; a wasm trap (a panic)
- * is always internal and fatal: the instance's memory can no longer be trusted, so the worker goes.
+ * Calls the core. Its thrown `Error`s carry the core's message and are of `kind`, unless the core says
+ * otherwise (`coreKind`: a solve that did not converge, a NaN, a broken invariant are internal, never the
+ * user's input to fix). A wasm trap (a panic) is always internal and fatal: the instance's memory can
+ * no longer be trusted, so the worker goes.
  */
 export function callCore<T>(call: () => T, kind: WireError['kind'], file?: string): T {
   try {
@@ -84,7 +87,7 @@ export function callCore<T>(call: () => T, kind: WireError['kind'], file?: strin
     if (error instanceof WebAssembly.RuntimeError) {
       throw new WorkerError('internal', `the solver crashed: ${error.message}`, file, true);
     }
-    throw new WorkerError(kind, messageOf(error), file);
+    throw new WorkerError(coreKind(error) ?? kind, messageOf(error), file);
   }
 }
 
