@@ -287,14 +287,25 @@ pub fn forget_cached_correspondence() {
 
 #[wasm_bindgen]
 pub fn transfer_job(job_text: &str, job_name: &str, resolve: &Function, progress: Option<Function>, with_body: bool) -> Result<TransferOutput, JsError> {
+    // A resolver that throws is not a missing file: what it threw is kept and said (issue 19).
+    let thrown: std::cell::RefCell<Option<String>> = std::cell::RefCell::new(None);
     let fetch = |uri: &str| -> Option<Vec<u8>> {
-        let value = resolve.call1(&JsValue::NULL, &JsValue::from_str(uri)).ok()?;
-        value.dyn_ref::<Uint8Array>().map(Uint8Array::to_vec)
+        match resolve.call1(&JsValue::NULL, &JsValue::from_str(uri)) {
+            Ok(value) => value.dyn_ref::<Uint8Array>().map(Uint8Array::to_vec),
+            Err(error) => {
+                let why = error.dyn_ref::<js_sys::Error>().map_or_else(|| format!("{error:?}"), |e| String::from(e.message()));
+                thrown.borrow_mut().get_or_insert(format!("reading '{uri}' failed: {why}"));
+                None
+            }
+        }
     };
     let load_start = now_ms();
     let job = crate::job::Job::parse(job_text, job_name).map_err(to_js)?;
     let load = |uri: &str, role: &str| -> Result<Mesh, Error> {
-        let bytes = fetch(uri).ok_or_else(|| Error::input(format!("{job_name}: the {role} file '{uri}' is missing")))?;
+        let bytes = fetch(uri).ok_or_else(|| match thrown.borrow_mut().take() {
+            Some(why) => Error::input(format!("{job_name}: the {role} file '{uri}' could not be read ({why})")),
+            None => Error::input(format!("{job_name}: the {role} file '{uri}' is missing")),
+        })?;
         let folder = uri.rfind('/').map(|i| &uri[..=i]).unwrap_or("");
         read_mesh(uri, &bytes, &|side: &str| fetch(&format!("{folder}{side}")))
     };

@@ -152,7 +152,10 @@ fn resolve_index(text: &str, count: usize, what: &str, token: &str, at: &dyn Fn(
 
 /// The `map_Kd` of the used material (or of the first material) in an `.mtl` file.
 fn texture_from_mtl(library: &str, material: Option<&str>, resolve: &dyn Fn(&str) -> Option<Vec<u8>>, warnings: &mut Vec<String>) -> Option<Texture> {
-    let bytes = resolve(library)?;
+    let Some(bytes) = resolve(library) else {
+        warnings.push(format!("material library '{library}' was not provided; the mesh is shown untextured (drop the .mtl and its images with the mesh)"));
+        return None;
+    };
     let text = String::from_utf8_lossy(&bytes);
     let mut current: Option<&str> = None;
     let mut first_map = None;

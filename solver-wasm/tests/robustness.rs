@@ -159,6 +159,12 @@ fn missing_side_files_are_named() {
     let mesh = read_mesh("shirt.obj", obj.as_bytes(), &|name| (name == "cloth.mtl").then(|| mtl.clone())).unwrap_or_else(|e| panic!("{e}"));
     let warning = warned("missing OBJ texture", &mesh, "cloth.png");
     note("OBJ whose .mtl names a missing image", warning);
+    // the .mtl itself missing: said too, not passed over in silence (issue 19)
+    let mesh = read_mesh("shirt.obj", obj.as_bytes(), &|_| None).unwrap_or_else(|e| panic!("{e}"));
+    assert!(mesh.texture.is_none());
+    let warning = warned("missing OBJ material library", &mesh, "cloth.mtl");
+    assert!(warning.contains("not provided") && warning.contains("untextured"), "{warning}");
+    note("OBJ whose .mtl is missing", warning);
 }
 
 #[wasm_bindgen_test(unsupported = test)]
