@@ -343,7 +343,7 @@ fn options_have_documented_defaults() {
 }
 
 #[wasm_bindgen_test(unsupported = test)]
-fn timings_on_the_base_body() {
+fn the_shirt_on_a_bent_body_fits_outside_it_in_a_few_solves() {
     let (body, shirt) = load();
     let deformed = bend(&body, 30.0);
     let s = vec![1.1; body.vertex_count()];
@@ -373,8 +373,22 @@ fn timings_on_the_base_body() {
         fitted.solves,
         fitted.pcg_iterations
     );
+    // what the timing run checks (issue 19: it asserted only finiteness): the fit's solves ran and
+    // converged in few iterations, and the shirt ends outside the bent body (SPEC section 5's bound)
     assert!(fitted.positions.iter().all(|p| p.is_finite()));
+    assert!(fitted.solves >= 1 && !fitted.pcg_iterations.is_empty() && fitted.pcg_iterations.iter().all(|&i| i > 0 && i < 1000), "{} solves, {:?}", fitted.solves, fitted.pcg_iterations);
+    let diagonal = deformed_diagonal(&deformed);
+    let inside = surface.signed_distances(&fitted.positions).iter().filter(|&&d| d < -0.001 * diagonal).count();
+    assert!(inside as f64 <= 0.005 * fitted.positions.len() as f64, "{inside} of {} shirt vertices inside the bent body", fitted.positions.len());
 }
+
+fn deformed_diagonal(positions: &[DVec3]) -> f64 {
+    let lo = positions.iter().fold(DVec3::INFINITY, |a, b| a.min(*b));
+    let hi = positions.iter().fold(DVec3::NEG_INFINITY, |a, b| a.max(*b));
+    (hi - lo).length()
+}
+
+
 
 /// Seconds since an arbitrary origin (wall clock natively; 0 on wasm, where the figures are not read).
 fn web_time() -> impl Fn() -> f64 {
