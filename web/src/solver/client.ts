@@ -11,6 +11,9 @@ import type {
   LoadedMesh,
   LoopMeasurement,
   NamedFile,
+  Paper,
+  Pattern,
+  PatternSettings,
   Reply,
   Request,
   SurfacePoint,
@@ -103,6 +106,16 @@ export class SolverClient {
   /** Moves point `index` of the loop last measured on mesh `id` and re-measures it. */
   moveLoopPoint(id: number, index: number, point: [number, number, number]): Promise<LoopMeasurement> {
     return this.request({ op: 'moveLoopPoint', id, index, point }) as Promise<LoopMeasurement>;
+  }
+
+  /** The sewing pattern of mesh `id` (a transferred garment, with UVs): its SVG sheet and figures. */
+  pattern(id: number, settings: PatternSettings): Promise<Pattern> {
+    return this.request({ op: 'pattern', id, settings }) as Promise<Pattern>;
+  }
+
+  /** The sewing pattern of mesh `id` tiled on `paper` at true scale, as PDF bytes. */
+  patternPdf(id: number, settings: PatternSettings, paper: Paper): Promise<Uint8Array> {
+    return this.request({ op: 'patternPdf', id, settings, paper }) as Promise<Uint8Array>;
   }
 
   async freeMesh(id: number): Promise<void> {

@@ -78,7 +78,38 @@ export type Request =
   /** Measures a closed loop on mesh `id` and keeps it as the one `moveLoopPoint` edits. */
   | { op: 'measureLoop'; id: number; name: string; points: [number, number, number][]; measure: 'geodesic' | 'tape' }
   /** Moves one point of the loop last measured on mesh `id` (re-solving its two segments). */
-  | { op: 'moveLoopPoint'; id: number; index: number; point: [number, number, number] };
+  | { op: 'moveLoopPoint'; id: number; index: number; point: [number, number, number] }
+  /** The sewing pattern of mesh `id` (a transferred garment): the SVG sheet and its figures. */
+  | { op: 'pattern'; id: number; settings: PatternSettings }
+  /** The same pattern tiled on `paper` as PDF bytes. */
+  | { op: 'patternPdf'; id: number; settings: PatternSettings; paper: Paper };
+
+/** How a pattern is made (issue 22; the core's `PatternOptions`). */
+export interface PatternSettings {
+  /** Metres per model unit (0.01 for a model in centimetres), > 0. */
+  metresPerUnit: number;
+  /** Seam allowance outside the sewing line, metres, >= 0. */
+  seamAllowanceM: number;
+  /** How many times a badly flattening panel may be cut in two (0: the UV charts as they are). */
+  cutDepth: number;
+}
+
+export type Paper = 'a4' | 'letter';
+
+/** The core's pattern figures (`pattern::figures`), lengths in metres. */
+export interface PatternFigures {
+  garment: string;
+  sheet_m: [number, number];
+  panels: { name: string; triangles: number; area_log_mean: number; edge_error_p95: number; flipped: number; width_m: number; height_m: number }[];
+  seams: { label: string; panels: [string, string]; lengths_m: [number, number]; ease: number }[];
+  openings: { panel: string; length_m: number }[];
+}
+
+/** A pattern as the solver made it: one SVG sheet (millimetres) and its figures. */
+export interface Pattern {
+  svg: string;
+  figures: PatternFigures;
+}
 
 /** A loop as the solver measured it. */
 export interface LoopMeasurement {
@@ -139,7 +170,11 @@ export type ResultOf<R extends Request> = R['op'] extends 'load'
   ? LoadedMesh
   : R['op'] extends 'closestPoint'
     ? SurfacePoint
-    : null;
+    : R['op'] extends 'pattern'
+      ? Pattern
+      : R['op'] extends 'patternPdf'
+        ? Uint8Array
+        : null;
 
 export type ErrorKind = 'input' | 'fetch' | 'init' | 'internal';
 

@@ -1,7 +1,7 @@
 // The solver worker: owns the one wasm `Session`, fetches files, and answers the client's requests
 // (protocol.ts). Render buffers go back as transferables, so nothing is copied twice.
 import { type LoopEditor, Session } from '../../../solver-wasm/pkg/garment_solver.js';
-import type { Envelope, LoadedMesh, LoopMeasurement, MeshInfo, NamedFile, Reply, SurfacePoint, WireError } from './protocol';
+import type { Envelope, LoadedMesh, LoopMeasurement, MeshInfo, NamedFile, Pattern, Reply, SurfacePoint, WireError } from './protocol';
 import { WorkerError, bytesOf, callCore as callCoreChecked, fetchSideFiles, initSolver, messageOf, toWire } from './worker-common';
 
 interface WorkerScope {
@@ -68,6 +68,18 @@ async function handle(envelope: Envelope): Promise<void> {
         const editor = loopEditor(await session(), envelope.id);
         const [x, y, z] = envelope.point;
         result = JSON.parse(callCoreChecked(() => editor.move_point(envelope.index, x, y, z), 'input')) as LoopMeasurement;
+        break;
+      }
+      case 'pattern': {
+        const { metresPerUnit, seamAllowanceM, cutDepth } = envelope.settings;
+        result = JSON.parse(callCore(await session(), (s) => s.pattern(envelope.id, metresPerUnit, seamAllowanceM, cutDepth), 'input')) as Pattern;
+        break;
+      }
+      case 'patternPdf': {
+        const { metresPerUnit, seamAllowanceM, cutDepth } = envelope.settings;
+        const pdf = callCore(await session(), (s) => s.pattern_pdf(envelope.id, metresPerUnit, seamAllowanceM, cutDepth, envelope.paper), 'input');
+        transfer.push(pdf.buffer);
+        result = pdf;
         break;
       }
       case 'closestPoint': {
