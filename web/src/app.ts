@@ -504,6 +504,11 @@ export class App implements ToolHost {
     return this.shown !== null;
   }
 
+  /** The result on screen, which Result ↓ downloads and the Pattern view cuts; null once it left the view. */
+  get resultOnScreen(): TransferResult | null {
+    return this.transferState === 'done' ? this.lastResult : null;
+  }
+
   /** The print each garment of the result is drawn with, in the job's order (null: none). */
   get resultPrints(): (string | null)[] {
     return this.resultView ? [this.resultView, ...this.resultLayers.map((l) => l.view)].map((v) => v.currentTexture?.name ?? null) : [];

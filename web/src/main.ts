@@ -18,6 +18,7 @@ import { progressSummary } from './ui/progress';
 import { mountAnnotationsChoice } from './ui/annotations-choice';
 import { mountBackendSetting } from './ui/backend';
 import { mountFirstSteps } from './ui/first-steps';
+import { mountPatternView } from './ui/pattern-view';
 import { type Shortcut, installShortcuts, keys, renderHelp, shortcut } from './ui/shortcuts';
 import { Viewport } from './viewport/viewport';
 
@@ -361,7 +362,7 @@ function refreshDownloads(): void {
     jobUrl = URL.createObjectURL(new Blob([serialiseJob(app.job)], { type: 'application/json' }));
     exportJob.href = jobUrl;
   }
-  const result = app.transferState === 'done' ? app.lastResult : null;
+  const result = app.resultOnScreen;
   const bytes = result ? (withBody.checked ? app.lastResultWithBody : result.glb) : null;
   if (bytes === linkedResult) return;
   linkedResult = bytes;
@@ -372,6 +373,8 @@ function refreshDownloads(): void {
   else exportResult.removeAttribute('href');
   exportResult.setAttribute('aria-disabled', String(!bytes));
 }
+
+mountPatternView(element('#pattern-open'), element('#pattern-view'), app, solver);
 
 const shareBox = element<HTMLElement>('#share-box');
 const shareLink = element<HTMLInputElement>('#share-link');
