@@ -2,7 +2,9 @@
 // sewing-pattern panels by the solver's worker and drawn as its SVG sheet beside the result; the
 // units are asked (no preset job says options.units), a bad value is refused in words and loses
 // nothing; the SVG and the PDF (A4 and letter) download; another demo takes the pattern away with
-// the result. Writes docs/screenshots/pattern-view.png.
+// the result. A layered result's sheet holds every garment's panels; the units are kept for the same
+// character and asked again for another. Writes docs/screenshots/pattern-view.png and
+// pattern-view-zoom.png.
 import assert from 'node:assert/strict';
 import { mkdirSync, readFileSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
@@ -154,6 +156,51 @@ describe('the Pattern view (issue 22)', { timeout: 600_000 }, () => {
     assert.equal(await sewPaths(page), 0);
     assert.equal(await view(page).locator('[data-pattern="svg"]').getAttribute('aria-disabled'), 'true');
     assert.equal(await view(page).locator('[data-pattern="pdf"]').isDisabled(), true);
+    assert.deepEqual(problems, []);
+    await page.close();
+  });
+
+  test("a layered result's pattern holds every garment's panels; the units are kept for the same character and asked again for another", async () => {
+    const { page, ready, errors, problems } = await openApp(server.browser.context, `${server.vite.url}?preset=cow`);
+    assert.equal(ready, 'true', errors);
+    const transfer = async () => {
+      await page.click('#transfer');
+      await page.waitForFunction(() => !['running', 'idle'].includes(document.body.dataset.transfer), null, { timeout: 180_000 });
+      assert.equal(await page.evaluate(() => document.body.dataset.transfer), 'done', await page.locator('#errors').innerText());
+    };
+    await transfer();
+    await page.click('#pattern-open');
+    await view(page).locator('[data-pattern="unit-presets"] button', { hasText: /^m$/ }).click();
+    await waitSheet(page);
+    const shirtPanels = await sewPaths(page);
+
+    // Shirt and trousers on the same cow: the units stay, and the sheet holds both garments' panels.
+    await page.selectOption('#preset-select', 'layered-cow');
+    await waitReady(page);
+    await transfer();
+    await page.click('#pattern-open');
+    assert.equal(await view(page).locator('[data-pattern="units"]').inputValue(), '1');
+    await waitSheet(page);
+    const layeredPanels = await sewPaths(page);
+    assert.ok(layeredPanels > shirtPanels, `the shirt and trousers cut into ${layeredPanels} panels, the shirt alone ${shirtPanels}`);
+    const title = await page.locator('[data-testid="pattern-sheet"] svg title').textContent();
+    // named after the job's garments, in its order (the inner one first)
+    const stems = await page.evaluate(() => JSON.parse(window.garmentApp.jobJson()).garments.map((g) => g.uri.replace(/^.*\//, '').replace(/\.[^.]*$/, '')));
+    assert.deepEqual([...stems].sort(), ['pants', 'shirt']);
+    assert.equal(title, `Sewing pattern: ${stems.join('-')} (${layeredPanels} panels)`);
+    console.log(`# cow: shirt ${shirtPanels} panels, shirt and trousers ${layeredPanels}`);
+
+    // The fox is another character: its size is asked again, nothing drawn until answered.
+    await page.selectOption('#preset-select', 'fox');
+    await waitReady(page);
+    await transfer();
+    await page.click('#pattern-open');
+    assert.equal(await view(page).locator('[data-pattern="units"]').inputValue(), '');
+    assert.match(await message(page).innerText(), /^How many metres is one model unit\?/);
+    assert.equal(await sewPaths(page), 0);
+    await view(page).locator('[data-pattern="unit-presets"] button', { hasText: /^cm$/ }).click();
+    await waitSheet(page);
+    assert.ok((await sewPaths(page)) >= 2);
     assert.deepEqual(problems, []);
     await page.close();
   });
