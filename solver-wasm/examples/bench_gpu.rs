@@ -28,10 +28,7 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let arg = |name: &str| args.iter().position(|a| a == name).and_then(|k| args.get(k + 1)).cloned();
     let runs: usize = arg("--runs").and_then(|r| r.parse().ok()).unwrap_or(3);
-    let max_triangles: usize = arg("--max-triangles")
-        .or_else(|| std::env::var("GPU_BENCH_MAX_TRIANGLES").ok())
-        .and_then(|r| r.parse().ok())
-        .unwrap_or(usize::MAX);
+    let max_triangles: usize = arg("--max-triangles").or_else(|| std::env::var("GPU_BENCH_MAX_TRIANGLES").ok()).and_then(|r| r.parse().ok()).unwrap_or(usize::MAX);
     let body_path = concat!(env!("CARGO_MANIFEST_DIR"), "/../public/assets/human/makehuman_base.obj");
     let bytes = std::fs::read(body_path).unwrap_or_else(|e| {
         eprintln!("cannot read {body_path}: {e}");
@@ -52,7 +49,10 @@ fn main() {
     if context.software {
         println!("NOTE: this adapter is SOFTWARE (a CPU emulating a GPU): the GPU times below show correctness only, not GPU speed.");
     }
-    println!("CPU: {} threads available; relative residual {TOLERANCE:e}; medians of {runs} runs (one run past 400k triangles)\n", std::thread::available_parallelism().map_or(1, |n| n.get()));
+    println!(
+        "CPU: {} threads available; relative residual {TOLERANCE:e}; medians of {runs} runs (one run past 400k triangles)\n",
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    );
 
     if let Some(triangles) = arg("--memory").and_then(|t| t.parse::<usize>().ok()) {
         let mut body = base.clone();
@@ -84,10 +84,7 @@ fn main() {
             continue;
         }
         let started = Instant::now();
-        let mut systems = vec![
-            scale_field_system(mesh, true).expect("laplacian system"),
-            correspondence_system(mesh, 1000.0).expect("correspondence system"),
-        ];
+        let mut systems = vec![scale_field_system(mesh, true).expect("laplacian system"), correspondence_system(mesh, 1000.0).expect("correspondence system")];
         if rows.is_empty() {
             // the two systems Jacobi is hopeless on (foundation issue): iteration counts at the demo size
             systems.push(scale_field_system(mesh, false).expect("bi-Laplacian system"));
@@ -218,7 +215,13 @@ fn bench_system(context: &GpuContext, system: &BenchSystem, triangles: usize, ru
                 llt.solve_columns_in_place(&mut c).map(|_| c)
             });
             let residual = columns.map_or(f64::NAN, |c| c.iter().zip(&system.rhs).map(|(x, b)| relative_residual(&system.matrix, b, x)).fold(0.0, f64::max));
-            println!("    {:<22} {:>9.1} ms setup {:>9.1} ms solve {:>9.1} ms total         residual {residual:.1e}  peak {direct_peak:.0} MiB", "direct (faer LLT)", factor_ms, solve_ms, factor_ms + solve_ms);
+            println!(
+                "    {:<22} {:>9.1} ms setup {:>9.1} ms solve {:>9.1} ms total         residual {residual:.1e}  peak {direct_peak:.0} MiB",
+                "direct (faer LLT)",
+                factor_ms,
+                solve_ms,
+                factor_ms + solve_ms
+            );
             entries.push(json!({"solver": "direct", "setup_ms": factor_ms, "solve_ms": solve_ms, "total_ms": factor_ms + solve_ms, "residual": residual, "peak_mib": direct_peak}));
         }
         Err(e) => println!("    direct failed: {e}"),
@@ -255,7 +258,10 @@ fn bench_system(context: &GpuContext, system: &BenchSystem, triangles: usize, ru
                 let residual = s.iter().map(|s| s.relative_residual).fold(0.0, f64::max);
                 let total = setup_ms + solve_ms;
                 best_cpu = Some(best_cpu.map_or(total, |b: f64| b.min(total)));
-                println!("    {:<22} {setup_ms:>9.1} ms setup {solve_ms:>9.1} ms solve {total:>9.1} ms total {iterations:>6} it residual {residual:.1e}", format!("cpu pcg {}", kind.name()));
+                println!(
+                    "    {:<22} {setup_ms:>9.1} ms setup {solve_ms:>9.1} ms solve {total:>9.1} ms total {iterations:>6} it residual {residual:.1e}",
+                    format!("cpu pcg {}", kind.name())
+                );
                 entries.push(json!({"solver": format!("cpu-{}", kind.name()), "setup_ms": setup_ms, "solve_ms": solve_ms, "total_ms": total, "iterations": iterations, "residual": residual}));
             }
             Err(e) => println!("    cpu pcg {}: {e}", kind.name()),
@@ -318,7 +324,9 @@ fn gpu_row(
             let total = setup + solve_ms;
             *best_gpu = Some(best_gpu.map_or(total, |b| b.min(total)));
             println!("    {label:<22} {setup:>9.1} ms setup {solve_ms:>9.1} ms solve {total:>9.1} ms total {iterations:>6} it residual {residual:.1e} ({refinements} refinements)");
-            entries.push(json!({"solver": label, "setup_ms": setup, "solve_ms": solve_ms, "total_ms": total, "iterations": iterations, "refinements": refinements, "residual": residual}));
+            entries.push(
+                json!({"solver": label, "setup_ms": setup, "solve_ms": solve_ms, "total_ms": total, "iterations": iterations, "refinements": refinements, "residual": residual}),
+            );
         }
         Err(e) => {
             println!("    {label:<22} {e}");

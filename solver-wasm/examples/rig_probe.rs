@@ -8,9 +8,9 @@ use garment_solver::bvh::Bvh;
 use garment_solver::garment_metrics::signed_distances;
 use garment_solver::import::read_mesh;
 use garment_solver::rigging::{pose_figures, sampled_times};
+use garment_solver::skin::{read_body_rig, skin_positions};
 use garment_solver::skin_fit::{fit_to_clips, rest_offsets, MotionFitOptions};
 use garment_solver::skin_weights::{garment_skin, GarmentSkinOptions};
-use garment_solver::skin::{read_body_rig, skin_positions};
 use std::collections::BTreeMap;
 
 const FOX: &[u8] = include_bytes!("../../public/assets/quadrupeds/fox/Fox.glb");
@@ -49,12 +49,24 @@ fn main() {
     // Options from the environment (RIG_ROUNDS, RIG_MU, RIG_GROWTH, RIG_POLISH, RIG_MARGIN, RIG_CAP, RIG_ALTERNATE, RIG_INFLATE, RIG_LIST), defaults otherwise.
     let env = |name: &str| std::env::var(name).ok().map(|v| v.parse::<f64>().unwrap_or_else(|e| panic!("{name}: {e}")));
     let mut options = MotionFitOptions::default();
-    if let Some(x) = env("RIG_ROUNDS") { options.offset_rounds = x as usize; }
-    if let Some(x) = env("RIG_MU") { options.smoothness = x; }
-    if let Some(x) = env("RIG_POLISH") { options.polish_rounds = x as usize; }
-    if let Some(x) = env("RIG_GROWTH") { options.penalty_growth = x; }
-    if let Some(x) = env("RIG_MARGIN") { options.offset_margin_relative = x; }
-    if let Some(x) = env("RIG_CAP") { options.max_offset_relative = x; }
+    if let Some(x) = env("RIG_ROUNDS") {
+        options.offset_rounds = x as usize;
+    }
+    if let Some(x) = env("RIG_MU") {
+        options.smoothness = x;
+    }
+    if let Some(x) = env("RIG_POLISH") {
+        options.polish_rounds = x as usize;
+    }
+    if let Some(x) = env("RIG_GROWTH") {
+        options.penalty_growth = x;
+    }
+    if let Some(x) = env("RIG_MARGIN") {
+        options.offset_margin_relative = x;
+    }
+    if let Some(x) = env("RIG_CAP") {
+        options.max_offset_relative = x;
+    }
     let alternate = env("RIG_ALTERNATE").unwrap_or(0.0) as usize;
     let clock = std::time::Instant::now();
     let bvh = Bvh::new(&fox);
@@ -65,7 +77,16 @@ fn main() {
         fit = fit_to_clips(&fox, &body, &bvh, &offsets.positions, &fit.skin, &options).unwrap();
         offsets = rest_offsets(&fox, &body, &garment.positions, &garment.triangles, &fit.skin, &options).unwrap();
     }
-    println!("rigging {:.1} s; fit rms {:.3} -> {:.3}; offsets max {:.3} on {} vertices, {} rounds, {} vertex-frames left", clock.elapsed().as_secs_f64(), fit.rms_before, fit.rms_after, offsets.max, offsets.vertices, offsets.rounds, offsets.remaining);
+    println!(
+        "rigging {:.1} s; fit rms {:.3} -> {:.3}; offsets max {:.3} on {} vertices, {} rounds, {} vertex-frames left",
+        clock.elapsed().as_secs_f64(),
+        fit.rms_before,
+        fit.rms_after,
+        offsets.max,
+        offsets.vertices,
+        offsets.rounds,
+        offsets.remaining
+    );
     let (positions, skin) = (&offsets.positions, &fit.skin);
     // Crumpling: triangles whose normal turns by more than 90 degrees from the transferred shape, and
     // the largest edge stretch or shrink.
@@ -89,7 +110,14 @@ fn main() {
         let after = signed_distances(positions, &fox, &bvh).unwrap();
         for v in 0..positions.len() {
             if after[v] < -0.001 * fox.diagonal() {
-                println!("  rest-inside vertex {v}: before {:.3} after {:.3}, offset {:.3}, weights {:?} {:?}", before[v], after[v], positions[v].distance(garment.positions[v]), skin.joints[v], skin.weights[v]);
+                println!(
+                    "  rest-inside vertex {v}: before {:.3} after {:.3}, offset {:.3}, weights {:?} {:?}",
+                    before[v],
+                    after[v],
+                    positions[v].distance(garment.positions[v]),
+                    skin.joints[v],
+                    skin.weights[v]
+                );
             }
         }
     }
@@ -130,6 +158,13 @@ fn main() {
         let mut tally: Vec<_> = by_joint.into_iter().collect();
         tally.sort_by_key(|t| std::cmp::Reverse(t.1));
         tally.truncate(8);
-        println!("{}: worst penetration {:.4}, farthest {:.3} ({:.2}x rest), deepest {:.3}; (body joint <- garment joint, vertex-frames) {tally:?}", clip.name, worst.0, worst.1, worst.1 / rest.max_distance[0], worst.2);
+        println!(
+            "{}: worst penetration {:.4}, farthest {:.3} ({:.2}x rest), deepest {:.3}; (body joint <- garment joint, vertex-frames) {tally:?}",
+            clip.name,
+            worst.0,
+            worst.1,
+            worst.1 / rest.max_distance[0],
+            worst.2
+        );
     }
 }

@@ -169,11 +169,7 @@ impl Session {
         if loaded.bvh.is_none() {
             loaded.bvh = Some(Bvh::new(&loaded.mesh));
         }
-        let hit = loaded
-            .bvh
-            .as_ref()
-            .and_then(|bvh| bvh.closest_point(query))
-            .ok_or_else(|| JsError::new(&format!("{}: the mesh has no triangles", loaded.mesh.name)))?;
+        let hit = loaded.bvh.as_ref().and_then(|bvh| bvh.closest_point(query)).ok_or_else(|| JsError::new(&format!("{}: the mesh has no triangles", loaded.mesh.name)))?;
         let vertex = hit.point.nearest_vertex(&loaded.mesh);
         Ok(serde_json::json!({
             "face": hit.point.face,
@@ -330,7 +326,7 @@ pub fn transfer_job(job_text: &str, job_name: &str, resolve: &Function, progress
     let mut items: Vec<ExportItem> = Vec::with_capacity(garments.len() + 1);
     for (k, (g, positions)) in garments.iter().zip(&result.garments).enumerate() {
         let positions = rigged.as_ref().map_or(positions, |(_, r)| &r.positions[k]); // rigging: the rigged rest shape
-        // texture stage: the new UVs, and the job's texture (built-in, data URI or file) or the garment's own
+                                                                                     // texture stage: the new UVs, and the job's texture (built-in, data URI or file) or the garment's own
         let uvs = result.garment_uvs.get(k).filter(|uvs| !uvs.is_empty()).unwrap_or(&g.uvs);
         let dab = job.texture_weights.iter().find(|d| d.garment == k);
         let texture = match job.garments[k].texture.as_deref() {
@@ -343,12 +339,8 @@ pub fn transfer_job(job_text: &str, job_name: &str, resolve: &Function, progress
         items.push(ExportItem { name: "target_body".into(), buffers: target.render_buffers(), texture: target.texture.clone(), material_name: target.material_name.clone() });
     }
     let glb = rigged_glb(rigged.as_ref(), &items, with_body).map_err(to_js)?;
-    let deformed = ExportItem {
-        name: format!("{}_deformed", source.name),
-        buffers: source.render_buffers_with(&result.deformed_body, &source.uvs),
-        texture: None,
-        material_name: None,
-    };
+    let deformed =
+        ExportItem { name: format!("{}_deformed", source.name), buffers: source.render_buffers_with(&result.deformed_body, &source.uvs), texture: None, material_name: None };
     let deformed_body_glb = write_glb(&[deformed]).map_err(to_js)?;
     let mut report = result.report.clone();
     report["rigging"] = rigging_report;
@@ -364,7 +356,14 @@ type Rigged = (crate::skin::BodyRig, crate::rigging::RiggedGarments);
 
 /// The target's rig and the rigged garments, and the report's `rigging` section: `null` for a target
 /// without a skin; `{"skipped": why}` when its skin cannot be used (the transfer still stands, static).
-fn rig_transfer(job: &crate::job::Job, target: &Mesh, garments: &[Mesh], result: &crate::transfer::TransferResult, fetch: &dyn Fn(&str) -> Option<Vec<u8>>, progress: &mut dyn FnMut(&str)) -> (Option<Rigged>, serde_json::Value) {
+fn rig_transfer(
+    job: &crate::job::Job,
+    target: &Mesh,
+    garments: &[Mesh],
+    result: &crate::transfer::TransferResult,
+    fetch: &dyn Fn(&str) -> Option<Vec<u8>>,
+    progress: &mut dyn FnMut(&str),
+) -> (Option<Rigged>, serde_json::Value) {
     let uri = &job.target_body.uri;
     let Some(bytes) = fetch(uri) else { return (None, serde_json::Value::Null) };
     let folder = uri.rfind('/').map(|i| &uri[..=i]).unwrap_or("");
@@ -590,7 +589,10 @@ impl TextureEditor {
         let dabs = values
             .into_iter()
             .enumerate()
-            .map(|(k, v)| serde_json::from_value::<crate::job::WeightDab>(v).map_err(|e| JsError::new(&format!("texture weight {k}: not a dab {shape} ({e}; NaN and infinities arrive as null)"))))
+            .map(|(k, v)| {
+                serde_json::from_value::<crate::job::WeightDab>(v)
+                    .map_err(|e| JsError::new(&format!("texture weight {k}: not a dab {shape} ({e}; NaN and infinities arrive as null)")))
+            })
             .collect::<Result<Vec<_>, _>>()?;
         if let Some((k, d)) = dabs.iter().enumerate().find(|(_, d)| d.garment >= self.garment_count) {
             return Err(JsError::new(&format!("texture weight {k}: names garment {}, but the job has {}", d.garment, self.garment_count)));

@@ -41,11 +41,7 @@ pub fn scale_stage_benchmark(body_obj: &[u8], preset_json: &str, runs: usize, no
     let job = Job::parse(preset_json, "preset")?;
     let topology = Topology::new(&body);
     let bvh = Bvh::new(&body);
-    let points: Vec<Vec<SurfacePoint>> = job
-        .loops
-        .iter()
-        .map(|l| snap_points(&body, &bvh, &l.source.iter().map(point).collect::<Vec<_>>(), &l.name))
-        .collect::<Result<_>>()?;
+    let points: Vec<Vec<SurfacePoint>> = job.loops.iter().map(|l| snap_points(&body, &bvh, &l.source.iter().map(point).collect::<Vec<_>>(), &l.name)).collect::<Result<_>>()?;
     if points.is_empty() {
         return Err(Error::input("scale benchmark: the preset has no loops"));
     }

@@ -18,9 +18,7 @@ use glam::{DMat3, DVec3};
 use nalgebra_sparse::CsrMatrix;
 use serde::{Deserialize, Serialize};
 
-use crate::deformation_gradient::{
-    deformation_gradient_operator, edge_adjacent_triangle_pairs, gradient_targets, smoothness_operator,
-};
+use crate::deformation_gradient::{deformation_gradient_operator, edge_adjacent_triangle_pairs, gradient_targets, smoothness_operator};
 use crate::error::{Error, Result};
 use crate::laplacian::{cotangent_laplacian, graph_laplacian, umbrella_operator, unique_edges};
 use crate::mesh::Mesh;
@@ -76,11 +74,7 @@ pub fn load(bytes: &[u8], name: &str) -> Result<Mesh> {
 /// `Error::Input` for a mesh with fewer than 300 vertices; the operators' errors.
 pub fn scale_field_system(mesh: &Mesh, harmonic: bool) -> Result<BenchSystem> {
     let n = mesh.vertex_count();
-    let q = if harmonic {
-        cotangent_laplacian(&mesh.positions, &mesh.triangles)? * -1.0
-    } else {
-        normal_matrix(&umbrella_operator(n, &mesh.triangles)?, None)?
-    };
+    let q = if harmonic { cotangent_laplacian(&mesh.positions, &mesh.triangles)? * -1.0 } else { normal_matrix(&umbrella_operator(n, &mesh.triangles)?, None)? };
     let (lo, hi) = mesh.bounding_box();
     let mut fixed = Vec::new();
     let mut values = Vec::new();
@@ -90,8 +84,7 @@ pub fn scale_field_system(mesh: &Mesh, harmonic: bool) -> Result<BenchSystem> {
         if by_distance.len() < LOOP_VERTICES {
             return Err(Error::input(format!("{}: {n} vertices are too few for three fixed loops", mesh.name)));
         }
-        by_distance
-            .sort_by(|&a, &b| (mesh.positions[a].y - plane_y).abs().total_cmp(&(mesh.positions[b].y - plane_y).abs()));
+        by_distance.sort_by(|&a, &b| (mesh.positions[a].y - plane_y).abs().total_cmp(&(mesh.positions[b].y - plane_y).abs()));
         fixed.extend_from_slice(&by_distance[..LOOP_VERTICES]);
         values.extend(std::iter::repeat_n(scale, LOOP_VERTICES));
     }
@@ -116,12 +109,7 @@ pub fn correspondence_system(mesh: &Mesh, closest_point_weight: f64) -> Result<B
     let n = mesh.vertex_count();
     let g = deformation_gradient_operator(&mesh.positions, &mesh.triangles)?;
     let smooth = smoothness_operator(&g, &edge_adjacent_triangle_pairs(&mesh.triangles))?;
-    let mut q = linear_combination(
-        smoothness_weight,
-        &normal_matrix(&smooth, None)?,
-        identity_weight,
-        &normal_matrix(&g, None)?,
-    )?;
+    let mut q = linear_combination(smoothness_weight, &normal_matrix(&smooth, None)?, identity_weight, &normal_matrix(&g, None)?)?;
     let unknowns = g.ncols();
     if closest_point_weight > 0.0 {
         let mut weights = vec![0.0; unknowns];
@@ -294,25 +282,17 @@ pub fn run_benchmarks(systems: &[BenchSystem], options: &BenchOptions, now_ms: &
 ///
 /// # Errors
 /// As `bench_systems`.
-pub fn run_benchmark_suite(
-    body_obj: &[u8],
-    shirt_obj: &[u8],
-    options: &BenchOptions,
-    now_ms: &dyn Fn() -> f64,
-) -> Result<BenchReport> {
+pub fn run_benchmark_suite(body_obj: &[u8], shirt_obj: &[u8], options: &BenchOptions, now_ms: &dyn Fn() -> f64) -> Result<BenchReport> {
     Ok(run_benchmarks(&bench_systems(body_obj, shirt_obj)?, options, now_ms))
 }
 
 fn run_system(system: &BenchSystem, options: &BenchOptions, now_ms: &dyn Fn() -> f64) -> SystemReport {
     let pcg_options = PcgOptions { tolerance: options.tolerance, max_iterations: options.max_iterations };
-    let pcg: Vec<PcgReport> =
-        PreconditionerKind::ALL.iter().map(|&kind| run_pcg(system, kind, &pcg_options, options, now_ms)).collect();
+    let pcg: Vec<PcgReport> = PreconditionerKind::ALL.iter().map(|&kind| run_pcg(system, kind, &pcg_options, options, now_ms)).collect();
     let direct = run_direct(system, options, now_ms).ok();
     let best = pcg.iter().filter(|p| p.error.is_none()).min_by(|a, b| a.total_ms.total_cmp(&b.total_ms));
     let (best_over_direct, best_solve_over_direct_solve) = match (best, &direct) {
-        (Some(best), Some(direct)) => {
-            (Some(best.total_ms / (direct.factor_ms + direct.solve_ms)), Some(best.solve_ms / direct.solve_ms))
-        }
+        (Some(best), Some(direct)) => (Some(best.total_ms / (direct.factor_ms + direct.solve_ms)), Some(best.solve_ms / direct.solve_ms)),
         _ => (None, None),
     };
     SystemReport {
@@ -328,21 +308,14 @@ fn run_system(system: &BenchSystem, options: &BenchOptions, now_ms: &dyn Fn() ->
     }
 }
 
-fn run_pcg(
-    system: &BenchSystem,
-    kind: PreconditionerKind,
-    pcg_options: &PcgOptions,
-    options: &BenchOptions,
-    now_ms: &dyn Fn() -> f64,
-) -> PcgReport {
+fn run_pcg(system: &BenchSystem, kind: PreconditionerKind, pcg_options: &PcgOptions, options: &BenchOptions, now_ms: &dyn Fn() -> f64) -> PcgReport {
     let (mut setups, mut solves) = (Vec::new(), Vec::new());
     let (mut iterations, mut relative_residual) = (0, 0.0);
     let mut ic0_shift = None;
     let started = now_ms();
     while setups.len() < options.runs.max(1) && (setups.is_empty() || now_ms() - started < options.budget_ms) {
         let t0 = now_ms();
-        let solver = SpdSolver::new(system.matrix.clone(), kind)
-            .map(|s| s.with_options(pcg_options.clone()).named(system.name.clone()));
+        let solver = SpdSolver::new(system.matrix.clone(), kind).map(|s| s.with_options(pcg_options.clone()).named(system.name.clone()));
         let t1 = now_ms();
         if let Ok(Preconditioner::IncompleteCholesky(ic)) = solver.as_ref().map(SpdSolver::preconditioner) {
             ic0_shift = Some(ic.shift);
@@ -368,26 +341,9 @@ fn run_pcg(
     PcgReport { ic0_shift, ..report(kind, &setups, &solves, iterations, relative_residual, None) }
 }
 
-fn report(
-    kind: PreconditionerKind,
-    setups: &[f64],
-    solves: &[f64],
-    iterations: usize,
-    relative_residual: f64,
-    error: Option<String>,
-) -> PcgReport {
+fn report(kind: PreconditionerKind, setups: &[f64], solves: &[f64], iterations: usize, relative_residual: f64, error: Option<String>) -> PcgReport {
     let (setup_ms, solve_ms) = (median(setups), median(solves));
-    PcgReport {
-        preconditioner: kind,
-        setup_ms,
-        solve_ms,
-        total_ms: setup_ms + solve_ms,
-        iterations,
-        relative_residual,
-        runs: setups.len(),
-        ic0_shift: None,
-        error,
-    }
+    PcgReport { preconditioner: kind, setup_ms, solve_ms, total_ms: setup_ms + solve_ms, iterations, relative_residual, runs: setups.len(), ic0_shift: None, error }
 }
 
 fn run_direct(system: &BenchSystem, options: &BenchOptions, now_ms: &dyn Fn() -> f64) -> Result<DirectReport> {
@@ -404,8 +360,7 @@ fn run_direct(system: &BenchSystem, options: &BenchOptions, now_ms: &dyn Fn() ->
         factors.push(t1 - t0);
         solves.push(t2 - t1);
     }
-    let relative_residual =
-        system.rhs.iter().zip(&solution).map(|(b, x)| relative_residual(&system.matrix, b, x)).fold(0.0, f64::max);
+    let relative_residual = system.rhs.iter().zip(&solution).map(|(b, x)| relative_residual(&system.matrix, b, x)).fold(0.0, f64::max);
     Ok(DirectReport { factor_ms: median(&factors), solve_ms: median(&solves), relative_residual, runs: factors.len() })
 }
 
@@ -460,25 +415,13 @@ pub fn format_table(report: &BenchReport) -> String {
         }
         match &s.direct {
             Some(d) => {
-                out += &format!(
-                    "{blank} | {:<9} {:>10.2} {:>10.2} {:>10.2} {:>7} {:>9.2e}\n",
-                    "direct",
-                    d.factor_ms,
-                    d.solve_ms,
-                    d.factor_ms + d.solve_ms,
-                    "-",
-                    d.relative_residual
-                );
+                out +=
+                    &format!("{blank} | {:<9} {:>10.2} {:>10.2} {:>10.2} {:>7} {:>9.2e}\n", "direct", d.factor_ms, d.solve_ms, d.factor_ms + d.solve_ms, "-", d.relative_residual);
             }
             None => out += &format!("{blank} | direct    failed\n"),
         }
-        if let (Some(best), Some(ratio), Some(solve_ratio)) =
-            (s.best_preconditioner, s.best_over_direct, s.best_solve_over_direct_solve)
-        {
-            out += &format!(
-                "{blank} | best PCG ({}) / direct: {ratio:.2}x total, {solve_ratio:.2}x solve only\n",
-                best.name()
-            );
+        if let (Some(best), Some(ratio), Some(solve_ratio)) = (s.best_preconditioner, s.best_over_direct, s.best_solve_over_direct_solve) {
+            out += &format!("{blank} | best PCG ({}) / direct: {ratio:.2}x total, {solve_ratio:.2}x solve only\n", best.name());
         }
     }
     out
@@ -495,9 +438,7 @@ mod tests {
     fn is_symmetric(m: &CsrMatrix<f64>) -> bool {
         let t = m.transpose();
         let scale = m.values().iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        m.row_offsets() == t.row_offsets()
-            && m.col_indices() == t.col_indices()
-            && m.values().iter().zip(t.values()).all(|(a, b)| (a - b).abs() <= 1e-12 * scale)
+        m.row_offsets() == t.row_offsets() && m.col_indices() == t.col_indices() && m.values().iter().zip(t.values()).all(|(a, b)| (a - b).abs() <= 1e-12 * scale)
     }
 
     #[wasm_bindgen_test::wasm_bindgen_test(unsupported = test)]
@@ -512,12 +453,7 @@ mod tests {
             let solution = solver.solve(&system.rhs[0], None).unwrap();
             assert!(solution.relative_residual <= 1e-10);
             assert!(relative_residual(&system.matrix, &system.rhs[0], &solution.x) <= 1e-10);
-            println!(
-                "{:>9}: {} iterations, relative residual {:.2e}",
-                kind.name(),
-                solution.iterations,
-                solution.relative_residual
-            );
+            println!("{:>9}: {} iterations, relative residual {:.2e}", kind.name(), solution.iterations, solution.relative_residual);
             counts.push(solution.iterations);
         }
         assert!(counts[1] < counts[0] && counts[2] < counts[1], "jacobi, ic0, cholesky: {counts:?}");

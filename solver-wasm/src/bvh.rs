@@ -155,11 +155,15 @@ fn build(corners: &[[DVec3; 3]], centroids: &[DVec3], order: &mut [u32], start: 
     if end - start <= LEAF_SIZE || extent.max_element() <= 0.0 {
         return index;
     }
-    let axis = if extent.x >= extent.y && extent.x >= extent.z { 0 } else if extent.y >= extent.z { 1 } else { 2 };
+    let axis = if extent.x >= extent.y && extent.x >= extent.z {
+        0
+    } else if extent.y >= extent.z {
+        1
+    } else {
+        2
+    };
     let mid = (start + end) / 2;
-    order[start..end].select_nth_unstable_by(mid - start, |&a, &b| {
-        centroids[a as usize][axis].total_cmp(&centroids[b as usize][axis])
-    });
+    order[start..end].select_nth_unstable_by(mid - start, |&a, &b| centroids[a as usize][axis].total_cmp(&centroids[b as usize][axis]));
     let left = build(corners, centroids, order, start, mid, nodes);
     let right = build(corners, centroids, order, mid, end, nodes);
     let node = &mut nodes[index as usize];

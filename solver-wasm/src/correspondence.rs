@@ -35,18 +35,16 @@ use nalgebra_sparse::CsrMatrix;
 use serde::{Deserialize, Serialize};
 
 use crate::bvh::{Bvh, ClosestPoint};
-use crate::deformation_gradient::{
-    deformation_gradient_operator, edge_adjacent_triangle_pairs, gradient_targets, positions_with_fourth_vertices, smoothness_operator,
-};
+use crate::deformation_gradient::{deformation_gradient_operator, edge_adjacent_triangle_pairs, gradient_targets, positions_with_fourth_vertices, smoothness_operator};
 use crate::error::{Error, Result};
-use crease_repair::{repair_creases, CreaseRepair, CreaseRepairOptions};
-use fold_relaxation::{foldedness, relax_folds, smoothstep, untangle, FoldRelaxation, FoldRelaxationOptions, Untangling};
-use crate::topology::Topology;
 use crate::mesh::{triangle_area, vertex_normals, Mesh};
 use crate::pcg::{PcgOptions, SpdSolver};
 use crate::preconditioner::{CholeskyLayout, Preconditioner, SparseCholesky};
 use crate::similarity::{fit_similarity, Similarity};
 use crate::sparse::{linear_combination, normal_matrix, normal_rhs, FixedSplit, Triplets};
+use crate::topology::Topology;
+use crease_repair::{repair_creases, CreaseRepair, CreaseRepairOptions};
+use fold_relaxation::{foldedness, relax_folds, smoothstep, untangle, FoldRelaxation, FoldRelaxationOptions, Untangling};
 
 /// Relative residual of the schedule's solves (PCG preconditioned by the step's Cholesky factor).
 /// The matches are yes-or-no decisions on the solution (a normal within `match_normal_cosine`, the
@@ -304,10 +302,7 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
         *slot += t - mark;
         mark = t;
     };
-    let alignment = fit_similarity(
-        &markers.iter().map(|m| source.positions[m.source_vertex as usize]).collect::<Vec<_>>(),
-        &markers.iter().map(|m| m.target).collect::<Vec<_>>(),
-    )?;
+    let alignment = fit_similarity(&markers.iter().map(|m| source.positions[m.source_vertex as usize]).collect::<Vec<_>>(), &markers.iter().map(|m| m.target).collect::<Vec<_>>())?;
     // Work coordinates: the target's vertex centroid at the origin and twice its largest distance from
     // it as the unit. Unlike the bounding box, both are unchanged when the target is rotated, so the
     // weights mean the same in any orientation and units.
@@ -396,7 +391,15 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
                 hit.position
             })
         };
-        let relaxation = relax_folds(&mut x[..n], &source.triangles, &topology, &fixed, &folded, &project, &FoldRelaxationOptions { sweeps: options.fold_relaxation_sweeps, ..Default::default() });
+        let relaxation = relax_folds(
+            &mut x[..n],
+            &source.triangles,
+            &topology,
+            &fixed,
+            &folded,
+            &project,
+            &FoldRelaxationOptions { sweeps: options.fold_relaxation_sweeps, ..Default::default() },
+        );
         lap(&mut phases.fold_relaxation);
         let surface = |v: usize, p: DVec3| {
             let hit = target_bvh.closest_point_near(p, vertex_hints.borrow()[v]);
@@ -417,7 +420,8 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
             triangle_area(corners) < 0.01 * rest_areas[f] * area_scale || triangle_turned(corners, &target_bvh, &target_normals)
         };
         let flip_degree = |p: &[DVec3], f: usize| meter.flip_degree(p, f, area_scale, &target_normals);
-        let repair_surface = crease_repair::Surface { target: &work_target, target_bvh: &target_bvh, target_normals: &target_normals, flipped: &flipped, flip_degree: &flip_degree };
+        let repair_surface =
+            crease_repair::Surface { target: &work_target, target_bvh: &target_bvh, target_normals: &target_normals, flipped: &flipped, flip_degree: &flip_degree };
         let crease_options = CreaseRepairOptions { rings: options.crease_repair_rings.clone(), ..Default::default() };
         let crease = repair_creases(&mut x[..n], &rest, &source.triangles, &topology, &fixed, &repair_surface, &crease_options);
         lap(&mut phases.crease_repair);
@@ -501,7 +505,16 @@ impl System {
     /// Solves `(base + extra) x = rhs` with the fixed unknowns; writes the result into `x`. With
     /// `refactor` false the factor of the last solve preconditions the PCG instead of a new one.
     /// Returns the PCG iterations and the largest relative residual of the three coordinates.
-    fn solve(&mut self, extra: &Triplets, rhs: &[Vec<f64>], fixed_values: &[Vec<f64>; 3], x: &mut [DVec3], refactor: bool, phases: &mut Phases, lap: &mut dyn FnMut(&mut f64)) -> Result<(usize, f64)> {
+    fn solve(
+        &mut self,
+        extra: &Triplets,
+        rhs: &[Vec<f64>],
+        fixed_values: &[Vec<f64>; 3],
+        x: &mut [DVec3],
+        refactor: bool,
+        phases: &mut Phases,
+        lap: &mut dyn FnMut(&mut f64),
+    ) -> Result<(usize, f64)> {
         self.split.free_matrix.values_mut().copy_from_slice(&self.base_free);
         self.split.coupling.values_mut().copy_from_slice(&self.base_coupling);
         for (r, c, v) in extra.iter() {
@@ -716,12 +729,8 @@ struct Evaluation {
 /// SPEC section 5 figures of a deformed body in work coordinates (target size 1).
 fn evaluate(deformed: &[DVec3], source: &Mesh, rest_areas: &[f64], target_area: f64, target_bvh: &Bvh, target_normals: &[DVec3]) -> Evaluation {
     let areas = area_check(deformed, source, rest_areas);
-    let flipped: Vec<bool> = source
-        .triangles
-        .iter()
-        .enumerate()
-        .map(|(f, t)| areas.collapsed[f] || triangle_turned(t.map(|v| deformed[v as usize]), target_bvh, target_normals))
-        .collect();
+    let flipped: Vec<bool> =
+        source.triangles.iter().enumerate().map(|(f, t)| areas.collapsed[f] || triangle_turned(t.map(|v| deformed[v as usize]), target_bvh, target_normals)).collect();
     let mut distances: Vec<f64> = deformed.iter().map(|&p| target_bvh.closest_point(p).map_or(0.0, |hit| hit.distance)).collect();
     distances.sort_by(f64::total_cmp);
     let distance_mean = distances.iter().sum::<f64>() / distances.len().max(1) as f64;

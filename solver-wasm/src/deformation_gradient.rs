@@ -58,9 +58,7 @@ pub fn deformation_gradient_operator(positions: &[DVec3], triangles: &[[u32; 3]]
         let rest = DMat3::from_cols(v2 - v1, v3 - v1, fourth_vertex(v1, v2, v3) - v1);
         let determinant = rest.determinant();
         if !determinant.is_finite() || determinant == 0.0 {
-            return Err(Error::input(format!(
-                "triangle {f} {tri:?} has zero area; its deformation gradient is undefined"
-            )));
+            return Err(Error::input(format!("triangle {f} {tri:?} has zero area; its deformation gradient is undefined")));
         }
         let inverse = rest.inverse();
         let columns = [tri[0] as usize, tri[1] as usize, tri[2] as usize, vertex_count + f];
@@ -83,12 +81,7 @@ pub fn deformation_gradient_operator(positions: &[DVec3], triangles: &[[u32; 3]]
 /// `Error::Internal` when `x` does not have one point per column of `G`.
 pub fn deformation_gradients(operator: &CsrMatrix<f64>, x: &[DVec3]) -> Result<Vec<DMat3>> {
     if x.len() != operator.ncols() || !operator.nrows().is_multiple_of(3) {
-        return Err(Error::internal(format!(
-            "deformation gradients of {} points with a {} x {} operator",
-            x.len(),
-            operator.nrows(),
-            operator.ncols()
-        )));
+        return Err(Error::internal(format!("deformation gradients of {} points with a {} x {} operator", x.len(), operator.nrows(), operator.ncols())));
     }
     let mut rows = [vec![0.0; operator.nrows()], vec![0.0; operator.nrows()], vec![0.0; operator.nrows()]];
     for (r, out) in rows.iter_mut().enumerate() {
@@ -106,11 +99,7 @@ pub fn deformation_gradients(operator: &CsrMatrix<f64>, x: &[DVec3]) -> Result<V
 /// The right-hand sides `[b_x, b_y, b_z]` (each `3 #F`) of `||G X - S||^2` for per-triangle targets
 /// `S_f`: `b_r[3 f + s] = S_f[r][s]`.
 pub fn gradient_targets(targets: &[DMat3]) -> [Vec<f64>; 3] {
-    let mut b = [
-        Vec::with_capacity(3 * targets.len()),
-        Vec::with_capacity(3 * targets.len()),
-        Vec::with_capacity(3 * targets.len()),
-    ];
+    let mut b = [Vec::with_capacity(3 * targets.len()), Vec::with_capacity(3 * targets.len()), Vec::with_capacity(3 * targets.len())];
     for target in targets {
         for s in 0..3 {
             let column = target.col(s);
@@ -174,9 +163,7 @@ pub fn edge_adjacent_triangle_pairs(triangles: &[[u32; 3]]) -> Vec<(u32, u32)> {
 fn corners(positions: &[DVec3], tri: &[u32; 3], f: usize) -> Result<[DVec3; 3]> {
     let mut out = [DVec3::ZERO; 3];
     for (corner, &v) in out.iter_mut().zip(tri) {
-        let p = positions.get(v as usize).ok_or_else(|| {
-            Error::input(format!("triangle {f} refers to vertex {v}, but there are {}", positions.len()))
-        })?;
+        let p = positions.get(v as usize).ok_or_else(|| Error::input(format!("triangle {f} refers to vertex {v}, but there are {}", positions.len())))?;
         if !p.is_finite() {
             return Err(Error::NonFinite { what: format!("vertex {v} has position {p:?}") });
         }
@@ -212,8 +199,7 @@ mod tests {
         let g = deformation_gradient_operator(&positions, &triangles).unwrap();
         assert_eq!((g.nrows(), g.ncols()), (3 * triangles.len(), positions.len() + triangles.len()));
         let (a, offset) = affine();
-        let deformed: Vec<DVec3> =
-            positions_with_fourth_vertices(&positions, &triangles).unwrap().iter().map(|&p| a * p + offset).collect();
+        let deformed: Vec<DVec3> = positions_with_fourth_vertices(&positions, &triangles).unwrap().iter().map(|&p| a * p + offset).collect();
         let gradients = deformation_gradients(&g, &deformed).unwrap();
         for (f, t) in gradients.iter().enumerate() {
             assert!((*t - a).abs().to_cols_array().iter().all(|e| *e < 1e-12), "triangle {f}: {t:?}");
@@ -256,8 +242,7 @@ mod tests {
         let g = deformation_gradient_operator(&positions, &triangles).unwrap();
         let smooth = smoothness_operator(&g, &pairs).unwrap();
         let (a, offset) = affine();
-        let deformed: Vec<DVec3> =
-            positions_with_fourth_vertices(&positions, &triangles).unwrap().iter().map(|&p| a * p + offset).collect();
+        let deformed: Vec<DVec3> = positions_with_fourth_vertices(&positions, &triangles).unwrap().iter().map(|&p| a * p + offset).collect();
         let mut out = vec![0.0; smooth.nrows()];
         for r in 0..3 {
             let x: Vec<f64> = deformed.iter().map(|p| p[r]).collect();

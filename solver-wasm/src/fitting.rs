@@ -20,9 +20,9 @@
 //!   clearance term at every opening (nested tubes: a hem fitted to clearance 0.3 stopped at 0.244, the
 //!   rest of the tube at 0.293); along the normal alone it keeps the opening exactly as flat;
 //! - the last term is ours:
-//! the paper's terms are all per vertex, so each vertex would snap on its own and neighbours whose
-//! closest points fall on different body parts (armpits, crotch) would crumple; `mu` keeps the
-//! correction smooth (0 gives eq. 3 exactly).
+//!   the paper's terms are all per vertex, so each vertex would snap on its own and neighbours whose
+//!   closest points fall on different body parts (armpits, crotch) would crumple; `mu` keeps the
+//!   correction smooth (0 gives eq. 3 exactly).
 //!
 //! The clearance rows couple x, y and z through `n n^T`, so the unknowns are interleaved (`3 i + c`)
 //! and solved as one `3 #V` system. Its pattern never changes (every vertex block is stored full), so
@@ -92,17 +92,7 @@ pub struct FittingOptions {
 
 impl Default for FittingOptions {
     fn default() -> Self {
-        Self {
-            iterations: 5,
-            damping: 0.05,
-            hem_weight: 10.0,
-            smoothness: 1.0,
-            min_clearance: 1e-3,
-            push_out_rounds: 3,
-            push_out_weight: 100.0,
-            drape_sweeps: 2,
-            drape: true,
-        }
+        Self { iterations: 5, damping: 0.05, hem_weight: 10.0, smoothness: 1.0, min_clearance: 1e-3, push_out_rounds: 3, push_out_weight: 100.0, drape_sweeps: 2, drape: true }
     }
 }
 
@@ -185,11 +175,7 @@ impl CollisionSurface {
         for (k, (positions, triangles)) in garments.iter().enumerate() {
             let mut garment = layer(positions, triangles, true, &format!("inner garment {k}"))?;
             // Orient outward: most vertex normals should agree with the body's normal below them.
-            let agreement: f64 = positions
-                .iter()
-                .zip(&garment.vertex_normals)
-                .filter_map(|(&p, &n)| surface.closest_on(0, p, None).map(|hit| n.dot(hit.normal)))
-                .sum();
+            let agreement: f64 = positions.iter().zip(&garment.vertex_normals).filter_map(|(&p, &n)| surface.closest_on(0, p, None).map(|hit| n.dot(hit.normal))).sum();
             if agreement < 0.0 {
                 let flipped: Vec<[u32; 3]> = triangles.iter().map(|t| [t[0], t[2], t[1]]).collect();
                 garment = layer(positions, &flipped, true, &format!("inner garment {k}"))?;
@@ -225,10 +211,10 @@ impl CollisionSurface {
             if k > 0 && (self.on_boundary(k, &hit.point) || hit.signed_distance < -GARMENT_SHELL_DEPTH * self.extent) {
                 continue;
             }
-            if hit.signed_distance < 0.0 && inside.map_or(true, |h| hit.signed_distance < h.signed_distance) {
+            if hit.signed_distance < 0.0 && inside.is_none_or(|h| hit.signed_distance < h.signed_distance) {
                 inside = Some(hit);
             }
-            if nearest.map_or(true, |h| hit.signed_distance.abs() < h.signed_distance.abs()) {
+            if nearest.is_none_or(|h| hit.signed_distance.abs() < h.signed_distance.abs()) {
                 nearest = Some(hit);
             }
         }
@@ -276,11 +262,7 @@ impl CollisionSurface {
     fn hit(&self, k: usize, query: DVec3, found: crate::bvh::ClosestPoint) -> SurfaceHit {
         let layer = &self.layers[k];
         let tri = layer.triangles[found.point.face as usize];
-        let normal = surface_normal(
-            layer.face_normals[found.point.face as usize],
-            tri.map(|v| layer.vertex_normals[v as usize]),
-            found.point.barycentric,
-        );
+        let normal = surface_normal(layer.face_normals[found.point.face as usize], tri.map(|v| layer.vertex_normals[v as usize]), found.point.barycentric);
         let signed_distance = if (query - found.position).dot(normal) < 0.0 { -found.distance } else { found.distance };
         SurfaceHit { layer: k, point: found.point, position: found.position, normal, signed_distance }
     }
@@ -308,21 +290,11 @@ fn layer(positions: &[DVec3], triangles: &[[u32; 3]], with_boundary: bool, name:
     }
     let boundary_edges = if with_boundary {
         let topology = Topology::new(&mesh);
-        topology
-            .triangle_edges
-            .iter()
-            .map(|te| te.map(|e| e != u32::MAX && topology.edge_faces[e as usize].len() == 1))
-            .collect()
+        topology.triangle_edges.iter().map(|te| te.map(|e| e != u32::MAX && topology.edge_faces[e as usize].len() == 1)).collect()
     } else {
         Vec::new()
     };
-    Ok(Layer {
-        bvh: Bvh::new(&mesh),
-        face_normals: mesh.face_normals(),
-        vertex_normals: mesh.vertex_normals(),
-        triangles: triangles.to_vec(),
-        boundary_edges,
-    })
+    Ok(Layer { bvh: Bvh::new(&mesh), face_normals: mesh.face_normals(), vertex_normals: mesh.vertex_normals(), triangles: triangles.to_vec(), boundary_edges })
 }
 
 /// A `Mesh` with positions and triangles only (for `Bvh` and `Topology`).
@@ -409,11 +381,7 @@ impl Fitting {
             let points: Vec<DVec3> = cycle.iter().map(|&v| source_positions[v as usize]).collect();
             let (centroid, normal) = best_fit_plane(&points);
             let source_radius = points.iter().map(|p| p.distance(centroid)).sum::<f64>() / points.len() as f64;
-            hems.push(Hem {
-                vertices: cycle.clone(),
-                source_distances: points.iter().map(|p| (*p - centroid).dot(normal)).collect(),
-                source_radius,
-            });
+            hems.push(Hem { vertices: cycle.clone(), source_distances: points.iter().map(|p| (*p - centroid).dot(normal)).collect(), source_radius });
             for &v in cycle {
                 hem_weights[v as usize] = options.hem_weight;
             }
@@ -440,9 +408,7 @@ impl Fitting {
         let index_of = |m: &CsrMatrix<f64>, row: usize, col: usize| -> Result<usize> {
             let offsets = m.row_offsets();
             let cols = &m.col_indices()[offsets[row]..offsets[row + 1]];
-            cols.binary_search(&col)
-                .map(|k| offsets[row] + k)
-                .map_err(|_| Error::internal(format!("fitting: entry ({row}, {col}) missing from the pattern")))
+            cols.binary_search(&col).map(|k| offsets[row] + k).map_err(|_| Error::internal(format!("fitting: entry ({row}, {col}) missing from the pattern")))
         };
         let mut blocks = Vec::with_capacity(vertex_count);
         for v in 0..vertex_count {
@@ -503,7 +469,18 @@ impl Fitting {
         if cosines.len() != self.triangles.len() {
             return Err(Error::input(format!("fitting: {} facing cosines for {} garment triangles", cosines.len(), self.triangles.len())));
         }
-        self.source_facing = cosines.iter().map(|&c| if c > 0.5 { 1.0 } else if c < -0.5 { -1.0 } else { 0.0 }).collect();
+        self.source_facing = cosines
+            .iter()
+            .map(|&c| {
+                if c > 0.5 {
+                    1.0
+                } else if c < -0.5 {
+                    -1.0
+                } else {
+                    0.0
+                }
+            })
+            .collect();
         Ok(self)
     }
 
@@ -521,11 +498,7 @@ impl Fitting {
     pub fn fit(&mut self, transferred: &[DVec3], clearances: &[f64], surface: &CollisionSurface) -> Result<FittedGarment> {
         let n = self.vertex_count;
         if transferred.len() != n || clearances.len() != n {
-            return Err(Error::input(format!(
-                "fitting: {} positions and {} clearances for a garment of {n} vertices",
-                transferred.len(),
-                clearances.len()
-            )));
+            return Err(Error::input(format!("fitting: {} positions and {} clearances for a garment of {n} vertices", transferred.len(), clearances.len())));
         }
         if let Some(v) = clearances.iter().position(|x| !x.is_finite()) {
             return Err(Error::input(format!("fitting: garment vertex {v} has clearance {}", clearances[v])));
@@ -621,9 +594,7 @@ impl Fitting {
                     solver.refactor(matrix)?;
                     solver
                 }
-                None => SpdSolver::new(matrix, PreconditionerKind::Cholesky)?
-                    .named("fitting")
-                    .with_options(PcgOptions { tolerance: 1e-10, max_iterations: 2_000 }),
+                None => SpdSolver::new(matrix, PreconditionerKind::Cholesky)?.named("fitting").with_options(PcgOptions { tolerance: 1e-10, max_iterations: 2_000 }),
             };
             // Local/global sweeps of the drape with this round's factor: the edge targets are the
             // triangles' shapes turned to fit the current garment (and to face the side of the body
@@ -678,14 +649,7 @@ impl Fitting {
         if let Some(v) = y.iter().position(|p| !p.is_finite()) {
             return Err(Error::NonFinite { what: format!("fitting: garment vertex {v} is {:?}", y[v]) });
         }
-        Ok(FittedGarment {
-            positions: y,
-            solves: pcg_iterations.len(),
-            pcg_iterations,
-            pcg_residuals,
-            pushed_out: constrained.iter().filter(|c| **c).count(),
-            projected,
-        })
+        Ok(FittedGarment { positions: y, solves: pcg_iterations.len(), pcg_iterations, pcg_residuals, pushed_out: constrained.iter().filter(|c| **c).count(), projected })
     }
 }
 
@@ -799,8 +763,7 @@ pub fn garment_clearances(positions: &[DVec3], triangles: &[[u32; 3]], surface: 
 /// the surface's outward normals, -1 when the garment was modelled inside out.
 fn facing_sign(positions: &[DVec3], triangles: &[[u32; 3]], surface: &CollisionSurface) -> f64 {
     let normals = vertex_normals(positions, triangles);
-    let agreement: f64 =
-        positions.iter().zip(&normals).filter_map(|(&p, &n)| surface.closest(p, None).map(|h| h.normal.dot(n))).sum();
+    let agreement: f64 = positions.iter().zip(&normals).filter_map(|(&p, &n)| surface.closest(p, None).map(|h| h.normal.dot(n))).sum();
     if agreement < 0.0 {
         -1.0
     } else {

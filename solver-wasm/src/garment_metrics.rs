@@ -81,9 +81,7 @@ pub fn garment_metrics(input: &MetricsInput, target_body: &Mesh, bvh: &Bvh) -> R
     let penetration_rate = if n == 0 { 0.0 } else { signed.iter().filter(|d| **d < threshold).count() as f64 / n as f64 };
     let deepest = signed.iter().copied().fold(f64::INFINITY, f64::min);
     let max_penetration = if n == 0 { 0.0 } else { (-deepest).max(0.0) / diagonal };
-    let mut clearance: Vec<f64> = (0..n)
-        .map(|i| (signed[i].abs() - input.scale[i] * input.source_distances[i].abs()).abs() / diagonal)
-        .collect();
+    let mut clearance: Vec<f64> = (0..n).map(|i| (signed[i].abs() - input.scale[i] * input.source_distances[i].abs()).abs() / diagonal).collect();
     let clearance_error = median(&mut clearance);
 
     let garment = plain_mesh("garment", input.source, input.triangles);

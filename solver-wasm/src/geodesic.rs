@@ -72,26 +72,9 @@ pub struct CrossedFace {
 
 impl SurfaceLoop {
     /// Builds a loop from its pieces (the path is each piece's start).
-    pub(crate) fn from_pieces(
-        points: Vec<SurfacePoint>,
-        pieces: Vec<PathPiece>,
-        length: f64,
-        measure: LoopMeasure,
-    ) -> SurfaceLoop {
-        let path = pieces
-            .iter()
-            .map(|p| SurfacePoint {
-                face: p.face,
-                barycentric: p.from,
-            })
-            .collect();
-        SurfaceLoop {
-            points,
-            path,
-            length,
-            measure,
-            pieces,
-        }
+    pub(crate) fn from_pieces(points: Vec<SurfacePoint>, pieces: Vec<PathPiece>, length: f64, measure: LoopMeasure) -> SurfaceLoop {
+        let path = pieces.iter().map(|p| SurfacePoint { face: p.face, barycentric: p.from }).collect();
+        SurfaceLoop { points, path, length, measure, pieces }
     }
 
     /// Length of the polyline `path` (for the geodesic measure, equal to `length`).
@@ -106,11 +89,7 @@ impl SurfaceLoop {
         let mut index = std::collections::HashMap::new();
         for piece in &self.pieces {
             let at = *index.entry(piece.face).or_insert_with(|| {
-                out.push(CrossedFace {
-                    face: piece.face,
-                    length: 0.0,
-                    weights: [0.0; 3],
-                });
+                out.push(CrossedFace { face: piece.face, length: 0.0, weights: [0.0; 3] });
                 out.len() - 1
             });
             let entry = &mut out[at];
@@ -133,12 +112,7 @@ impl SurfaceLoop {
 /// # Errors
 /// `Error::Input` naming the loop and the point when a position is not finite or is farther than
 /// `SNAP_DISTANCE_RELATIVE` of the bounding-box diagonal from the surface.
-pub fn snap_points(
-    mesh: &Mesh,
-    bvh: &Bvh,
-    positions: &[DVec3],
-    loop_name: &str,
-) -> Result<Vec<SurfacePoint>> {
+pub fn snap_points(mesh: &Mesh, bvh: &Bvh, positions: &[DVec3], loop_name: &str) -> Result<Vec<SurfacePoint>> {
     let limit = SNAP_DISTANCE_RELATIVE * mesh.diagonal();
     positions
         .iter()
@@ -167,67 +141,36 @@ pub fn snap_points(
 
 /// Checks a loop's points against the mesh: faces in range, barycentric coordinates valid (they are
 /// renormalised), at least two distinct points, all on one connected component (that of most points).
-pub(crate) fn checked_points(
-    solver: &GeodesicSolver,
-    loop_name: &str,
-    points: &[SurfacePoint],
-) -> Result<Vec<SurfacePoint>> {
+pub(crate) fn checked_points(solver: &GeodesicSolver, loop_name: &str, points: &[SurfacePoint]) -> Result<Vec<SurfacePoint>> {
     let mut out = Vec::with_capacity(points.len());
     for (i, p) in points.iter().enumerate() {
         if p.face as usize >= solver.face_count() {
-            return Err(Error::input(format!(
-                "loop '{loop_name}': point {i} is on face {}, but the mesh has {} faces",
-                p.face,
-                solver.face_count()
-            )));
+            return Err(Error::input(format!("loop '{loop_name}': point {i} is on face {}, but the mesh has {} faces", p.face, solver.face_count())));
         }
         let sum: f64 = p.barycentric.iter().sum();
         if p.barycentric.iter().any(|w| !w.is_finite() || *w < -1e-6) || (sum - 1.0).abs() > 1e-6 {
-            return Err(Error::input(format!(
-                "loop '{loop_name}': point {i} has barycentric coordinates {:?}, not non-negative weights summing to 1",
-                p.barycentric
-            )));
+            return Err(Error::input(format!("loop '{loop_name}': point {i} has barycentric coordinates {:?}, not non-negative weights summing to 1", p.barycentric)));
         }
         let w = p.barycentric.map(|w| w.max(0.0));
         let sum: f64 = w.iter().sum();
-        out.push(SurfacePoint {
-            face: p.face,
-            barycentric: w.map(|x| x / sum),
-        });
+        out.push(SurfacePoint { face: p.face, barycentric: w.map(|x| x / sum) });
     }
     let positions: Vec<DVec3> = out.iter().map(|p| solver.position(p)).collect();
     if !positions.iter().any(|p| *p != positions[0]) {
-        return Err(Error::input(format!(
-            "loop '{loop_name}' needs at least 2 distinct points; it has {} point(s), all at one place",
-            points.len()
-        )));
+        return Err(Error::input(format!("loop '{loop_name}' needs at least 2 distinct points; it has {} point(s), all at one place", points.len())));
     }
-    let components: Vec<u32> = out
-        .iter()
-        .map(|p| solver.face_component[p.face as usize])
-        .collect();
+    let components: Vec<u32> = out.iter().map(|p| solver.face_component[p.face as usize]).collect();
     let count = |c: u32| components.iter().filter(|&&x| x == c).count();
-    let main = components.iter().copied().fold(components[0], |best, c| {
-        if count(c) > count(best) {
-            c
-        } else {
-            best
-        }
-    });
+    let main = components.iter().copied().fold(components[0], |best, c| if count(c) > count(best) { c } else { best });
     if let Some(i) = components.iter().position(|&c| c != main) {
-        return Err(Error::input(format!(
-            "loop '{loop_name}': point {i} (face {}) is on another connected part of the mesh than the rest of the loop",
-            out[i].face
-        )));
+        return Err(Error::input(format!("loop '{loop_name}': point {i} (face {}) is on another connected part of the mesh than the rest of the loop", out[i].face)));
     }
     Ok(out)
 }
 
 fn check_length(solver: &GeodesicSolver, loop_name: &str, length: f64) -> Result<()> {
     if length.is_nan() || length <= ZERO_LENGTH_RELATIVE * solver.diagonal {
-        return Err(Error::input(format!(
-            "loop '{loop_name}' has zero length ({length:e}): its points all but coincide"
-        )));
+        return Err(Error::input(format!("loop '{loop_name}' has zero length ({length:e}): its points all but coincide")));
     }
     Ok(())
 }
@@ -250,11 +193,7 @@ impl LoopPath {
     /// coordinates, fewer than 2 distinct points, a point on another connected component, zero length.
     pub fn new(solver: &GeodesicSolver, name: &str, points: &[SurfacePoint]) -> Result<LoopPath> {
         let points = checked_points(solver, name, points)?;
-        let mut path = LoopPath {
-            name: name.to_owned(),
-            segments: vec![GeodesicPath::default(); points.len()],
-            points,
-        };
+        let mut path = LoopPath { name: name.to_owned(), segments: vec![GeodesicPath::default(); points.len()], points };
         for i in 0..path.points.len() {
             path.solve_segment(solver, i)?;
         }
@@ -266,27 +205,15 @@ impl LoopPath {
     ///
     /// # Errors
     /// As `new`; on error the loop is left as it was.
-    pub fn move_point(
-        &mut self,
-        solver: &GeodesicSolver,
-        index: usize,
-        point: SurfacePoint,
-    ) -> Result<()> {
+    pub fn move_point(&mut self, solver: &GeodesicSolver, index: usize, point: SurfacePoint) -> Result<()> {
         let n = self.points.len();
         if index >= n {
-            return Err(Error::input(format!(
-                "loop '{}' has {n} points; there is no point {index}",
-                self.name
-            )));
+            return Err(Error::input(format!("loop '{}' has {n} points; there is no point {index}", self.name)));
         }
         let mut moved = self.points.clone();
         moved[index] = point;
         let checked = checked_points(solver, &self.name, &moved)?;
-        let mut next = LoopPath {
-            name: self.name.clone(),
-            points: checked,
-            segments: self.segments.clone(),
-        };
+        let mut next = LoopPath { name: self.name.clone(), points: checked, segments: self.segments.clone() };
         if n <= 2 {
             for i in 0..n {
                 next.solve_segment(solver, i)?;
@@ -313,13 +240,7 @@ impl LoopPath {
             }
             blocked
         });
-        let segment = solver.path(&a, &b, avoid.as_deref()).map_err(|e| {
-            Error::input(format!(
-                "loop '{}': from point {i} to point {}: {e}",
-                self.name,
-                (i + 1) % n
-            ))
-        })?;
+        let segment = solver.path(&a, &b, avoid.as_deref()).map_err(|e| Error::input(format!("loop '{}': from point {i} to point {}: {e}", self.name, (i + 1) % n)))?;
         self.segments[i] = segment;
         Ok(())
     }
@@ -331,17 +252,8 @@ impl LoopPath {
 
     /// The loop as a `SurfaceLoop`.
     pub fn to_surface_loop(&self) -> SurfaceLoop {
-        let pieces: Vec<PathPiece> = self
-            .segments
-            .iter()
-            .flat_map(|s| s.pieces.iter().copied())
-            .collect();
-        SurfaceLoop::from_pieces(
-            self.points.clone(),
-            pieces,
-            self.length(),
-            LoopMeasure::Geodesic,
-        )
+        let pieces: Vec<PathPiece> = self.segments.iter().flat_map(|s| s.pieces.iter().copied()).collect();
+        SurfaceLoop::from_pieces(self.points.clone(), pieces, self.length(), LoopMeasure::Geodesic)
     }
 }
 
@@ -350,12 +262,7 @@ impl LoopPath {
 ///
 /// # Errors
 /// As `LoopPath::new`.
-pub fn geodesic_loop(
-    mesh: &Mesh,
-    topology: &Topology,
-    loop_name: &str,
-    points: &[SurfacePoint],
-) -> Result<SurfaceLoop> {
+pub fn geodesic_loop(mesh: &Mesh, topology: &Topology, loop_name: &str, points: &[SurfacePoint]) -> Result<SurfaceLoop> {
     let solver = GeodesicSolver::new(mesh, topology);
     Ok(LoopPath::new(&solver, loop_name, points)?.to_surface_loop())
 }
@@ -364,13 +271,7 @@ pub fn geodesic_loop(
 ///
 /// # Errors
 /// As `geodesic_loop` or `girth::tape_loop`.
-pub fn measure_loop(
-    mesh: &Mesh,
-    topology: &Topology,
-    loop_name: &str,
-    points: &[SurfacePoint],
-    measure: LoopMeasure,
-) -> Result<SurfaceLoop> {
+pub fn measure_loop(mesh: &Mesh, topology: &Topology, loop_name: &str, points: &[SurfacePoint], measure: LoopMeasure) -> Result<SurfaceLoop> {
     match measure {
         LoopMeasure::Geodesic => geodesic_loop(mesh, topology, loop_name, points),
         LoopMeasure::Tape => crate::girth::tape_loop(mesh, topology, loop_name, points),

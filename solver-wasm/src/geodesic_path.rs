@@ -42,8 +42,8 @@ use std::collections::{BinaryHeap, HashMap};
 use glam::{DVec2, DVec3};
 
 use crate::error::{Error, Result};
-use crate::mesh::{Mesh, SurfacePoint};
 use crate::geodesic_strip::{cross, funnel, unsigned_angle, Bend, Portal, Side, END_ID, START_ID};
+use crate::mesh::{Mesh, SurfacePoint};
 use crate::topology::Topology;
 
 /// Below this a barycentric weight counts as zero (the point is on the opposite edge or a vertex).
@@ -128,11 +128,7 @@ impl GeodesicSolver {
                     if e == NONE {
                         return NONE;
                     }
-                    topology.edge_faces[e as usize]
-                        .iter()
-                        .copied()
-                        .find(|&g| g != f as u32)
-                        .unwrap_or(NONE)
+                    topology.edge_faces[e as usize].iter().copied().find(|&g| g != f as u32).unwrap_or(NONE)
                 })
             })
             .collect();
@@ -154,10 +150,7 @@ impl GeodesicSolver {
                 let v = tri[k] as usize;
                 vertex_faces[fill[v] as usize] = f as u32;
                 fill[v] += 1;
-                let (a, b) = (
-                    corners[(k + 1) % 3] - corners[k],
-                    corners[(k + 2) % 3] - corners[k],
-                );
+                let (a, b) = (corners[(k + 1) % 3] - corners[k], corners[(k + 2) % 3] - corners[k]);
                 if a.length_squared() > 0.0 && b.length_squared() > 0.0 {
                     angle_sum[v] += a.angle_between(b);
                 }
@@ -204,45 +197,28 @@ impl GeodesicSolver {
     /// The position of a surface point (its face must be in range).
     pub fn position(&self, point: &SurfacePoint) -> DVec3 {
         let tri = self.triangles[point.face as usize];
-        (0..3)
-            .map(|k| self.positions[tri[k] as usize] * point.barycentric[k])
-            .sum()
+        (0..3).map(|k| self.positions[tri[k] as usize] * point.barycentric[k]).sum()
     }
 
     fn faces_of(&self, v: u32) -> &[u32] {
         let v = v as usize;
-        &self.vertex_faces
-            [self.vertex_face_offsets[v] as usize..self.vertex_face_offsets[v + 1] as usize]
+        &self.vertex_faces[self.vertex_face_offsets[v] as usize..self.vertex_face_offsets[v + 1] as usize]
     }
 
     fn end(&self, point: &SurfacePoint) -> End {
         let tri = self.triangles[point.face as usize];
         let zero: Vec<usize> = (0..3).filter(|&k| point.barycentric[k] < ON_EDGE).collect();
         let position = self.position(point);
-        let mut end = End {
-            point: *point,
-            position,
-            vertex: None,
-            edge: None,
-            faces: vec![point.face],
-        };
+        let mut end = End { point: *point, position, vertex: None, edge: None, faces: vec![point.face] };
         if zero.len() >= 2 {
             let k = (0..3).find(|k| !zero.contains(k)).unwrap_or(0);
             end.vertex = Some(tri[k]);
             end.faces = self.faces_of(tri[k]).to_vec();
         } else if zero.len() == 1 {
             let (p, q) = (tri[(zero[0] + 1) % 3], tri[(zero[0] + 2) % 3]);
-            let (wp, wq) = (
-                point.barycentric[(zero[0] + 1) % 3],
-                point.barycentric[(zero[0] + 2) % 3],
-            );
+            let (wp, wq) = (point.barycentric[(zero[0] + 1) % 3], point.barycentric[(zero[0] + 2) % 3]);
             end.edge = Some((p, q, wq / (wp + wq)));
-            end.faces = self
-                .faces_of(p)
-                .iter()
-                .copied()
-                .filter(|&g| self.triangles[g as usize].contains(&q))
-                .collect();
+            end.faces = self.faces_of(p).iter().copied().filter(|&g| self.triangles[g as usize].contains(&q)).collect();
         }
         end
     }
@@ -275,12 +251,7 @@ impl GeodesicSolver {
     /// The edge-graph shortest path from `a` to `b` (A* over edges, from `a`'s face corners to `b`'s):
     /// the vertices it visits and its length `|a - v1| + ... + |vk - b|`. `blocked` vertices (#V) are
     /// not entered, except as the end. `None` when `b` cannot be reached.
-    pub fn edge_path(
-        &self,
-        a: &SurfacePoint,
-        b: &SurfacePoint,
-        blocked: Option<&[bool]>,
-    ) -> Option<(Vec<u32>, f64)> {
+    pub fn edge_path(&self, a: &SurfacePoint, b: &SurfacePoint, blocked: Option<&[bool]>) -> Option<(Vec<u32>, f64)> {
         let (pa, pb) = (self.position(a), self.position(b));
         let targets = self.triangles[b.face as usize];
         let n = self.positions.len();
@@ -307,16 +278,12 @@ impl GeodesicSolver {
                 path.reverse();
                 return Some((path, dist[v as usize] + h(v)));
             }
-            let (lo, hi) = (
-                self.neighbor_offsets[v as usize] as usize,
-                self.neighbor_offsets[v as usize + 1] as usize,
-            );
+            let (lo, hi) = (self.neighbor_offsets[v as usize] as usize, self.neighbor_offsets[v as usize + 1] as usize);
             for &w in &self.neighbors[lo..hi] {
                 if blocked.is_some_and(|b| b[w as usize]) && !targets.contains(&w) {
                     continue;
                 }
-                let d = dist[v as usize]
-                    + (self.positions[w as usize] - self.positions[v as usize]).length();
+                let d = dist[v as usize] + (self.positions[w as usize] - self.positions[v as usize]).length();
                 if d < dist[w as usize] {
                     dist[w as usize] = d;
                     prev[w as usize] = v;
@@ -343,10 +310,7 @@ impl GeodesicSolver {
                     continue; // not an edge at v
                 }
                 let h = self.face_neighbors[g as usize][k];
-                if h == NONE
-                    || came_from.contains_key(&h)
-                    || !self.triangles[h as usize].contains(&v)
-                {
+                if h == NONE || came_from.contains_key(&h) || !self.triangles[h as usize].contains(&v) {
                     continue;
                 }
                 came_from.insert(h, g);
@@ -416,12 +380,7 @@ impl GeodesicSolver {
         let mut tri = tri0;
         let wa = self.barycentric_in(a, strip[0]);
         let pa = corners[0] * wa[0] + corners[1] * wa[1] + corners[2] * wa[2];
-        let mut portals = vec![Portal {
-            left: pa,
-            right: pa,
-            left_vertex: START_ID,
-            right_vertex: START_ID,
-        }];
+        let mut portals = vec![Portal { left: pa, right: pa, left_vertex: START_ID, right_vertex: START_ID }];
         for &g in &strip[1..] {
             let next = self.triangles[g as usize];
             // The shared edge (p, q) and the vertex s behind it in the previous face.
@@ -433,22 +392,11 @@ impl GeodesicSolver {
             let (kp, kq) = (shared[0], shared[1]);
             let (p2, q2, s2) = (corners[kp], corners[kq], corners[behind]);
             let (p, q) = (tri[kp], tri[kq]);
-            let r = next
-                .iter()
-                .copied()
-                .find(|v| *v != p && *v != q)
-                .unwrap_or(p);
-            let (p3, q3, r3) = (
-                self.positions[p as usize],
-                self.positions[q as usize],
-                self.positions[r as usize],
-            );
+            let r = next.iter().copied().find(|v| *v != p && *v != q).unwrap_or(p);
+            let (p3, q3, r3) = (self.positions[p as usize], self.positions[q as usize], self.positions[r as usize]);
             let e3 = q3 - p3;
             let len3 = e3.length().max(f64::MIN_POSITIVE);
-            let (x, y) = (
-                (r3 - p3).dot(e3) / len3,
-                (r3 - p3).cross(e3).length() / len3,
-            );
+            let (x, y) = ((r3 - p3).dot(e3) / len3, (r3 - p3).cross(e3).length() / len3);
             let e2 = q2 - p2;
             let u = e2 / e2.length().max(f64::MIN_POSITIVE);
             let w = DVec2::new(-u.y, u.x);
@@ -465,19 +413,9 @@ impl GeodesicSolver {
                 };
             }
             let portal = if cross(p2 - s2, q2 - s2) > 0.0 {
-                Portal {
-                    left: q2,
-                    right: p2,
-                    left_vertex: q,
-                    right_vertex: p,
-                }
+                Portal { left: q2, right: p2, left_vertex: q, right_vertex: p }
             } else {
-                Portal {
-                    left: p2,
-                    right: q2,
-                    left_vertex: p,
-                    right_vertex: q,
-                }
+                Portal { left: p2, right: q2, left_vertex: p, right_vertex: q }
             };
             portals.push(portal);
             corners = new_corners;
@@ -486,12 +424,7 @@ impl GeodesicSolver {
         let last = *strip.last().unwrap_or(&strip[0]);
         let wb = self.barycentric_in(b, last);
         let pb = corners[0] * wb[0] + corners[1] * wb[1] + corners[2] * wb[2];
-        portals.push(Portal {
-            left: pb,
-            right: pb,
-            left_vertex: END_ID,
-            right_vertex: END_ID,
-        });
+        portals.push(Portal { left: pb, right: pb, left_vertex: END_ID, right_vertex: END_ID });
         Some(portals)
     }
 
@@ -544,15 +477,8 @@ impl GeodesicSolver {
         let (mut g, mut from, mut out) = (start, entered, Vec::new());
         for _ in 0..256 {
             let tri = self.triangles[g as usize];
-            let k = (0..3).find(|&k| {
-                (tri[k] == v && tri[(k + 1) % 3] != from)
-                    || (tri[(k + 1) % 3] == v && tri[k] != from)
-            })?;
-            let y = if tri[k] == v {
-                tri[(k + 1) % 3]
-            } else {
-                tri[k]
-            };
+            let k = (0..3).find(|&k| (tri[k] == v && tri[(k + 1) % 3] != from) || (tri[(k + 1) % 3] == v && tri[k] != from))?;
+            let y = if tri[k] == v { tri[(k + 1) % 3] } else { tri[k] };
             let h = self.face_neighbors[g as usize][k];
             if h == NONE {
                 return None;
@@ -571,12 +497,7 @@ impl GeodesicSolver {
     ///
     /// # Errors
     /// `Error::Input` when `b` cannot be reached from `a` (another connected component).
-    pub fn path(
-        &self,
-        a: &SurfacePoint,
-        b: &SurfacePoint,
-        avoid: Option<&[bool]>,
-    ) -> Result<GeodesicPath> {
+    pub fn path(&self, a: &SurfacePoint, b: &SurfacePoint, avoid: Option<&[bool]>) -> Result<GeodesicPath> {
         // On a bumpy surface two points can have several local geodesics (round either side of a
         // bump); the edge path's start picks one. Starting from each end and keeping the shorter halves
         // how often the longer one is kept, and makes the answer the same both ways.
@@ -586,71 +507,29 @@ impl GeodesicSolver {
         }
         let back = self.path_one_way(b, a, None)?;
         if back.length < there.length * (1.0 - 1e-12) {
-            let pieces = back
-                .pieces
-                .iter()
-                .rev()
-                .map(|p| PathPiece {
-                    from: p.to,
-                    to: p.from,
-                    ..*p
-                })
-                .collect();
-            return Ok(GeodesicPath {
-                pieces,
-                length: back.length,
-            });
+            let pieces = back.pieces.iter().rev().map(|p| PathPiece { from: p.to, to: p.from, ..*p }).collect();
+            return Ok(GeodesicPath { pieces, length: back.length });
         }
         Ok(there)
     }
 
-    fn path_one_way(
-        &self,
-        a: &SurfacePoint,
-        b: &SurfacePoint,
-        avoid: Option<&[bool]>,
-    ) -> Result<GeodesicPath> {
+    fn path_one_way(&self, a: &SurfacePoint, b: &SurfacePoint, avoid: Option<&[bool]>) -> Result<GeodesicPath> {
         let (ea, eb) = (self.end(a), self.end(b));
         if let Some(&f) = ea.faces.iter().find(|f| eb.faces.contains(f)) {
             let length = (ea.position - eb.position).length();
-            let piece = PathPiece {
-                face: f,
-                from: self.barycentric_in(&ea, f),
-                to: self.barycentric_in(&eb, f),
-                length,
-            };
-            return Ok(GeodesicPath {
-                pieces: if length > 0.0 {
-                    vec![piece]
-                } else {
-                    Vec::new()
-                },
-                length,
-            });
+            let piece = PathPiece { face: f, from: self.barycentric_in(&ea, f), to: self.barycentric_in(&eb, f), length };
+            return Ok(GeodesicPath { pieces: if length > 0.0 { vec![piece] } else { Vec::new() }, length });
         }
-        let start = avoid
-            .and_then(|blocked| self.edge_path(a, b, Some(blocked)))
-            .or_else(|| self.edge_path(a, b, None));
+        let start = avoid.and_then(|blocked| self.edge_path(a, b, Some(blocked))).or_else(|| self.edge_path(a, b, None));
         let Some((vertices, _)) = start else {
-            return Err(Error::input(format!(
-                "no path on the surface from face {} to face {}: they are not connected",
-                a.face, b.face
-            )));
+            return Err(Error::input(format!("no path on the surface from face {} to face {}: they are not connected", a.face, b.face)));
         };
-        let mut strip = self.strip_along(&vertices, &ea, &eb).ok_or_else(|| {
-            Error::internal(format!(
-                "could not walk the faces along the path {vertices:?}"
-            ))
-        })?;
+        let mut strip = self.strip_along(&vertices, &ea, &eb).ok_or_else(|| Error::internal(format!("could not walk the faces along the path {vertices:?}")))?;
         let max_rounds = 4 * strip.len() + 100;
         let mut round = 0;
         let (portals, bends) = loop {
             self.clean(&mut strip, &ea, &eb);
-            let portals = self.unfold(&strip, &ea, &eb).ok_or_else(|| {
-                Error::internal(format!(
-                    "faces {strip:?} are not a strip of edge-adjacent faces"
-                ))
-            })?;
+            let portals = self.unfold(&strip, &ea, &eb).ok_or_else(|| Error::internal(format!("faces {strip:?} are not a strip of edge-adjacent faces")))?;
             let bends = funnel(&portals);
             let wrong = self.violations(&portals, &bends);
             round += 1;
@@ -663,11 +542,7 @@ impl GeodesicSolver {
                 if j >= limit {
                     continue; // overlaps a re-route already made this round
                 }
-                let entered = if side == Side::Left {
-                    portals[i].right_vertex
-                } else {
-                    portals[i].left_vertex
-                };
+                let entered = if side == Side::Left { portals[i].right_vertex } else { portals[i].left_vertex };
                 if let Some(fan) = self.fan_other_way(v, strip[i - 1], entered, strip[j]) {
                     strip.splice(i..j, fan);
                     changed = true;
@@ -682,14 +557,7 @@ impl GeodesicSolver {
     }
 
     /// The path's pieces, face by face, from the funnel's bends.
-    fn pieces(
-        &self,
-        strip: &[u32],
-        portals: &[Portal],
-        bends: &[Bend],
-        a: &End,
-        b: &End,
-    ) -> GeodesicPath {
+    fn pieces(&self, strip: &[u32], portals: &[Portal], bends: &[Bend], a: &End, b: &End) -> GeodesicPath {
         // Where the path crosses each portal: (left vertex, right vertex, share of the way to the right).
         let mut crossings = Vec::with_capacity(portals.len());
         let mut t = 0;
@@ -703,8 +571,7 @@ impl GeodesicSolver {
                 } else {
                     1.0
                 }
-            } else if t + 1 < bends.len() && bends[t + 1].portal == k && bends[t + 1].side.is_some()
-            {
+            } else if t + 1 < bends.len() && bends[t + 1].portal == k && bends[t + 1].side.is_some() {
                 if bends[t + 1].side == Some(Side::Left) {
                     0.0
                 } else {
@@ -736,34 +603,12 @@ impl GeodesicSolver {
         };
         let mut path = GeodesicPath::default();
         for (k, &f) in strip.iter().enumerate() {
-            let from = if k == 0 {
-                self.barycentric_in(a, f)
-            } else {
-                in_face(f, crossings[k - 1])
-            };
-            let to = if k + 1 == strip.len() {
-                self.barycentric_in(b, f)
-            } else {
-                in_face(f, crossings[k])
-            };
-            let (p, q) = (
-                self.position(&SurfacePoint {
-                    face: f,
-                    barycentric: from,
-                }),
-                self.position(&SurfacePoint {
-                    face: f,
-                    barycentric: to,
-                }),
-            );
+            let from = if k == 0 { self.barycentric_in(a, f) } else { in_face(f, crossings[k - 1]) };
+            let to = if k + 1 == strip.len() { self.barycentric_in(b, f) } else { in_face(f, crossings[k]) };
+            let (p, q) = (self.position(&SurfacePoint { face: f, barycentric: from }), self.position(&SurfacePoint { face: f, barycentric: to }));
             let length = (q - p).length();
             if length > 0.0 {
-                path.pieces.push(PathPiece {
-                    face: f,
-                    from,
-                    to,
-                    length,
-                });
+                path.pieces.push(PathPiece { face: f, from, to, length });
                 path.length += length;
             }
         }

@@ -42,11 +42,7 @@ pub(crate) fn unsigned_angle(a: DVec2, b: DVec2) -> f64 {
 /// algorithm: the ends and every portal end where the path bends, in order.
 pub(crate) fn funnel(portals: &[Portal]) -> Vec<Bend> {
     let start = portals[0].left;
-    let mut bends = vec![Bend {
-        portal: 0,
-        side: None,
-        point: start,
-    }];
+    let mut bends = vec![Bend { portal: 0, side: None, point: start }];
     let (mut apex, mut apex_id) = (start, START_ID);
     let mut apex_i: usize;
     let (mut left, mut left_id, mut left_i) = (start, START_ID, 0usize);
@@ -59,11 +55,7 @@ pub(crate) fn funnel(portals: &[Portal]) -> Vec<Bend> {
             if right_id == apex_id || cross(left - apex, p.right - apex) < 0.0 {
                 (right, right_id, right_i) = (p.right, p.right_vertex, i);
             } else {
-                bends.push(Bend {
-                    portal: left_i,
-                    side: Some(Side::Left),
-                    point: left,
-                });
+                bends.push(Bend { portal: left_i, side: Some(Side::Left), point: left });
                 (apex, apex_id, apex_i) = (left, left_id, left_i);
                 (right, right_id, right_i) = (apex, apex_id, apex_i);
                 i = apex_i + 1;
@@ -74,11 +66,7 @@ pub(crate) fn funnel(portals: &[Portal]) -> Vec<Bend> {
             if left_id == apex_id || cross(right - apex, p.left - apex) > 0.0 {
                 (left, left_id, left_i) = (p.left, p.left_vertex, i);
             } else {
-                bends.push(Bend {
-                    portal: right_i,
-                    side: Some(Side::Right),
-                    point: right,
-                });
+                bends.push(Bend { portal: right_i, side: Some(Side::Right), point: right });
                 (apex, apex_id, apex_i) = (right, right_id, right_i);
                 (left, left_id, left_i) = (apex, apex_id, apex_i);
                 i = apex_i + 1;
@@ -87,10 +75,6 @@ pub(crate) fn funnel(portals: &[Portal]) -> Vec<Bend> {
         }
         i += 1;
     }
-    bends.push(Bend {
-        portal: portals.len() - 1,
-        side: None,
-        point: portals[portals.len() - 1].left,
-    });
+    bends.push(Bend { portal: portals.len() - 1, side: None, point: portals[portals.len() - 1].left });
     bends
 }

@@ -25,12 +25,7 @@ use crate::topology::Topology;
 /// # Errors
 /// `Error::Input` naming the loop: the checks of `geodesic::LoopPath::new`, points that all lie on one
 /// line (no plane through them), a plane that cuts no face.
-pub fn tape_loop(
-    mesh: &Mesh,
-    topology: &Topology,
-    loop_name: &str,
-    points: &[SurfacePoint],
-) -> Result<SurfaceLoop> {
+pub fn tape_loop(mesh: &Mesh, topology: &Topology, loop_name: &str, points: &[SurfacePoint]) -> Result<SurfaceLoop> {
     let solver = GeodesicSolver::new(mesh, topology);
     let points = checked_points(&solver, loop_name, points)?;
     let positions: Vec<DVec3> = points.iter().map(|p| p.position(mesh)).collect();
@@ -48,24 +43,12 @@ pub fn tape_loop(
     let mut order = [0, 1, 2];
     order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
     if values[order[1]] <= 1e-12 * values[order[2]].max(f64::MIN_POSITIVE) {
-        return Err(Error::input(format!(
-            "loop '{loop_name}': the tape measure needs 3 points not on one line; these {} points are",
-            points.len()
-        )));
+        return Err(Error::input(format!("loop '{loop_name}': the tape measure needs 3 points not on one line; these {} points are", points.len())));
     }
     let normal = DVec3::from_array(vectors[order[0]]).normalize();
-    let (axis_u, axis_v) = (
-        DVec3::from_array(vectors[order[2]]).normalize(),
-        normal
-            .cross(DVec3::from_array(vectors[order[2]]))
-            .normalize(),
-    );
+    let (axis_u, axis_v) = (DVec3::from_array(vectors[order[2]]).normalize(), normal.cross(DVec3::from_array(vectors[order[2]])).normalize());
 
-    let height: Vec<f64> = mesh
-        .positions
-        .iter()
-        .map(|p| (*p - centroid).dot(normal))
-        .collect();
+    let height: Vec<f64> = mesh.positions.iter().map(|p| (*p - centroid).dot(normal)).collect();
     let above = |v: u32| height[v as usize] >= 0.0;
     // Crossing of each cut edge: (share t of the way from edges[e][0] to edges[e][1], position).
     let mut crossing: HashMap<u32, (f64, DVec3)> = HashMap::new();
@@ -73,51 +56,26 @@ pub fn tape_loop(
         if above(a) != above(b) {
             let (ha, hb) = (height[a as usize], height[b as usize]);
             let t = ha / (ha - hb);
-            crossing.insert(
-                e as u32,
-                (
-                    t,
-                    mesh.positions[a as usize].lerp(mesh.positions[b as usize], t),
-                ),
-            );
+            crossing.insert(e as u32, (t, mesh.positions[a as usize].lerp(mesh.positions[b as usize], t)));
         }
     }
     // Each cut face joins its two cut edges.
     let mut links: HashMap<u32, Vec<(u32, u32)>> = HashMap::new(); // edge -> [(face, other edge)]
     for (f, edges) in topology.triangle_edges.iter().enumerate() {
-        let cut: Vec<u32> = edges
-            .iter()
-            .copied()
-            .filter(|e| *e != u32::MAX && crossing.contains_key(e))
-            .collect();
+        let cut: Vec<u32> = edges.iter().copied().filter(|e| *e != u32::MAX && crossing.contains_key(e)).collect();
         if cut.len() == 2 {
             links.entry(cut[0]).or_default().push((f as u32, cut[1]));
             links.entry(cut[1]).or_default().push((f as u32, cut[0]));
         }
     }
     let chains = chains(&links);
-    let distance_to = |chain: &Vec<(u32, u32)>| -> f64 {
-        positions
-            .iter()
-            .map(|p| {
-                chain
-                    .iter()
-                    .map(|&(_, e)| (crossing[&e].1 - *p).length())
-                    .fold(f64::INFINITY, f64::min)
-            })
-            .sum()
-    };
+    let distance_to = |chain: &Vec<(u32, u32)>| -> f64 { positions.iter().map(|p| chain.iter().map(|&(_, e)| (crossing[&e].1 - *p).length()).fold(f64::INFINITY, f64::min)).sum() };
     let best = chains
         .iter()
         .map(|c| (distance_to(c), c))
         .min_by(|a, b| a.0.total_cmp(&b.0))
         .map(|(_, c)| c)
-        .ok_or_else(|| {
-            Error::input(format!(
-                "loop '{loop_name}': the plane through its points does not cut {}",
-                mesh.name
-            ))
-        })?;
+        .ok_or_else(|| Error::input(format!("loop '{loop_name}': the plane through its points does not cut {}", mesh.name)))?;
 
     // Pieces: the face of entry k + 1 runs from entry k's crossing to entry k + 1's.
     let in_face = |f: u32, e: u32| {
@@ -137,12 +95,7 @@ pub fn tape_loop(
     for pair in best.windows(2) {
         let ((_, from), (face, to)) = (pair[0], pair[1]);
         let length = (crossing[&to].1 - crossing[&from].1).length();
-        pieces.push(PathPiece {
-            face,
-            from: in_face(face, from),
-            to: in_face(face, to),
-            length,
-        });
+        pieces.push(PathPiece { face, from: in_face(face, from), to: in_face(face, to), length });
     }
     let planar: Vec<DVec2> = best
         .iter()
@@ -153,16 +106,9 @@ pub fn tape_loop(
         .collect();
     let length = hull_perimeter(&planar);
     if length.is_nan() || length <= ZERO_LENGTH_RELATIVE * mesh.diagonal() {
-        return Err(Error::input(format!(
-            "loop '{loop_name}' has zero length ({length:e}) as a tape measure"
-        )));
+        return Err(Error::input(format!("loop '{loop_name}' has zero length ({length:e}) as a tape measure")));
     }
-    Ok(SurfaceLoop::from_pieces(
-        points,
-        pieces,
-        length,
-        LoopMeasure::Tape,
-    ))
+    Ok(SurfaceLoop::from_pieces(points, pieces, length, LoopMeasure::Tape))
 }
 
 /// Chains of cut edges: each a list of `(face reached through, edge)`, the first entry's face
@@ -208,24 +154,16 @@ pub fn hull_perimeter(points: &[DVec2]) -> f64 {
     let mut hull: Vec<DVec2> = Vec::with_capacity(2 * sorted.len());
     for pass in 0..2 {
         let floor = hull.len();
-        let iter: Box<dyn Iterator<Item = &DVec2>> = if pass == 0 {
-            Box::new(sorted.iter())
-        } else {
-            Box::new(sorted.iter().rev())
-        };
+        let iter: Box<dyn Iterator<Item = &DVec2>> = if pass == 0 { Box::new(sorted.iter()) } else { Box::new(sorted.iter().rev()) };
         for &p in iter {
-            while hull.len() >= floor + 2
-                && turn(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
-            {
+            while hull.len() >= floor + 2 && turn(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
                 hull.pop();
             }
             hull.push(p);
         }
         hull.pop(); // the last point starts the other half
     }
-    (0..hull.len())
-        .map(|i| (hull[(i + 1) % hull.len()] - hull[i]).length())
-        .sum()
+    (0..hull.len()).map(|i| (hull[(i + 1) % hull.len()] - hull[i]).length()).sum()
 }
 
 /// Eigenvalues and eigenvectors (rows) of a symmetric 3 x 3 matrix, by cyclic Jacobi rotations.

@@ -47,7 +47,7 @@ fn write_document(items: &[ExportItem], rig: Option<&ExportRig>) -> Result<Vec<u
     let mut images = Vec::new();
 
     let mut push_view = |bin: &mut Vec<u8>, bytes: &[u8], target: Option<u32>| -> usize {
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         let mut view = json!({ "buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len() });
@@ -119,7 +119,7 @@ fn write_document(items: &[ExportItem], rig: Option<&ExportRig>) -> Result<Vec<u
     if let Some(rig) = rig {
         write_skeleton(rig.rig, &mut nodes, &mut skins, &mut animations, &mut accessors, &mut |bytes, target| push_view(&mut bin, bytes, target));
     }
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
 
@@ -211,7 +211,14 @@ pub fn write_rigged_glb(items: &[ExportItem], rig: &ExportRig) -> Result<Vec<u8>
 }
 
 /// Appends the skeleton nodes, the skin (inverse bind matrices) and the clips.
-fn write_skeleton(rig: &Rig, nodes: &mut Vec<Value>, skins: &mut Vec<Value>, animations: &mut Vec<Value>, accessors: &mut Vec<Value>, push_view: &mut dyn FnMut(&[u8], Option<u32>) -> usize) {
+fn write_skeleton(
+    rig: &Rig,
+    nodes: &mut Vec<Value>,
+    skins: &mut Vec<Value>,
+    animations: &mut Vec<Value>,
+    accessors: &mut Vec<Value>,
+    push_view: &mut dyn FnMut(&[u8], Option<u32>) -> usize,
+) {
     let offset = nodes.len();
     for node in &rig.nodes {
         let t = &node.rest;

@@ -28,9 +28,7 @@ pub fn read_gltf(bytes: &[u8], name: &str, resolve: &dyn Fn(&str) -> Option<Vec<
         if let Some(extension) = unvalidated.document.extensions_required().next() {
             let hint = match extension {
                 "KHR_draco_mesh_compression" => " (Draco-compressed geometry: export it again without Draco compression)",
-                "EXT_meshopt_compression" | "KHR_meshopt_compression" => {
-                    " (meshopt-compressed geometry: export it again without meshopt compression)"
-                }
+                "EXT_meshopt_compression" | "KHR_meshopt_compression" => " (meshopt-compressed geometry: export it again without meshopt compression)",
                 _ => "",
             };
             return Err(Error::input(format!("{name}: needs the glTF extension {extension}, which is not supported{hint}")));
@@ -187,20 +185,13 @@ fn load_buffers(gltf: &gltf::Gltf, name: &str, resolve: &dyn Fn(&str) -> Option<
     let mut buffers = Vec::new();
     for buffer in gltf.document.buffers() {
         let data = match buffer.source() {
-            gltf::buffer::Source::Bin => gltf
-                .blob
-                .clone()
-                .ok_or_else(|| Error::input(format!("{name}: buffer {} refers to the .glb's binary chunk, which is missing", buffer.index())))?,
-            gltf::buffer::Source::Uri(uri) => read_uri(uri, name, resolve)
-                .map_err(|why| Error::input(format!("{name}: buffer {} ('{uri}') {why}", buffer.index())))?,
+            gltf::buffer::Source::Bin => {
+                gltf.blob.clone().ok_or_else(|| Error::input(format!("{name}: buffer {} refers to the .glb's binary chunk, which is missing", buffer.index())))?
+            }
+            gltf::buffer::Source::Uri(uri) => read_uri(uri, name, resolve).map_err(|why| Error::input(format!("{name}: buffer {} ('{uri}') {why}", buffer.index())))?,
         };
         if data.len() < buffer.length() {
-            return Err(Error::input(format!(
-                "{name}: buffer {} is truncated: {} bytes of the {} declared",
-                buffer.index(),
-                data.len(),
-                buffer.length()
-            )));
+            return Err(Error::input(format!("{name}: buffer {} is truncated: {} bytes of the {} declared", buffer.index(), data.len(), buffer.length())));
         }
         buffers.push(data);
     }
@@ -249,10 +240,8 @@ fn read_primitive(primitive: &gltf::Primitive, world: DMat4, buffers: &[Vec<u8>]
     }
     check_accessor_types(primitive, name)?;
     let reader = primitive.reader(|buffer| buffers.get(buffer.index()).map(Vec::as_slice));
-    let positions: Vec<[f32; 3]> = reader
-        .read_positions()
-        .ok_or_else(|| Error::input(format!("{name}: a primitive has no POSITION data, or its accessor runs past its buffer")))?
-        .collect();
+    let positions: Vec<[f32; 3]> =
+        reader.read_positions().ok_or_else(|| Error::input(format!("{name}: a primitive has no POSITION data, or its accessor runs past its buffer")))?.collect();
     let uvs: Option<Vec<[f32; 2]>> = reader.read_tex_coords(0).map(|t| t.into_f32().collect());
     let indices: Vec<u32> = match reader.read_indices() {
         Some(indices) => indices.into_u32().collect(),
@@ -262,10 +251,7 @@ fn read_primitive(primitive: &gltf::Primitive, world: DMat4, buffers: &[Vec<u8>]
         None => (0..positions.len() as u32).collect(),
     };
     if let Some(&bad) = indices.iter().find(|&&i| i as usize >= positions.len()) {
-        return Err(Error::input(format!(
-            "{name}: a primitive has index {bad}, but only {} vertices",
-            positions.len()
-        )));
+        return Err(Error::input(format!("{name}: a primitive has index {bad}, but only {} vertices", positions.len())));
     }
     let corners = triangle_corners(mode, &indices);
     let flip = world.determinant() < 0.0; // a mirroring transform reverses the winding
@@ -294,21 +280,15 @@ fn read_primitive(primitive: &gltf::Primitive, world: DMat4, buffers: &[Vec<u8>]
 /// Triangle corner indices of a primitive, strips and fans unrolled with consistent winding.
 fn triangle_corners(mode: Mode, indices: &[u32]) -> Vec<u32> {
     match mode {
-        Mode::TriangleStrip => (2..indices.len())
-            .flat_map(|k| if k % 2 == 0 { [indices[k - 2], indices[k - 1], indices[k]] } else { [indices[k - 1], indices[k - 2], indices[k]] })
-            .collect(),
+        Mode::TriangleStrip => {
+            (2..indices.len()).flat_map(|k| if k % 2 == 0 { [indices[k - 2], indices[k - 1], indices[k]] } else { [indices[k - 1], indices[k - 2], indices[k]] }).collect()
+        }
         Mode::TriangleFan => (2..indices.len()).flat_map(|k| [indices[0], indices[k - 1], indices[k]]).collect(),
         _ => indices[..indices.len() / 3 * 3].to_vec(),
     }
 }
 
-fn base_colour_texture(
-    primitive: &gltf::Primitive,
-    buffers: &[Vec<u8>],
-    name: &str,
-    resolve: &dyn Fn(&str) -> Option<Vec<u8>>,
-    warnings: &mut Vec<String>,
-) -> Option<Texture> {
+fn base_colour_texture(primitive: &gltf::Primitive, buffers: &[Vec<u8>], name: &str, resolve: &dyn Fn(&str) -> Option<Vec<u8>>, warnings: &mut Vec<String>) -> Option<Texture> {
     let info = primitive.material().pbr_metallic_roughness().base_color_texture()?;
     let image = info.texture().source();
     let bytes = match image.source() {

@@ -14,11 +14,7 @@ pub const MAX_TRIANGLES: usize = 2_000_000;
 
 /// The limits as one sentence, for `--help` and the page (`garment-transfer help`, the drop zone).
 pub fn limits_text() -> String {
-    format!(
-        "mesh files up to {} MB and {} triangles",
-        MAX_FILE_BYTES / (1024 * 1024),
-        thousands(MAX_TRIANGLES)
-    )
+    format!("mesh files up to {} MB and {} triangles", MAX_FILE_BYTES / (1024 * 1024), thousands(MAX_TRIANGLES))
 }
 
 /// 2000000 as "2,000,000".
@@ -26,7 +22,7 @@ fn thousands(n: usize) -> String {
     let digits = n.to_string();
     let mut out = String::new();
     for (i, c) in digits.chars().enumerate() {
-        if i > 0 && (digits.len() - i) % 3 == 0 {
+        if i > 0 && (digits.len() - i).is_multiple_of(3) {
             out.push(',');
         }
         out.push(c);

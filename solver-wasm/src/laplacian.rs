@@ -103,9 +103,7 @@ pub fn cotangent_laplacian(positions: &[DVec3], triangles: &[[u32; 3]]) -> Resul
         let corners = triangle_corners(positions, tri, f)?;
         let double_area = (corners[1] - corners[0]).cross(corners[2] - corners[0]).length();
         if !double_area.is_finite() || double_area <= 0.0 {
-            return Err(Error::input(format!(
-                "triangle {f} {tri:?} has zero area; its cotangent weights are infinite"
-            )));
+            return Err(Error::input(format!("triangle {f} {tri:?} has zero area; its cotangent weights are infinite")));
         }
         for k in 0..3 {
             // angle at corner k, opposite the edge (k+1, k+2)
@@ -143,9 +141,7 @@ pub fn barycentric_mass(positions: &[DVec3], triangles: &[[u32; 3]]) -> Result<V
 fn triangle_corners(positions: &[DVec3], tri: &[u32; 3], f: usize) -> Result<[DVec3; 3]> {
     let mut corners = [DVec3::ZERO; 3];
     for (corner, &v) in corners.iter_mut().zip(tri) {
-        let p = positions.get(v as usize).ok_or_else(|| {
-            Error::input(format!("triangle {f} refers to vertex {v}, but there are {}", positions.len()))
-        })?;
+        let p = positions.get(v as usize).ok_or_else(|| Error::input(format!("triangle {f} refers to vertex {v}, but there are {}", positions.len())))?;
         if !p.is_finite() {
             return Err(Error::NonFinite { what: format!("vertex {v} has position {p:?}") });
         }

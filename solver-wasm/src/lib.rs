@@ -21,54 +21,62 @@
 //!   `bench` feature (off in the shipped wasm packages); the `debug-faults` feature adds the test-only
 //!   fault hook `api::debug_panic`.
 
+// Clippy runs in the test suite with `-D warnings` (issue 19). Allowed crate-wide, each for a reason:
+// - `neg_cmp_op_on_partial_ord`: `!(x > 0.0)` is how this crate refuses NaN along with the out of
+//   range values (`x <= 0.0` lets NaN through); every check of an input or a tolerance is written so.
+//   `nonminimal_bool` for the same reason: `!(a > 0.0) || !(b > 0.0)` is that idiom twice.
+// - `needless_range_loop`: loops over several parallel arrays by index read as the formulas they code.
+// - `too_many_arguments`, `type_complexity`: the stages take what the paper's equations take.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::nonminimal_bool, clippy::needless_range_loop, clippy::too_many_arguments, clippy::type_complexity)]
+
 pub mod error;
 pub mod mesh;
 
 pub use error::{Error, Result};
-pub mod obj;
-pub mod weld;
-pub mod sparse;
-pub mod preconditioner;
-pub mod pcg;
-pub mod laplacian;
-pub mod deformation_gradient;
-#[cfg(feature = "bench")]
-pub mod bench_systems;
-pub mod topology;
-pub mod bvh;
-pub mod gltf_import;
-pub mod gltf_export;
-pub mod import;
-pub mod inspect;
-pub mod geodesic_strip;
-pub mod geodesic_path;
-pub mod geodesic;
-pub mod girth;
 #[cfg(target_arch = "wasm32")]
 pub mod api;
-pub mod scale_field;
-pub mod similarity;
-pub mod correspondence;
-pub mod shape_transfer;
-pub mod fitting;
-pub mod garment_metrics;
-pub mod pattern;
-pub mod job;
-pub mod scale_stage;
-pub mod transfer;
 #[cfg(feature = "bench")]
 pub mod bench_stages;
-pub mod texture;
-pub mod texture_metrics;
+#[cfg(feature = "bench")]
+pub mod bench_systems;
+pub mod bvh;
+pub mod correspondence;
+pub mod deformation_gradient;
+pub mod fitting;
+pub mod garment_metrics;
+pub mod geodesic;
+pub mod geodesic_path;
+pub mod geodesic_strip;
+pub mod girth;
+pub mod gltf_export;
+pub mod gltf_import;
+pub mod import;
+pub mod inspect;
+pub mod job;
+pub mod laplacian;
+pub mod obj;
+pub mod pattern;
+pub mod pcg;
+pub mod preconditioner;
 pub mod procedural_texture;
+pub mod scale_field;
+pub mod scale_stage;
+pub mod shape_transfer;
+pub mod similarity;
+pub mod sparse;
+pub mod texture;
 #[cfg(feature = "bench")]
 pub mod texture_bench;
+pub mod texture_metrics;
+pub mod topology;
+pub mod transfer;
+pub mod weld;
 // rigging (issue 9): the target's skin, the garment's weights
-pub mod skin;
-pub mod skin_weights;
-pub mod skin_fit;
-pub mod rigging;
 #[cfg(feature = "gpu")]
 pub mod gpu;
+pub mod rigging;
+pub mod skin;
+pub mod skin_fit;
+pub mod skin_weights;
 // large meshes (issue 7): heap counters on wasm32
 pub mod memory_stats;

@@ -178,17 +178,11 @@ impl Mesh {
     /// with an index out of range.
     pub fn validate(&self) -> Result<()> {
         if let Some(v) = self.positions.iter().position(|p| !p.is_finite()) {
-            return Err(Error::input(format!(
-                "{}: vertex {v} has a non-finite position {:?}",
-                self.name, self.positions[v]
-            )));
+            return Err(Error::input(format!("{}: vertex {v} has a non-finite position {:?}", self.name, self.positions[v])));
         }
         let n = self.positions.len() as u32;
         if let Some(f) = self.triangles.iter().position(|t| t.iter().any(|&i| i >= n)) {
-            return Err(Error::input(format!(
-                "{}: triangle {f} refers to vertex {:?}, but the mesh has {n} vertices",
-                self.name, self.triangles[f]
-            )));
+            return Err(Error::input(format!("{}: triangle {f} refers to vertex {:?}, but the mesh has {n} vertices", self.name, self.triangles[f])));
         }
         Ok(())
     }
@@ -218,9 +212,7 @@ pub fn bounding_box(points: &[DVec3]) -> (DVec3, DVec3) {
     if points.is_empty() {
         return (DVec3::ZERO, DVec3::ZERO);
     }
-    points.iter().fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), p| {
-        (lo.min(*p), hi.max(*p))
-    })
+    points.iter().fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), p| (lo.min(*p), hi.max(*p)))
 }
 
 /// Flat buffers for drawing or export: one render vertex per UV wedge (or per vertex without UVs).

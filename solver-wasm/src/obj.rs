@@ -20,8 +20,7 @@ use crate::mesh::{RawMesh, Texture};
 /// `Error::Input` naming the file and line for a malformed number, an index out of range or zero, a
 /// face with fewer than 3 corners, or a file with no faces.
 pub fn read_obj_with_files(bytes: &[u8], name: &str, resolve: &dyn Fn(&str) -> Option<Vec<u8>>) -> Result<RawMesh> {
-    let text = std::str::from_utf8(bytes)
-        .map_err(|e| Error::input(format!("{name}: not a text file (invalid UTF-8 at byte {})", e.valid_up_to())))?;
+    let text = std::str::from_utf8(bytes).map_err(|e| Error::input(format!("{name}: not a text file (invalid UTF-8 at byte {})", e.valid_up_to())))?;
     let mut raw = RawMesh::default();
     let mut uvs_missing_faces = 0usize;
     let mut material_libraries = Vec::new();
@@ -137,15 +136,10 @@ fn parse_corner(token: &str, position_count: usize, uv_count: usize, at: &dyn Fn
 }
 
 fn resolve_index(text: &str, count: usize, what: &str, token: &str, at: &dyn Fn() -> String) -> Result<u32> {
-    let index: i64 = text
-        .parse()
-        .map_err(|_| Error::input(format!("{}: face corner '{token}' has a {what} index that is not a number", at())))?;
+    let index: i64 = text.parse().map_err(|_| Error::input(format!("{}: face corner '{token}' has a {what} index that is not a number", at())))?;
     let resolved = if index > 0 { index - 1 } else { count as i64 + index };
     if index == 0 || resolved < 0 || resolved >= count as i64 {
-        return Err(Error::input(format!(
-            "{}: face corner '{token}' refers to {what} {index}, but only {count} are defined before it",
-            at()
-        )));
+        return Err(Error::input(format!("{}: face corner '{token}' refers to {what} {index}, but only {count} are defined before it", at())));
     }
     Ok(resolved as u32)
 }

@@ -318,7 +318,13 @@ fn flatten_panel(garment: &Mesh, metres: &[DVec3], faces: &[u32], name: String, 
         })
         .collect();
     let vertices: Vec<u32> = wedges.iter().map(|&w| garment.uv_vertex[w as usize]).collect();
-    let rest: Vec<[DVec2; 3]> = triangles.iter().map(|t| { let [a, b, c] = t.map(|v| metres[vertices[v as usize] as usize]); in_plane(a, b, c) }).collect();
+    let rest: Vec<[DVec2; 3]> = triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|v| metres[vertices[v as usize] as usize]);
+            in_plane(a, b, c)
+        })
+        .collect();
     let area_3d: f64 = rest.iter().map(|r| 0.5 * cross2(r[1], r[2]).abs()).sum();
     // start: the chart's UVs, scaled to the panel's area (and mirrored if the chart is wound clockwise)
     let mut flat: Vec<DVec2> = wedges.iter().map(|&w| garment.uvs[w as usize]).collect();
@@ -400,7 +406,7 @@ fn arap(flat: &mut [DVec2], triangles: &[[u32; 3]], rest: &[[DVec2; 3]], iterati
             rhs[axis][0] += pin * flat[0][axis];
         }
         let warm: Vec<Vec<f64>> = (0..2).map(|axis| flat.iter().map(|p| p[axis]).collect()).collect();
-        let solutions = solver.solve_many(&rhs.to_vec(), Some(&warm))?;
+        let solutions = solver.solve_many(rhs.as_ref(), Some(&warm))?;
         for (k, p) in flat.iter_mut().enumerate() {
             *p = DVec2::new(solutions[0].x[k], solutions[1].x[k]);
         }
@@ -413,7 +419,12 @@ fn arap(flat: &mut [DVec2], triangles: &[[u32; 3]], rest: &[[DVec2; 3]], iterati
 /// against the true-scale triangles: it ends with none turned wherever it converges.
 fn untangle_flips(flat: &mut [DVec2], triangles: &[[u32; 3]], rest: &[[DVec2; 3]]) {
     use crate::correspondence::crease_repair::{Corner, Problem, Shape};
-    let turned = |flat: &[DVec2]| triangles.iter().any(|t| { let p = t.map(|v| flat[v as usize]); !(cross2(p[1] - p[0], p[2] - p[0]) > 0.0) });
+    let turned = |flat: &[DVec2]| {
+        triangles.iter().any(|t| {
+            let p = t.map(|v| flat[v as usize]);
+            !(cross2(p[1] - p[0], p[2] - p[0]) > 0.0)
+        })
+    };
     if !turned(flat) || flat.is_empty() {
         return;
     }
@@ -610,12 +621,28 @@ fn lay_out(panels: &mut [Panel], options: &PatternOptions) -> (DVec2, DVec2) {
         }
         (lo, hi)
     };
-    let total: f64 = panels.iter().map(|p| { let (lo, hi) = bounds(p); (hi - lo).x * (hi - lo).y }).sum();
-    let widest = panels.iter().map(|p| { let (lo, hi) = bounds(p); hi.x - lo.x }).fold(0.1, f64::max);
+    let total: f64 = panels
+        .iter()
+        .map(|p| {
+            let (lo, hi) = bounds(p);
+            (hi - lo).x * (hi - lo).y
+        })
+        .sum();
+    let widest = panels
+        .iter()
+        .map(|p| {
+            let (lo, hi) = bounds(p);
+            hi.x - lo.x
+        })
+        .fold(0.1, f64::max);
     let row_width = widest.max(1.3 * total.sqrt()) + 2.0 * options.gap;
     // rows, tallest first; the calibration square first in the first row
     let mut order: Vec<usize> = (0..panels.len()).collect();
-    order.sort_by(|&a, &b| { let (la, ha) = bounds(&panels[a]); let (lb, hb) = bounds(&panels[b]); (hb.y - lb.y).total_cmp(&(ha.y - la.y)).then(a.cmp(&b)) });
+    order.sort_by(|&a, &b| {
+        let (la, ha) = bounds(&panels[a]);
+        let (lb, hb) = bounds(&panels[b]);
+        (hb.y - lb.y).total_cmp(&(ha.y - la.y)).then(a.cmp(&b))
+    });
     let margin = options.gap;
     let calibration = DVec2::new(margin, margin);
     let mut x = margin + 0.1 + options.gap;
@@ -656,7 +683,10 @@ fn offset_outline(outline: &[DVec2], distance: f64) -> Vec<DVec2> {
     (0..m)
         .map(|k| {
             let (prev, here, next) = (outline[(k + m - 1) % m], outline[k], outline[(k + 1) % m]);
-            let out = |a: DVec2, b: DVec2| { let d = (b - a).normalize_or_zero(); DVec2::new(d.y, -d.x) };
+            let out = |a: DVec2, b: DVec2| {
+                let d = (b - a).normalize_or_zero();
+                DVec2::new(d.y, -d.x)
+            };
             let (n1, n2) = (out(prev, here), out(here, next));
             let sum = n1 + n2;
             let denominator = 1.0 + n1.dot(n2);
@@ -695,7 +725,11 @@ pub fn marks(pattern: &Pattern) -> Vec<Mark> {
         out.push(Mark::Line { kind: "grain", from: g0, to: g1 });
         let middle = (g0 + g1) * 0.5 + DVec2::new(0.004, 0.0);
         out.push(Mark::Text { at: middle, size: 0.007, text: panel.name.clone() });
-        out.push(Mark::Text { at: middle + DVec2::new(0.0, 0.007), size: 0.005, text: format!("{:.1} x {:.1} cm, grain line", 100.0 * panel.figures.width, 100.0 * panel.figures.height) });
+        out.push(Mark::Text {
+            at: middle + DVec2::new(0.0, 0.007),
+            size: 0.005,
+            text: format!("{:.1} x {:.1} cm, grain line", 100.0 * panel.figures.width, 100.0 * panel.figures.height),
+        });
     }
     for seam in &pattern.seams {
         for (s, side) in seam.sides.iter().enumerate() {
@@ -717,13 +751,25 @@ pub fn svg(pattern: &Pattern) -> String {
     let mm = |v: f64| v * 1000.0;
     let mut out = String::new();
     let size = pattern.sheet;
-    let _ = writeln!(out, r#"<svg xmlns="http://www.w3.org/2000/svg" width="{:.1}mm" height="{:.1}mm" viewBox="0 0 {:.1} {:.1}" font-family="Helvetica, Arial, sans-serif">"#, mm(size.x), mm(size.y), mm(size.x), mm(size.y));
+    let _ = writeln!(
+        out,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{:.1}mm" height="{:.1}mm" viewBox="0 0 {:.1} {:.1}" font-family="Helvetica, Arial, sans-serif">"#,
+        mm(size.x),
+        mm(size.y),
+        mm(size.x),
+        mm(size.y)
+    );
     let _ = writeln!(out, "<title>Sewing pattern: {} ({} panels)</title>", escape(&pattern.garment), pattern.panels.len());
     let _ = writeln!(out, r#"<rect width="100%" height="100%" fill="white"/>"#);
     for mark in marks(pattern) {
         match mark {
             Mark::Outline { kind: "calibration", points } => {
-                let _ = writeln!(out, r#"<rect class="calibration" x="{:.2}" y="{:.2}" width="100" height="100" fill="none" stroke="black" stroke-width="0.5"/>"#, mm(points[0].x), mm(points[0].y));
+                let _ = writeln!(
+                    out,
+                    r#"<rect class="calibration" x="{:.2}" y="{:.2}" width="100" height="100" fill="none" stroke="black" stroke-width="0.5"/>"#,
+                    mm(points[0].x),
+                    mm(points[0].y)
+                );
             }
             Mark::Outline { kind, points } => {
                 let mut d = String::new();
@@ -731,17 +777,33 @@ pub fn svg(pattern: &Pattern) -> String {
                     let _ = write!(d, "{}{:.2},{:.2} ", if k == 0 { "M" } else { "L" }, mm(p.x), mm(p.y));
                 }
                 d.push('Z');
-                let style = if kind == "sew" { r##"fill="#f4f1ea" stroke="#555" stroke-width="0.35" stroke-dasharray="3 2""## } else { r#"fill="none" stroke="black" stroke-width="0.6""# };
+                let style =
+                    if kind == "sew" { r##"fill="#f4f1ea" stroke="#555" stroke-width="0.35" stroke-dasharray="3 2""## } else { r#"fill="none" stroke="black" stroke-width="0.6""# };
                 let _ = writeln!(out, r#"<path class="{kind}" d="{d}" {style}/>"#);
             }
             Mark::Line { kind, from, to } => {
-                let _ = writeln!(out, r#"<line class="{kind}" x1="{:.2}" y1="{:.2}" x2="{:.2}" y2="{:.2}" stroke="black" stroke-width="{}"/>"#, mm(from.x), mm(from.y), mm(to.x), mm(to.y), if kind == "grain" { 0.4 } else { 0.6 });
+                let _ = writeln!(
+                    out,
+                    r#"<line class="{kind}" x1="{:.2}" y1="{:.2}" x2="{:.2}" y2="{:.2}" stroke="black" stroke-width="{}"/>"#,
+                    mm(from.x),
+                    mm(from.y),
+                    mm(to.x),
+                    mm(to.y),
+                    if kind == "grain" { 0.4 } else { 0.6 }
+                );
                 if kind == "grain" {
                     let _ = writeln!(out, r#"<path d="M{:.2},{:.2} l-2,-5 l4,0 Z M{:.2},{:.2} l-2,5 l4,0 Z" fill="black"/>"#, mm(to.x), mm(to.y), mm(from.x), mm(from.y));
                 }
             }
             Mark::Text { at, size, text } => {
-                let _ = writeln!(out, r#"<text x="{:.2}" y="{:.2}" font-size="{:.1}" text-anchor="middle" dominant-baseline="middle">{}</text>"#, mm(at.x), mm(at.y), mm(size), escape(&text));
+                let _ = writeln!(
+                    out,
+                    r#"<text x="{:.2}" y="{:.2}" font-size="{:.1}" text-anchor="middle" dominant-baseline="middle">{}</text>"#,
+                    mm(at.x),
+                    mm(at.y),
+                    mm(size),
+                    escape(&text)
+                );
             }
         }
     }
@@ -817,7 +879,11 @@ pub fn pdf(pattern: &Pattern, paper: Paper) -> Vec<u8> {
                         content.set_dash_pattern(if *kind == "sew" { vec![4.0, 3.0] } else { vec![] }, 0.0);
                         for (i, p) in points.iter().enumerate() {
                             let (x, y) = to_page(*p);
-                            if i == 0 { content.move_to(x as f32, y as f32); } else { content.line_to(x as f32, y as f32); }
+                            if i == 0 {
+                                content.move_to(x as f32, y as f32);
+                            } else {
+                                content.line_to(x as f32, y as f32);
+                            }
                         }
                         content.close_path();
                         content.stroke();
@@ -864,7 +930,17 @@ pub fn pdf(pattern: &Pattern, paper: Paper) -> Vec<u8> {
             content.begin_text();
             content.set_font(Name(b"F1"), 8.0);
             content.next_line(lo as f32, (0.4 * PAGE_MARGIN * point) as f32);
-            content.show(Str(format!("{}: row {} of {}, column {} of {} (page {} of {}); tape along the dashed overlap lines", latin(&pattern.garment), row + 1, rows, column + 1, columns, k + 1, rows * columns).as_bytes()));
+            content.show(Str(format!(
+                "{}: row {} of {}, column {} of {} (page {} of {}); tape along the dashed overlap lines",
+                latin(&pattern.garment),
+                row + 1,
+                rows,
+                column + 1,
+                columns,
+                k + 1,
+                rows * columns
+            )
+            .as_bytes()));
             content.end_text();
             let (page_id, content_id) = pages[k];
             let mut p = pdf.page(page_id);

@@ -50,14 +50,7 @@ pub struct Solution {
 /// by `SpdSolver::new`); `Error::NotConverged` after `options.max_iterations`; `Error::Input` when a
 /// search direction has non-positive curvature (the matrix is not positive definite);
 /// `Error::Internal` on a length mismatch.
-pub fn pcg(
-    matrix: &CsrMatrix<f64>,
-    preconditioner: &Preconditioner,
-    rhs: &[f64],
-    warm_start: Option<&[f64]>,
-    options: &PcgOptions,
-    system: &str,
-) -> Result<Solution> {
+pub fn pcg(matrix: &CsrMatrix<f64>, preconditioner: &Preconditioner, rhs: &[f64], warm_start: Option<&[f64]>, options: &PcgOptions, system: &str) -> Result<Solution> {
     let solutions = pcg_many(matrix, preconditioner, &[rhs], warm_start.map(|w| vec![w]).as_deref(), options, system)?;
     solutions.into_iter().next().ok_or_else(|| Error::internal(format!("{system}: PCG returned no solution")))
 }
@@ -78,9 +71,7 @@ pub fn pcg_many(
     system: &str,
 ) -> Result<Vec<Solution>> {
     let n = matrix.nrows();
-    if rhs.iter().any(|b| b.len() != n)
-        || warm_start.is_some_and(|w| w.len() != rhs.len() || w.iter().any(|x| x.len() != n))
-    {
+    if rhs.iter().any(|b| b.len() != n) || warm_start.is_some_and(|w| w.len() != rhs.len() || w.iter().any(|x| x.len() != n)) {
         return Err(Error::internal(format!(
             "{system}: {} rhs columns of lengths {:?} (warm starts {:?}) for {n} unknowns",
             rhs.len(),
@@ -103,9 +94,7 @@ pub fn pcg_many(
         for column in columns.iter_mut().filter(|c| c.phase == Phase::CheckResidual) {
             let residual_norm = norm(&column.r);
             if !residual_norm.is_finite() {
-                return Err(Error::NonFinite {
-                    what: format!("{}: residual after {} iterations", column.name, column.iterations),
-                });
+                return Err(Error::NonFinite { what: format!("{}: residual after {} iterations", column.name, column.iterations) });
             }
             if residual_norm <= column.target {
                 column.phase = Phase::Done;
@@ -202,20 +191,7 @@ impl<'a> Column<'a> {
         } else {
             (vec![0.0; n], rhs.to_vec(), Phase::CheckResidual)
         };
-        Self {
-            name,
-            rhs,
-            rhs_norm,
-            target: tolerance * rhs_norm,
-            x,
-            r,
-            z: vec![0.0; n],
-            p: vec![0.0; n],
-            ap: vec![0.0; n],
-            rz: 0.0,
-            iterations: 0,
-            phase,
-        }
+        Self { name, rhs, rhs_norm, target: tolerance * rhs_norm, x, r, z: vec![0.0; n], p: vec![0.0; n], ap: vec![0.0; n], rz: 0.0, iterations: 0, phase }
     }
 
     /// One CG step along `p` with `ap = A p` computed; leaves the iteration (for a true-residual
@@ -226,10 +202,7 @@ impl<'a> Column<'a> {
             return Err(Error::NonFinite { what: format!("{}: PCG iterate {}", self.name, self.iterations) });
         }
         if curvature <= 0.0 {
-            return Err(Error::input(format!(
-                "{}: the matrix is not positive definite (p^T A p = {curvature:.3e} at iteration {})",
-                self.name, self.iterations
-            )));
+            return Err(Error::input(format!("{}: the matrix is not positive definite (p^T A p = {curvature:.3e} at iteration {})", self.name, self.iterations)));
         }
         let alpha = self.rz / curvature;
         axpy(alpha, &self.p, &mut self.x);
@@ -264,8 +237,7 @@ fn multiply(matrix: &CsrMatrix<f64>, columns: &mut [&mut Column], product: Produ
 
 /// `z = M^-1 r` for every column, in one call to the preconditioner.
 fn precondition(preconditioner: &Preconditioner, columns: &mut [&mut Column]) {
-    let (r, mut z): (Vec<&[f64]>, Vec<&mut [f64]>) =
-        columns.iter_mut().map(|c| (c.r.as_slice(), c.z.as_mut_slice())).unzip();
+    let (r, mut z): (Vec<&[f64]>, Vec<&mut [f64]>) = columns.iter_mut().map(|c| (c.r.as_slice(), c.z.as_mut_slice())).unzip();
     preconditioner.apply_many(&r, &mut z);
 }
 
@@ -313,11 +285,7 @@ impl SpdSolver {
     pub fn with_preconditioner(matrix: CsrMatrix<f64>, build: &dyn Fn(&CsrMatrix<f64>) -> Result<Preconditioner>) -> Result<Self> {
         let name = "linear system".to_string();
         if matrix.nrows() != matrix.ncols() {
-            return Err(Error::input(format!(
-                "{name}: a {} x {} matrix is not square",
-                matrix.nrows(),
-                matrix.ncols()
-            )));
+            return Err(Error::input(format!("{name}: a {} x {} matrix is not square", matrix.nrows(), matrix.ncols())));
         }
         check_finite(&matrix, &name)?;
         let preconditioner = build(&matrix)?;
@@ -417,13 +385,7 @@ impl SpdSolver {
 
     fn check_replacement(&self, matrix: &CsrMatrix<f64>) -> Result<()> {
         if matrix.nrows() != self.size() || matrix.ncols() != self.size() {
-            return Err(Error::input(format!(
-                "{}: replacement matrix is {} x {}, the system has {} unknowns",
-                self.name,
-                matrix.nrows(),
-                matrix.ncols(),
-                self.size()
-            )));
+            return Err(Error::input(format!("{}: replacement matrix is {} x {}, the system has {} unknowns", self.name, matrix.nrows(), matrix.ncols(), self.size())));
         }
         check_finite(matrix, &self.name)
     }
@@ -548,10 +510,7 @@ mod tests {
             let solver = SpdSolver::new(a.clone(), kind).unwrap().named("block");
             let together = solver.solve_many(&[b.clone(), vec![0.0; 50], c.clone()], None).unwrap();
             assert_eq!(together[1].iterations, 0);
-            for (single, joint) in [solver.solve(&b, None).unwrap(), solver.solve(&c, None).unwrap()]
-                .iter()
-                .zip([&together[0], &together[2]])
-            {
+            for (single, joint) in [solver.solve(&b, None).unwrap(), solver.solve(&c, None).unwrap()].iter().zip([&together[0], &together[2]]) {
                 assert_eq!(single.iterations, joint.iterations, "{kind:?}");
                 assert!(single.x.iter().zip(&joint.x).all(|(s, j)| (s - j).abs() <= 1e-12 * (1.0 + s.abs())));
             }
@@ -593,11 +552,7 @@ mod tests {
         let nearby = crate::sparse::add_diagonal(&heavier, &diagonal).unwrap();
         solver.replace_matrix_keep_preconditioner(nearby.clone()).unwrap();
         let lagged = solver.solve(&b, None).unwrap();
-        assert!(
-            lagged.relative_residual <= 1e-8 && lagged.iterations > 2 && lagged.iterations < 40,
-            "{}",
-            lagged.iterations
-        );
+        assert!(lagged.relative_residual <= 1e-8 && lagged.iterations > 2 && lagged.iterations < 40, "{}", lagged.iterations);
         solver.refactor(nearby).unwrap();
         assert!(solver.solve(&b, None).unwrap().iterations <= 2);
         assert!(solver.refactor(CsrMatrix::identity(3)).is_err());

@@ -35,8 +35,7 @@ pub enum PreconditionerKind {
 
 impl PreconditionerKind {
     /// Every kind, weakest first.
-    pub const ALL: [PreconditionerKind; 3] =
-        [PreconditionerKind::Jacobi, PreconditionerKind::IncompleteCholesky, PreconditionerKind::Cholesky];
+    pub const ALL: [PreconditionerKind; 3] = [PreconditionerKind::Jacobi, PreconditionerKind::IncompleteCholesky, PreconditionerKind::Cholesky];
 
     /// A short name for tables and messages.
     pub fn name(self) -> &'static str {
@@ -66,9 +65,7 @@ impl Preconditioner {
     pub fn new(a: &CsrMatrix<f64>, kind: PreconditionerKind) -> Result<Self> {
         match kind {
             PreconditionerKind::Jacobi => Ok(Preconditioner::Jacobi(inverse_diagonal(a)?)),
-            PreconditionerKind::IncompleteCholesky => {
-                Ok(Preconditioner::IncompleteCholesky(IncompleteCholesky::new(a)?))
-            }
+            PreconditionerKind::IncompleteCholesky => Ok(Preconditioner::IncompleteCholesky(IncompleteCholesky::new(a)?)),
             PreconditionerKind::Cholesky => Ok(Preconditioner::Cholesky(SparseCholesky::new(a)?)),
         }
     }
@@ -123,13 +120,7 @@ fn inverse_diagonal(a: &CsrMatrix<f64>) -> Result<Vec<f64>> {
     let d = crate::sparse::diagonal(a);
     d.iter()
         .enumerate()
-        .map(|(i, &v)| {
-            if v > 0.0 && v.is_finite() {
-                Ok(1.0 / v)
-            } else {
-                Err(Error::input(format!("diagonal entry {i} of the system is {v}; an SPD matrix needs > 0")))
-            }
-        })
+        .map(|(i, &v)| if v > 0.0 && v.is_finite() { Ok(1.0 / v) } else { Err(Error::input(format!("diagonal entry {i} of the system is {v}; an SPD matrix needs > 0"))) })
         .collect()
 }
 
@@ -166,9 +157,7 @@ impl IncompleteCholesky {
             let end = offsets[i + 1];
             if end == offsets[i] || cols[end - 1] != i || base_values[end - 1].is_nan() || base_values[end - 1] <= 0.0 {
                 let value = if end > offsets[i] && cols[end - 1] == i { base_values[end - 1] } else { 0.0 };
-                return Err(Error::input(format!(
-                    "diagonal entry {i} of the system is {value}; an SPD matrix needs > 0"
-                )));
+                return Err(Error::input(format!("diagonal entry {i} of the system is {value}; an SPD matrix needs > 0")));
             }
         }
         let mut shift = 0.0;
@@ -300,9 +289,10 @@ impl SparseCholesky {
             CholeskyLayout::Simplicial => SupernodalThreshold::FORCE_SIMPLICIAL,
         };
         let params = CholeskySymbolicParams { supernodal_flop_ratio_threshold: threshold, ..Default::default() };
-        let symbolic = factorize_symbolic_cholesky(view.symbolic(), Side::Lower, SymmetricOrdering::Amd, params)
-            .map_err(|e| Error::internal(format!("sparse Cholesky analysis: {e:?}")))?;
-        let mut factor = Self { values: vec![0.0; symbolic.len_val()], symbolic: std::sync::Arc::new(symbolic), layout, offsets: a.row_offsets().to_vec(), cols: a.col_indices().to_vec() };
+        let symbolic =
+            factorize_symbolic_cholesky(view.symbolic(), Side::Lower, SymmetricOrdering::Amd, params).map_err(|e| Error::internal(format!("sparse Cholesky analysis: {e:?}")))?;
+        let mut factor =
+            Self { values: vec![0.0; symbolic.len_val()], symbolic: std::sync::Arc::new(symbolic), layout, offsets: a.row_offsets().to_vec(), cols: a.col_indices().to_vec() };
         factor.factor_values(view)?;
         Ok(factor)
     }
@@ -364,10 +354,7 @@ impl SparseCholesky {
     pub fn solve_columns_in_place(&self, columns: &mut [Vec<f64>]) -> Result<()> {
         let n = self.size();
         if let Some(bad) = columns.iter().position(|c| c.len() != n) {
-            return Err(Error::internal(format!(
-                "rhs column {bad} has {} entries, the system {n}",
-                columns[bad].len()
-            )));
+            return Err(Error::internal(format!("rhs column {bad} has {} entries, the system {n}", columns[bad].len())));
         }
         let mut block: Vec<f64> = columns.iter().flatten().copied().collect();
         self.solve_block_in_place(&mut block, columns.len());
@@ -410,39 +397,25 @@ mod tests {
     #[wasm_bindgen_test::wasm_bindgen_test(unsupported = test)]
     fn ic0_breakdown_on_kershaws_matrix_is_fixed_by_a_shift() {
         // Kershaw (1978): SPD, yet IC(0) meets a pivot of -5 in the last row
-        let kershaw = dense_to_csr(&[
-            [3.0, -2.0, 0.0, 2.0],
-            [-2.0, 3.0, -2.0, 0.0],
-            [0.0, -2.0, 3.0, -2.0],
-            [2.0, 0.0, -2.0, 3.0],
-        ]);
+        let kershaw = dense_to_csr(&[[3.0, -2.0, 0.0, 2.0], [-2.0, 3.0, -2.0, 0.0], [0.0, -2.0, 3.0, -2.0], [2.0, 0.0, -2.0, 3.0]]);
         let ic = IncompleteCholesky::new(&kershaw).unwrap();
         assert!(ic.shift > 0.0);
-        let solver = SpdSolver::new(kershaw.clone(), PreconditionerKind::IncompleteCholesky)
-            .unwrap()
-            .with_options(PcgOptions { tolerance: 1e-12, max_iterations: 50 });
+        let solver = SpdSolver::new(kershaw.clone(), PreconditionerKind::IncompleteCholesky).unwrap().with_options(PcgOptions { tolerance: 1e-12, max_iterations: 50 });
         let b = [1.0, 2.0, -1.0, 0.5];
         let solution = solver.solve(&b, None).unwrap();
         let mut ax = [0.0; 4];
         mul_vector(&kershaw, &solution.x, &mut ax);
         assert!(ax.iter().zip(&b).all(|(a, b)| (a - b).abs() < 1e-10), "{ax:?}");
         // a well-behaved M-matrix needs no shift
-        let laplace = dense_to_csr(&[
-            [2.0, -1.0, 0.0, 0.0],
-            [-1.0, 2.0, -1.0, 0.0],
-            [0.0, -1.0, 2.0, -1.0],
-            [0.0, 0.0, -1.0, 2.0],
-        ]);
+        let laplace = dense_to_csr(&[[2.0, -1.0, 0.0, 0.0], [-1.0, 2.0, -1.0, 0.0], [0.0, -1.0, 2.0, -1.0], [0.0, 0.0, -1.0, 2.0]]);
         assert_eq!(IncompleteCholesky::new(&laplace).unwrap().shift, 0.0);
     }
 
     #[wasm_bindgen_test::wasm_bindgen_test(unsupported = test)]
     fn indefinite_or_zero_diagonal_matrices_are_refused() {
-        let indefinite =
-            dense_to_csr(&[[1.0, 2.0, 0.0, 0.0], [2.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]);
+        let indefinite = dense_to_csr(&[[1.0, 2.0, 0.0, 0.0], [2.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]);
         assert!(matches!(Preconditioner::new(&indefinite, PreconditionerKind::Cholesky), Err(Error::Input(_))));
-        let zero_diagonal =
-            dense_to_csr(&[[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]);
+        let zero_diagonal = dense_to_csr(&[[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]);
         for kind in [PreconditionerKind::Jacobi, PreconditionerKind::IncompleteCholesky] {
             match Preconditioner::new(&zero_diagonal, kind) {
                 Err(Error::Input(message)) => assert!(message.contains("diagonal entry 1"), "{message}"),

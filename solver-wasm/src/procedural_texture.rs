@@ -169,12 +169,12 @@ pub fn garment_texture(reference: &str, garment: &Mesh, dab: Option<&WeightDab>,
         return Ok(Texture { bytes: image.png()?, mime_type: "image/png".into() });
     }
     let bytes = if let Some(rest) = reference.strip_prefix("data:") {
-        let (_, data) = rest.split_once(";base64,").ok_or_else(|| Error::input(format!("{}: the texture data URI is not base64 (expected data:image/png;base64,...)", garment.name)))?;
+        let (_, data) =
+            rest.split_once(";base64,").ok_or_else(|| Error::input(format!("{}: the texture data URI is not base64 (expected data:image/png;base64,...)", garment.name)))?;
         base64::engine::general_purpose::STANDARD.decode(data.trim()).map_err(|e| Error::input(format!("{}: the texture data URI does not decode: {e}", garment.name)))?
     } else {
-        fetch(reference).ok_or_else(|| {
-            Error::input(format!("{}: the texture '{reference}' is neither a built-in ({}) nor a file that could be read", garment.name, BUILT_IN.join(", ")))
-        })?
+        fetch(reference)
+            .ok_or_else(|| Error::input(format!("{}: the texture '{reference}' is neither a built-in ({}) nor a file that could be read", garment.name, BUILT_IN.join(", "))))?
     };
     Texture::sniff(bytes).ok_or_else(|| Error::input(format!("{}: the texture '{}' is not a PNG or JPEG image", garment.name, short(reference))))
 }

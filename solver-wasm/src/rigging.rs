@@ -107,9 +107,7 @@ pub fn rig_garments(body: &Mesh, body_rig: &BodyRig, garments: &[(&[DVec3], &[[u
         for t in sampled_times(clip.duration, REPORT_FRAMES_PER_CLIP) {
             frames.push(pose_figures(body, body_rig, &posed_inputs, Some(c), t)?.0);
         }
-        let worst = |f: &dyn Fn(&PoseFigures) -> &Vec<f64>| -> Vec<f64> {
-            (0..garments.len()).map(|g| frames.iter().map(|p| f(p)[g]).fold(0.0, f64::max)).collect()
-        };
+        let worst = |f: &dyn Fn(&PoseFigures) -> &Vec<f64>| -> Vec<f64> { (0..garments.len()).map(|g| frames.iter().map(|p| f(p)[g]).fold(0.0, f64::max)).collect() };
         clips.push(json!({
             "name": clip.name,
             "duration_s": clip.duration,

@@ -107,9 +107,7 @@ impl BodyBinding {
         check_garment(garment_positions, garment_triangles)?;
         let body_normals = vertex_normals(&source_body.positions, &source_body.triangles);
         let face_normals = source_body.face_normals();
-        let closest = |p: DVec3| {
-            bvh.closest_point(p).ok_or_else(|| Error::input(format!("{}: the source body has no triangles", source_body.name)))
-        };
+        let closest = |p: DVec3| bvh.closest_point(p).ok_or_else(|| Error::input(format!("{}: the source body has no triangles", source_body.name)));
         let (mut vertex_points, mut vertex_offsets, mut signed_distances) = (Vec::new(), Vec::new(), Vec::new());
         for &p in garment_positions {
             let hit = closest(p)?;
@@ -177,11 +175,7 @@ impl BodyBinding {
     /// `Error::Input` when `field` does not have one value per body vertex.
     pub fn vertex_field(&self, field: &[f64]) -> Result<Vec<f64>> {
         if field.len() != self.body_positions.len() {
-            return Err(Error::input(format!(
-                "a field of {} values for a body of {} vertices",
-                field.len(),
-                self.body_positions.len()
-            )));
+            return Err(Error::input(format!("a field of {} values for a body of {} vertices", field.len(), self.body_positions.len())));
         }
         Ok(self
             .vertex_points
@@ -209,9 +203,7 @@ impl BodyBinding {
                     c += outer(e, e);
                     b += outer(e_deformed, e);
                 }
-                let area = |positions: &[DVec3]| -> f64 {
-                    faces.iter().map(|&f| triangle_area(self.body_triangles[f as usize].map(|i| positions[i as usize]))).sum()
-                };
+                let area = |positions: &[DVec3]| -> f64 { faces.iter().map(|&f| triangle_area(self.body_triangles[f as usize].map(|i| positions[i as usize]))).sum() };
                 let (a_source, a_deformed) = (area(&self.body_positions), area(deformed));
                 let normal_stretch = if a_source > 0.0 { (a_deformed / a_source).sqrt() } else { 1.0 };
                 let (n, n_deformed) = (source_normals[v], deformed_normals[v]);
@@ -318,9 +310,7 @@ impl ShapeTransfer {
         let mut added = vec![0.0; q.nrows()];
         added[..vertex_count].iter_mut().for_each(|d| *d = anchor_weight);
         let matrix = add_diagonal(&q, &added)?;
-        let solver = SpdSolver::new(matrix, PreconditionerKind::Cholesky)?
-            .named("shape transfer")
-            .with_options(PcgOptions { tolerance: 1e-12, max_iterations: 2_000 });
+        let solver = SpdSolver::new(matrix, PreconditionerKind::Cholesky)?.named("shape transfer").with_options(PcgOptions { tolerance: 1e-12, max_iterations: 2_000 });
         let rest_gradients = [0, 1, 2].map(|r| {
             let coordinate: Vec<f64> = rest.iter().map(|p| p[r]).collect();
             let mut out = vec![0.0; operator.nrows()];
@@ -337,21 +327,13 @@ impl ShapeTransfer {
     /// `Error::Input` when the sizes do not match or a deformed position is not finite; solver errors.
     pub fn transfer(&self, binding: &BodyBinding, deformed_body: &[DVec3]) -> Result<TransferredGarment> {
         if deformed_body.len() != binding.body_positions.len() {
-            return Err(Error::input(format!(
-                "shape transfer: the deformed body has {} vertices, the source body {}",
-                deformed_body.len(),
-                binding.body_positions.len()
-            )));
+            return Err(Error::input(format!("shape transfer: the deformed body has {} vertices, the source body {}", deformed_body.len(), binding.body_positions.len())));
         }
         if let Some(v) = deformed_body.iter().position(|p| !p.is_finite()) {
             return Err(Error::input(format!("shape transfer: deformed body vertex {v} is {:?}", deformed_body[v])));
         }
         if binding.vertex_points.len() != self.vertex_count {
-            return Err(Error::input(format!(
-                "shape transfer: a binding of {} vertices for a garment of {}",
-                binding.vertex_points.len(),
-                self.vertex_count
-            )));
+            return Err(Error::input(format!("shape transfer: a binding of {} vertices for a garment of {}", binding.vertex_points.len(), self.vertex_count)));
         }
         let gradient_at: Box<dyn Fn(&SurfacePoint) -> DMat3> = match self.options.gradients {
             BodyGradients::VertexBlend => {
@@ -377,9 +359,7 @@ impl ShapeTransfer {
             }
         }
         let solutions = self.solver.solve_many(&rhs, None)?;
-        let positions: Vec<DVec3> = (0..self.vertex_count)
-            .map(|i| self.rest[i] + DVec3::new(solutions[0].x[i], solutions[1].x[i], solutions[2].x[i]))
-            .collect();
+        let positions: Vec<DVec3> = (0..self.vertex_count).map(|i| self.rest[i] + DVec3::new(solutions[0].x[i], solutions[1].x[i], solutions[2].x[i])).collect();
         if let Some(v) = positions.iter().position(|p| !p.is_finite()) {
             return Err(Error::NonFinite { what: format!("shape transfer: garment vertex {v} is {:?}", positions[v]) });
         }
@@ -441,11 +421,7 @@ fn check_garment(positions: &[DVec3], triangles: &[[u32; 3]]) -> Result<()> {
         return Err(Error::input(format!("garment vertex {v} has a non-finite position {:?}", positions[v])));
     }
     if let Some(f) = triangles.iter().position(|t| t.iter().any(|&v| v as usize >= positions.len())) {
-        return Err(Error::input(format!(
-            "garment triangle {f} {:?} refers past its {} vertices",
-            triangles[f],
-            positions.len()
-        )));
+        return Err(Error::input(format!("garment triangle {f} {:?} refers past its {} vertices", triangles[f], positions.len())));
     }
     Ok(())
 }

@@ -62,11 +62,7 @@ pub fn fit_similarity(from: &[DVec3], to: &[DVec3]) -> Result<Similarity> {
     }
     let r = u * d * v_t;
     let scale = (sigma[0] * d[(0, 0)] + sigma[1] * d[(1, 1)] + sigma[2] * d[(2, 2)]) / variance_from;
-    let rotation = DMat3::from_cols(
-        DVec3::new(r[(0, 0)], r[(1, 0)], r[(2, 0)]),
-        DVec3::new(r[(0, 1)], r[(1, 1)], r[(2, 1)]),
-        DVec3::new(r[(0, 2)], r[(1, 2)], r[(2, 2)]),
-    );
+    let rotation = DMat3::from_cols(DVec3::new(r[(0, 0)], r[(1, 0)], r[(2, 0)]), DVec3::new(r[(0, 1)], r[(1, 1)], r[(2, 1)]), DVec3::new(r[(0, 2)], r[(1, 2)], r[(2, 2)]));
     let translation = mean_to - scale * (rotation * mean_from);
     Ok(Similarity { scale, rotation, translation })
 }

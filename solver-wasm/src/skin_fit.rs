@@ -27,12 +27,12 @@ use crate::bvh::Bvh;
 use crate::error::{Error, Result};
 use crate::garment_metrics::{signed_distances, winding_number};
 use crate::mesh::Mesh;
-use crate::shape_transfer::surface_normal;
-use crate::skin::{skin_positions, BodyRig, VertexSkin};
-use crate::topology::Topology;
 use crate::pcg::SpdSolver;
 use crate::preconditioner::PreconditionerKind;
+use crate::shape_transfer::surface_normal;
+use crate::skin::{skin_positions, BodyRig, VertexSkin};
 use crate::sparse::Triplets;
+use crate::topology::Topology;
 
 /// Options of `fit_to_clips`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -209,15 +209,11 @@ pub fn fit_to_clips(body: &Mesh, body_rig: &BodyRig, bvh: &Bvh, positions: &[DVe
             }
         }
         let targets: Vec<DVec3> = targets.iter().zip(frame_weight).map(|(t, w)| *t * w.sqrt()).collect();
-        let initial_w: Vec<f64> = candidates
-            .iter()
-            .map(|&j| (0..4).filter(|&k| initial.joints[v][k] == j && initial.weights[v][k] > 0.0).map(|k| initial.weights[v][k] as f64).sum())
-            .collect();
+        let initial_w: Vec<f64> =
+            candidates.iter().map(|&j| (0..4).filter(|&k| initial.joints[v][k] == j && initial.weights[v][k] > 0.0).map(|k| initial.weights[v][k] as f64).sum()).collect();
         let scale = targets.iter().map(|t| t.length_squared()).sum::<f64>() / targets.len() as f64;
         let lambda = options.regularization * scale.max(f64::MIN_POSITIVE) * frames.len() as f64;
-        let residual = |w: &[f64]| -> f64 {
-            (0..frames.len()).map(|f| (0..m).map(|k| columns[k][f] * w[k]).sum::<DVec3>().distance_squared(targets[f])).sum()
-        };
+        let residual = |w: &[f64]| -> f64 { (0..frames.len()).map(|f| (0..m).map(|k| columns[k][f] * w[k]).sum::<DVec3>().distance_squared(targets[f])).sum() };
         before += residual(&initial_w);
         let mut w = simplex_least_squares(&columns, &targets, &initial_w, lambda, &(0..m).collect::<Vec<_>>());
         // Four strongest, solved again on those alone.
@@ -229,8 +225,8 @@ pub fn fit_to_clips(body: &Mesh, body_rig: &BodyRig, bvh: &Bvh, positions: &[DVe
         }
         after += residual(&w);
         let mut influences: Vec<(u16, f64)> = candidates.iter().zip(&w).map(|(&j, &x)| (j, x)).collect();
-        let (joints, weights) = VertexSkin::strongest_four(&mut influences)
-            .ok_or_else(|| Error::NonFinite { what: format!("motion fit: garment vertex {v} lost every weight ({w:?})") })?;
+        let (joints, weights) =
+            VertexSkin::strongest_four(&mut influences).ok_or_else(|| Error::NonFinite { what: format!("motion fit: garment vertex {v} lost every weight ({w:?})") })?;
         skin.joints.push(joints);
         skin.weights.push(weights);
     }
@@ -307,9 +303,8 @@ pub fn keep_orientation(positions: &[DVec3], triangles: &[[u32; 3]], offsets: &m
     // drops its offset, and a triangle whose corners have none is the fitted one, not turned
     loop {
         // turned: the moved normal against the rest one; collapsed: under 1% of the rest area along it
-        let turned: Vec<usize> = (0..triangles.len())
-            .filter(|&f| rest[f].length_squared() > 0.0 && normal(&triangles[f], offsets).dot(rest[f]) <= 0.01 * rest[f].length_squared())
-            .collect();
+        let turned: Vec<usize> =
+            (0..triangles.len()).filter(|&f| rest[f].length_squared() > 0.0 && normal(&triangles[f], offsets).dot(rest[f]) <= 0.01 * rest[f].length_squared()).collect();
         if turned.is_empty() {
             break;
         }
@@ -408,7 +403,9 @@ pub fn rest_offsets(body: &Mesh, body_rig: &BodyRig, positions: &[DVec3], triang
                 let rest = positions[v] + offset[v];
                 let (mut moved, mut blend) = (DVec3::ZERO, DMat3::ZERO);
                 for k in (0..4).filter(|&k| skin.weights[v][k] > 0.0) {
-                    let m = matrices.get(skin.joints[v][k] as usize).ok_or_else(|| Error::input(format!("rest offsets: vertex {v} names joint {} of {}", skin.joints[v][k], matrices.len())))?;
+                    let m = matrices
+                        .get(skin.joints[v][k] as usize)
+                        .ok_or_else(|| Error::input(format!("rest offsets: vertex {v} names joint {} of {}", skin.joints[v][k], matrices.len())))?;
                     let w = f64::from(skin.weights[v][k]);
                     moved += m.transform_point3(rest) * w;
                     blend += DMat3::from_mat4(*m) * w;

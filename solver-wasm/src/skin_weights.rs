@@ -213,8 +213,8 @@ pub fn garment_skin(body: &Mesh, bvh: &Bvh, body_skin: &VertexSkin, positions: &
     let mut skin = VertexSkin::default();
     for (v, row) in weights.iter().enumerate() {
         let mut influences: Vec<(u16, f64)> = row.iter().enumerate().map(|(c, &w)| (column_joint[c], w)).collect();
-        let (joints, w) = VertexSkin::strongest_four(&mut influences)
-            .ok_or_else(|| Error::NonFinite { what: format!("garment skin weights: vertex {v} has no positive weight ({row:?})") })?;
+        let (joints, w) =
+            VertexSkin::strongest_four(&mut influences).ok_or_else(|| Error::NonFinite { what: format!("garment skin weights: vertex {v} has no positive weight ({row:?})") })?;
         skin.joints.push(joints);
         skin.weights.push(w);
     }

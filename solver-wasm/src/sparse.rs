@@ -28,13 +28,7 @@ impl Triplets {
 
     /// An empty matrix with room for `capacity` entries.
     pub fn with_capacity(nrows: usize, ncols: usize, capacity: usize) -> Self {
-        Self {
-            nrows,
-            ncols,
-            rows: Vec::with_capacity(capacity),
-            cols: Vec::with_capacity(capacity),
-            values: Vec::with_capacity(capacity),
-        }
+        Self { nrows, ncols, rows: Vec::with_capacity(capacity), cols: Vec::with_capacity(capacity), values: Vec::with_capacity(capacity) }
     }
 
     /// Adds `value` at `(row, col)`; checked when the matrix is built.
@@ -75,23 +69,14 @@ impl Triplets {
         for k in 0..self.values.len() {
             let (row, col, value) = (self.rows[k], self.cols[k], self.values[k]);
             if row >= self.nrows || col >= self.ncols {
-                return Err(Error::internal(format!(
-                    "{what}: entry ({row}, {col}) lies outside the {} x {} matrix",
-                    self.nrows, self.ncols
-                )));
+                return Err(Error::internal(format!("{what}: entry ({row}, {col}) lies outside the {} x {} matrix", self.nrows, self.ncols)));
             }
             if !value.is_finite() {
                 return Err(Error::NonFinite { what: format!("{what}: entry ({row}, {col}) is {value}") });
             }
         }
-        let coo = CooMatrix::try_from_triplets(
-            self.nrows,
-            self.ncols,
-            self.rows.clone(),
-            self.cols.clone(),
-            self.values.clone(),
-        )
-        .map_err(|e| Error::internal(format!("{what}: {e}")))?;
+        let coo =
+            CooMatrix::try_from_triplets(self.nrows, self.ncols, self.rows.clone(), self.cols.clone(), self.values.clone()).map_err(|e| Error::internal(format!("{what}: {e}")))?;
         Ok(CsrMatrix::from(&coo))
     }
 }
@@ -102,9 +87,7 @@ impl Triplets {
 /// `Error::NonFinite` naming the first bad entry's row and column.
 pub fn check_finite(matrix: &CsrMatrix<f64>, what: &str) -> Result<()> {
     match matrix.triplet_iter().find(|(_, _, v)| !v.is_finite()) {
-        Some((row, col, value)) => {
-            Err(Error::NonFinite { what: format!("{what}: matrix entry ({row}, {col}) is {value}") })
-        }
+        Some((row, col, value)) => Err(Error::NonFinite { what: format!("{what}: matrix entry ({row}, {col}) is {value}") }),
         None => Ok(()),
     }
 }
@@ -216,13 +199,7 @@ fn scale_rows(a: &CsrMatrix<f64>, weights: Option<&[f64]>) -> Result<CsrMatrix<f
 /// `Error::Internal` when the shapes differ.
 pub fn linear_combination(alpha: f64, a: &CsrMatrix<f64>, beta: f64, b: &CsrMatrix<f64>) -> Result<CsrMatrix<f64>> {
     if a.nrows() != b.nrows() || a.ncols() != b.ncols() {
-        return Err(Error::internal(format!(
-            "sum of a {} x {} and a {} x {} matrix",
-            a.nrows(),
-            a.ncols(),
-            b.nrows(),
-            b.ncols()
-        )));
+        return Err(Error::internal(format!("sum of a {} x {} and a {} x {} matrix", a.nrows(), a.ncols(), b.nrows(), b.ncols())));
     }
     Ok(&(a * alpha) + &(b * beta))
 }
@@ -233,12 +210,7 @@ pub fn linear_combination(alpha: f64, a: &CsrMatrix<f64>, beta: f64, b: &CsrMatr
 /// `Error::Internal` when `A` is not square or `d` has the wrong length.
 pub fn add_diagonal(a: &CsrMatrix<f64>, diagonal: &[f64]) -> Result<CsrMatrix<f64>> {
     if a.nrows() != a.ncols() || diagonal.len() != a.nrows() {
-        return Err(Error::internal(format!(
-            "adding a diagonal of {} to a {} x {} matrix",
-            diagonal.len(),
-            a.nrows(),
-            a.ncols()
-        )));
+        return Err(Error::internal(format!("adding a diagonal of {} to a {} x {} matrix", diagonal.len(), a.nrows(), a.ncols())));
     }
     let mut triplets = Triplets::with_capacity(a.nrows(), a.ncols(), a.nnz() + diagonal.len());
     for (row, col, &value) in a.triplet_iter() {
@@ -311,12 +283,7 @@ impl FixedSplit {
                 }
             }
         }
-        Ok(Self {
-            free_matrix: free_triplets.to_csr("free block")?,
-            coupling: coupling_triplets.to_csr("coupling block")?,
-            free,
-            fixed: fixed.to_vec(),
-        })
+        Ok(Self { free_matrix: free_triplets.to_csr("free block")?, coupling: coupling_triplets.to_csr("coupling block")?, free, fixed: fixed.to_vec() })
     }
 
     /// The reduced right-hand side `b_f - Q_fk x_k` for a full rhs `b` (#n) and the fixed values (#fixed).
@@ -396,8 +363,7 @@ mod tests {
     fn fixed_split_moves_coupling_to_rhs() {
         // Q = [[2, -1, 0], [-1, 2, -1], [0, -1, 2]], x1 fixed at 5.
         let mut t = Triplets::new(3, 3);
-        for (r, c, v) in [(0, 0, 2.0), (0, 1, -1.0), (1, 0, -1.0), (1, 1, 2.0), (1, 2, -1.0), (2, 1, -1.0), (2, 2, 2.0)]
-        {
+        for (r, c, v) in [(0, 0, 2.0), (0, 1, -1.0), (1, 0, -1.0), (1, 1, 2.0), (1, 2, -1.0), (2, 1, -1.0), (2, 2, 2.0)] {
             t.push(r, c, v);
         }
         let q = t.to_csr("Q").unwrap();

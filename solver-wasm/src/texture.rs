@@ -285,7 +285,6 @@ pub fn vertex_weights(positions: &[DVec3], garment_name: &str, dabs: &[(usize, &
     Ok(weights)
 }
 
-
 /// Iterations over which the energy's decrease is measured for the stop (`energy_tolerance`).
 pub const ENERGY_WINDOW: usize = 5;
 /// The energy stop needs the largest move below this share of the chart too (a brushed region
@@ -382,7 +381,6 @@ pub struct TextureSolver {
     factor: SparseCholesky,
     /// Numeric factorizations since the last `solve` (or since `new`).
     factorizations: usize,
-
 }
 
 impl TextureSolver {
@@ -428,7 +426,8 @@ impl TextureSolver {
             TextureMode::ScaleWithGarment => growth,
         };
         let out_normals = crate::mesh::vertex_normals(positions, &garment.triangles);
-        let mut area_ratios: Vec<f64> = (0..faces).map(|f| crate::mesh::triangle_area(corners(positions, f)) / crate::mesh::triangle_area(corners(&garment.positions, f)).max(f64::MIN_POSITIVE)).collect();
+        let mut area_ratios: Vec<f64> =
+            (0..faces).map(|f| crate::mesh::triangle_area(corners(positions, f)) / crate::mesh::triangle_area(corners(&garment.positions, f)).max(f64::MIN_POSITIVE)).collect();
         let mut sorted = area_ratios.clone();
         sorted.sort_by(f64::total_cmp);
         let median_ratio = sorted.get(faces / 2).copied().unwrap_or(1.0);
@@ -468,13 +467,18 @@ impl TextureSolver {
         let target_areas = (0..faces)
             .map(|f| {
                 let source = uv_edges(&garment.uvs, &garment.triangle_uvs[f]).determinant().abs();
-                if out_frames[f] == DMat2::ZERO { source * (growth / sigma).powi(2) } else { (uv_from_frame[f] * out_frames[f]).determinant().abs() }
+                if out_frames[f] == DMat2::ZERO {
+                    source * (growth / sigma).powi(2)
+                } else {
+                    (uv_from_frame[f] * out_frames[f]).determinant().abs()
+                }
             })
             .collect();
         let fit_shapes: Vec<DMat2> = (0..faces)
             .map(|f| if out_frames[f] == DMat2::ZERO { frame_from_uv[f] * uv_edges(&garment.uvs, &garment.triangle_uvs[f]) * (growth / sigma) } else { out_frames[f] })
             .collect();
-        let shape_maps = (0..faces).map(|f| [uv_from_frame[f] * fit_shapes[f], uv_from_frame[f] * DMat2::from_cols(fit_shapes[f].x_axis.perp(), fit_shapes[f].y_axis.perp())]).collect();
+        let shape_maps =
+            (0..faces).map(|f| [uv_from_frame[f] * fit_shapes[f], uv_from_frame[f] * DMat2::from_cols(fit_shapes[f].x_axis.perp(), fit_shapes[f].y_axis.perp())]).collect();
         let seams = seam_half_edges(&garment.triangles, &garment.triangle_uvs);
         let (matrix, slots, diagonal_slots) = matrix_pattern(&garment.triangle_uvs, garment.uvs.len(), &garment.name)?;
         let (lo, hi) = garment.uvs.iter().fold((DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
@@ -1054,7 +1058,13 @@ impl TextureSolver {
     /// triangle with no target shape).
     pub fn area_ratios(&self, uvs: &[DVec2]) -> Vec<f64> {
         (0..self.wedges.len())
-            .map(|f| if self.orientation[f] == 0.0 || self.target_areas[f] <= 0.0 { 1.0 } else { uv_edges(uvs, &self.wedges[f]).determinant() * self.orientation[f] / self.target_areas[f] })
+            .map(|f| {
+                if self.orientation[f] == 0.0 || self.target_areas[f] <= 0.0 {
+                    1.0
+                } else {
+                    uv_edges(uvs, &self.wedges[f]).determinant() * self.orientation[f] / self.target_areas[f]
+                }
+            })
             .collect()
     }
 

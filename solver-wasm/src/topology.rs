@@ -63,18 +63,7 @@ impl Topology {
         let boundary_loops = boundary_loops(mesh, &triangle_edges, &edge_faces);
         let (face_component, vertex_component, component_count) = components(mesh, vertex_count);
 
-        Topology {
-            edges,
-            edge_faces,
-            triangle_edges,
-            neighbor_offsets,
-            neighbors,
-            boundary_loops,
-            non_manifold_edges,
-            face_component,
-            vertex_component,
-            component_count,
-        }
+        Topology { edges, edge_faces, triangle_edges, neighbor_offsets, neighbors, boundary_loops, non_manifold_edges, face_component, vertex_component, component_count }
     }
 
     /// The sorted one-ring neighbours of vertex `v`.

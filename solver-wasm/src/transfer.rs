@@ -367,7 +367,16 @@ pub fn add_load_time(report: &mut Value, load_ms: f64) {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn report(scale: &ScaleStage, body: &Correspondence, under_garments: &[bool], mut timings: serde_json::Map<String, Value>, total_ms: f64, [iterations, mut residuals]: [Value; 2], metrics: Vec<Value>, mut solver: Value) -> Value {
+fn report(
+    scale: &ScaleStage,
+    body: &Correspondence,
+    under_garments: &[bool],
+    mut timings: serde_json::Map<String, Value>,
+    total_ms: f64,
+    [iterations, mut residuals]: [Value; 2],
+    metrics: Vec<Value>,
+    mut solver: Value,
+) -> Value {
     let under: Vec<bool> = body.flipped.iter().zip(under_garments).filter(|(_, &u)| u).map(|(&f, _)| f).collect();
     let flipped_under = under.iter().filter(|&&f| f).count() as f64 / under.len().max(1) as f64;
     for stage in ["load", "scale", "correspondence", "shape_transfer", "fitting", "texture"] {

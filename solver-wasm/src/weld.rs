@@ -86,34 +86,17 @@ pub fn weld(raw: RawMesh, name: &str) -> Result<Mesh> {
         warnings.push(format!("{name}: {unused} vertices are not used by any face and were dropped"));
     }
 
-    let triangles: Vec<[u32; 3]> = corner_positions
-        .chunks_exact(3)
-        .map(|c| [file_vertex_to_vertex[c[0] as usize], file_vertex_to_vertex[c[1] as usize], file_vertex_to_vertex[c[2] as usize]])
-        .collect();
+    let triangles: Vec<[u32; 3]> =
+        corner_positions.chunks_exact(3).map(|c| [file_vertex_to_vertex[c[0] as usize], file_vertex_to_vertex[c[1] as usize], file_vertex_to_vertex[c[2] as usize]]).collect();
     let degenerate = triangles.iter().filter(|t| t[0] == t[1] || t[1] == t[2] || t[0] == t[2]).count();
     if degenerate > 0 {
         warnings.push(format!("{name}: {degenerate} triangles have two corners at the same place (kept, but they carry no area)"));
     }
     geometry_warnings(name, &welded, &triangles, (hi - lo).length(), &mut warnings);
 
-    let (wedge_uvs, uv_vertex, triangle_uvs) = if corner_uvs.is_empty() {
-        (Vec::new(), Vec::new(), Vec::new())
-    } else {
-        wedges(&triangles, &corner_uvs, &uvs)
-    };
+    let (wedge_uvs, uv_vertex, triangle_uvs) = if corner_uvs.is_empty() { (Vec::new(), Vec::new(), Vec::new()) } else { wedges(&triangles, &corner_uvs, &uvs) };
 
-    Ok(Mesh {
-        name: name.to_owned(),
-        positions: welded,
-        triangles,
-        uvs: wedge_uvs,
-        uv_vertex,
-        triangle_uvs,
-        file_vertex_to_vertex,
-        texture,
-        material_name,
-        warnings,
-    })
+    Ok(Mesh { name: name.to_owned(), positions: welded, triangles, uvs: wedge_uvs, uv_vertex, triangle_uvs, file_vertex_to_vertex, texture, material_name, warnings })
 }
 
 /// Notes what a modelling tool would flag: flat triangles, repeated faces, edges of more than two
@@ -168,9 +151,7 @@ fn geometry_warnings(name: &str, positions: &[DVec3], triangles: &[[u32; 3]], di
         warnings.push(format!("{name}: {non_manifold} edges are shared by more than two triangles (non-manifold edges; separate or merge those faces in a modelling tool)"));
     }
     if flipped > 0 {
-        warnings.push(format!(
-            "{name}: {flipped} edges join triangles that face opposite ways (flipped faces; recalculate normals outside in a modelling tool)"
-        ));
+        warnings.push(format!("{name}: {flipped} edges join triangles that face opposite ways (flipped faces; recalculate normals outside in a modelling tool)"));
     }
     let pinched = pinched_vertices(positions.len(), triangles);
     if pinched > 0 {
@@ -233,11 +214,7 @@ fn used_file_vertices(positions: &[DVec3], corner_positions: &[u32], name: &str)
     let mut used = vec![false; positions.len()];
     for (corner, &p) in corner_positions.iter().enumerate() {
         let Some(flag) = used.get_mut(p as usize) else {
-            return Err(Error::input(format!(
-                "{name}: triangle {} refers to vertex {p}, but the file has {} vertices",
-                corner / 3,
-                positions.len()
-            )));
+            return Err(Error::input(format!("{name}: triangle {} refers to vertex {p}, but the file has {} vertices", corner / 3, positions.len())));
         };
         *flag = true;
     }

@@ -4,9 +4,7 @@
 use std::f64::consts::PI;
 
 use garment_solver::bvh::Bvh;
-use garment_solver::geodesic::{
-    geodesic_loop, measure_loop, snap_points, LoopMeasure, LoopPath, SurfaceLoop,
-};
+use garment_solver::geodesic::{geodesic_loop, measure_loop, snap_points, LoopMeasure, LoopPath, SurfaceLoop};
 use garment_solver::geodesic_path::GeodesicSolver;
 use garment_solver::import::read_mesh;
 use garment_solver::mesh::{Mesh, SurfacePoint};
@@ -53,24 +51,13 @@ fn load(name: &str, bytes: &[u8]) -> Mesh {
 /// An open tube around the y axis whose cross-section is `profile(angle)` (a point of the xz plane),
 /// `around` x `rows` quads with vertex angles and heights jittered by up to `jitter` of a step
 /// (vertices stay on the surface) and a random diagonal in each quad.
-fn extrusion(
-    profile: &dyn Fn(f64) -> DVec2,
-    height: f64,
-    around: usize,
-    rows: usize,
-    jitter: f64,
-    seed: u64,
-) -> Mesh {
+fn extrusion(profile: &dyn Fn(f64) -> DVec2, height: f64, around: usize, rows: usize, jitter: f64, seed: u64) -> Mesh {
     let mut random = Random(seed);
     let mut positions = Vec::new();
     for i in 0..=rows {
         for j in 0..around {
             let angle = 2.0 * PI * (j as f64 + jitter * (random.next() - 0.5)) / around as f64;
-            let y = if i == 0 || i == rows {
-                i as f64
-            } else {
-                i as f64 + jitter * (random.next() - 0.5)
-            };
+            let y = if i == 0 || i == rows { i as f64 } else { i as f64 + jitter * (random.next() - 0.5) };
             let p = profile(angle);
             positions.push(DVec3::new(p.x, height * y / rows as f64, p.y));
         }
@@ -79,12 +66,7 @@ fn extrusion(
     let mut triangles = Vec::new();
     for i in 0..rows {
         for j in 0..around {
-            let (a, b, c, d) = (
-                index(i, j),
-                index(i, j + 1),
-                index(i + 1, j + 1),
-                index(i + 1, j),
-            );
+            let (a, b, c, d) = (index(i, j), index(i, j + 1), index(i + 1, j + 1), index(i + 1, j));
             if random.next() < 0.5 {
                 triangles.extend([[a, c, b], [a, d, c]]);
             } else {
@@ -96,14 +78,7 @@ fn extrusion(
 }
 
 fn cylinder(radius: f64, around: usize, rows: usize, seed: u64) -> Mesh {
-    extrusion(
-        &|t| DVec2::new(radius * t.cos(), radius * t.sin()),
-        2.0 * radius,
-        around,
-        rows,
-        0.6,
-        seed,
-    )
+    extrusion(&|t| DVec2::new(radius * t.cos(), radius * t.sin()), 2.0 * radius, around, rows, 0.6, seed)
 }
 
 /// A subdivided icosahedron projected onto the sphere of `radius`.
@@ -150,9 +125,7 @@ fn icosphere(radius: f64, levels: usize) -> Mesh {
     ];
     for _ in 0..levels {
         (positions, triangles) = subdivide(&positions, &triangles);
-        positions
-            .iter_mut()
-            .for_each(|p| *p = p.normalize() * radius);
+        positions.iter_mut().for_each(|p| *p = p.normalize() * radius);
     }
     mesh_of("icosphere", positions, triangles)
 }
@@ -176,26 +149,17 @@ fn subdivide(positions: &[DVec3], triangles: &[[u32; 3]]) -> (Vec<DVec3>, Vec<[u
 }
 
 fn snap(mesh: &Mesh, positions: &[DVec3]) -> Vec<SurfacePoint> {
-    snap_points(mesh, &Bvh::new(mesh), positions, "test")
-        .unwrap_or_else(|e| panic!("snap failed: {e}"))
+    snap_points(mesh, &Bvh::new(mesh), positions, "test").unwrap_or_else(|e| panic!("snap failed: {e}"))
 }
 
 fn geodesic(mesh: &Mesh, points: &[SurfacePoint]) -> SurfaceLoop {
-    geodesic_loop(mesh, &Topology::new(mesh), "test", points)
-        .unwrap_or_else(|e| panic!("geodesic loop failed: {e}"))
+    geodesic_loop(mesh, &Topology::new(mesh), "test", points).unwrap_or_else(|e| panic!("geodesic loop failed: {e}"))
 }
 
 /// Length of the edge-graph (Dijkstra) loop through the same points.
 fn dijkstra_length(mesh: &Mesh, points: &[SurfacePoint]) -> f64 {
     let solver = GeodesicSolver::new(mesh, &Topology::new(mesh));
-    (0..points.len())
-        .map(|i| {
-            solver
-                .edge_path(&points[i], &points[(i + 1) % points.len()], None)
-                .expect("connected")
-                .1
-        })
-        .sum()
+    (0..points.len()).map(|i| solver.edge_path(&points[i], &points[(i + 1) % points.len()], None).expect("connected").1).sum()
 }
 
 /// Every piece of the path lies in its face, and the pieces join up into one closed polyline.
@@ -205,27 +169,12 @@ fn assert_closed_on_surface(mesh: &Mesh, surface_loop: &SurfaceLoop) {
     let scale = mesh.diagonal();
     for (k, piece) in pieces.iter().enumerate() {
         for w in piece.from.iter().chain(&piece.to) {
-            assert!(
-                (-1e-9..=1.0 + 1e-9).contains(w),
-                "piece {k} leaves its face: {piece:?}"
-            );
+            assert!((-1e-9..=1.0 + 1e-9).contains(w), "piece {k} leaves its face: {piece:?}");
         }
-        let end = SurfacePoint {
-            face: piece.face,
-            barycentric: piece.to,
-        }
-        .position(mesh);
+        let end = SurfacePoint { face: piece.face, barycentric: piece.to }.position(mesh);
         let next = pieces[(k + 1) % pieces.len()];
-        let start = SurfacePoint {
-            face: next.face,
-            barycentric: next.from,
-        }
-        .position(mesh);
-        assert!(
-            (end - start).length() < 1e-9 * scale,
-            "gap after piece {k}: {}",
-            (end - start).length()
-        );
+        let start = SurfacePoint { face: next.face, barycentric: next.from }.position(mesh);
+        assert!((end - start).length() < 1e-9 * scale, "gap after piece {k}: {}", (end - start).length());
     }
     assert!((surface_loop.path_length() - surface_loop.length).abs() < 1e-9 * surface_loop.length);
     assert_eq!(surface_loop.path.len(), pieces.len());
@@ -249,20 +198,9 @@ fn cylinder_loop_is_two_pi_r_at_every_resolution() {
         let exact = 2.0 * PI * radius;
         let error = result.length / exact - 1.0;
         let dijkstra_error = dijkstra_length(&mesh, &points) / exact - 1.0;
-        println!(
-            "cylinder {around} x {rows}: geodesic {:+.3} %, edge-graph Dijkstra {:+.3} %",
-            100.0 * error,
-            100.0 * dijkstra_error
-        );
-        assert!(
-            error.abs() < 0.005,
-            "{around} around: length {} vs 2 pi r = {exact}",
-            result.length
-        );
-        assert!(
-            dijkstra_error > error,
-            "the edge path cannot be shorter than the geodesic"
-        );
+        println!("cylinder {around} x {rows}: geodesic {:+.3} %, edge-graph Dijkstra {:+.3} %", 100.0 * error, 100.0 * dijkstra_error);
+        assert!(error.abs() < 0.005, "{around} around: length {} vs 2 pi r = {exact}", result.length);
+        assert!(dijkstra_error > error, "the edge path cannot be shorter than the geodesic");
     }
 }
 
@@ -273,11 +211,7 @@ fn great_circle_on_a_sphere_is_two_pi_r() {
     let normal = DVec3::new(1.0, 2.0, 3.0).normalize();
     let u = normal.any_orthonormal_vector();
     let w = normal.cross(u);
-    let positions: Vec<DVec3> = (0..3)
-        .map(|k| {
-            radius * (u * (2.0 * PI * k as f64 / 3.0).cos() + w * (2.0 * PI * k as f64 / 3.0).sin())
-        })
-        .collect();
+    let positions: Vec<DVec3> = (0..3).map(|k| radius * (u * (2.0 * PI * k as f64 / 3.0).cos() + w * (2.0 * PI * k as f64 / 3.0).sin())).collect();
     let points = snap(&mesh, &positions);
     let result = geodesic(&mesh, &points);
     assert_closed_on_surface(&mesh, &result);
@@ -289,11 +223,7 @@ fn great_circle_on_a_sphere_is_two_pi_r() {
         100.0 * error,
         100.0 * (dijkstra_length(&mesh, &points) / exact - 1.0)
     );
-    assert!(
-        error.abs() < 0.005,
-        "length {} vs 2 pi R = {exact}",
-        result.length
-    );
+    assert!(error.abs() < 0.005, "length {} vs 2 pi R = {exact}", result.length);
 }
 
 /// Points around the waist of a body: where the horizontal plane at `height` cuts the torso's edges,
@@ -309,18 +239,8 @@ fn waist_points(mesh: &Mesh, height: f64) -> Vec<DVec3> {
         })
         .filter(|p| p.x.abs() < 2.5)
         .collect();
-    let extreme = |key: &dyn Fn(&DVec3) -> f64| {
-        *cuts
-            .iter()
-            .max_by(|a, b| key(a).total_cmp(&key(b)))
-            .expect("the plane cuts the torso")
-    };
-    vec![
-        extreme(&|p| p.z),
-        extreme(&|p| p.x),
-        extreme(&|p| -p.z),
-        extreme(&|p| -p.x),
-    ]
+    let extreme = |key: &dyn Fn(&DVec3) -> f64| *cuts.iter().max_by(|a, b| key(a).total_cmp(&key(b))).expect("the plane cuts the torso");
+    vec![extreme(&|p| p.z), extreme(&|p| p.x), extreme(&|p| -p.z), extreme(&|p| -p.x)]
 }
 
 #[wasm_bindgen_test(unsupported = test)]
@@ -350,11 +270,7 @@ fn waist_measures_the_same_at_every_resolution() {
     assert!(relative(fine_loop.length).abs() < 1.0);
     assert!(relative(proxy_loop.length).abs() < 1.0);
     // A waist of a 16.6-unit-tall body is a few units round.
-    assert!(
-        base.length > 5.0 && base.length < 12.0,
-        "waist {}",
-        base.length
-    );
+    assert!(base.length > 5.0 && base.length < 12.0, "waist {}", base.length);
 }
 
 #[wasm_bindgen_test(unsupported = test)]
@@ -375,61 +291,23 @@ fn moving_a_point_re_solves_like_a_fresh_loop() {
     fresh_points[1] = moved;
     let fresh = LoopPath::new(&solver, "waist", &fresh_points).expect("a valid loop");
     assert!((edited.length() - fresh.length()).abs() < 1e-9 * fresh.length());
-    assert_eq!(
-        edited.to_surface_loop().pieces,
-        fresh.to_surface_loop().pieces
-    );
+    assert_eq!(edited.to_surface_loop().pieces, fresh.to_surface_loop().pieces);
     // Moving a point somewhere else changes the length.
-    assert!(
-        (fresh.length()
-            - LoopPath::new(&solver, "waist", &points)
-                .expect("valid")
-                .length())
-        .abs()
-            > 1e-6
-    );
+    assert!((fresh.length() - LoopPath::new(&solver, "waist", &points).expect("valid").length()).abs() > 1e-6);
 }
 
 #[wasm_bindgen_test(unsupported = test)]
 fn scaling_the_mesh_scales_the_length() {
     let mesh = icosphere(1.0, 3);
-    let positions = [
-        DVec3::new(1.0, 0.2, 0.1),
-        DVec3::new(-0.3, 1.0, 0.2),
-        DVec3::new(-0.2, -0.4, 1.0),
-        DVec3::new(0.1, -1.0, -0.3),
-    ];
+    let positions = [DVec3::new(1.0, 0.2, 0.1), DVec3::new(-0.3, 1.0, 0.2), DVec3::new(-0.2, -0.4, 1.0), DVec3::new(0.1, -1.0, -0.3)];
     let points = snap(&mesh, &positions);
     let unit = geodesic(&mesh, &points);
     for k in [0.01, 2.5, 1000.0] {
-        let scaled = mesh_of(
-            "scaled",
-            mesh.positions.iter().map(|p| *p * k).collect(),
-            mesh.triangles.clone(),
-        );
+        let scaled = mesh_of("scaled", mesh.positions.iter().map(|p| *p * k).collect(), mesh.triangles.clone());
         let result = geodesic(&scaled, &points);
-        assert!(
-            (result.length / (k * unit.length) - 1.0).abs() < 1e-9,
-            "k = {k}: {} vs {}",
-            result.length,
-            k * unit.length
-        );
-        let tape = measure_loop(
-            &mesh,
-            &Topology::new(&mesh),
-            "test",
-            &points,
-            LoopMeasure::Tape,
-        )
-        .expect("tape");
-        let tape_scaled = measure_loop(
-            &scaled,
-            &Topology::new(&scaled),
-            "test",
-            &points,
-            LoopMeasure::Tape,
-        )
-        .expect("tape");
+        assert!((result.length / (k * unit.length) - 1.0).abs() < 1e-9, "k = {k}: {} vs {}", result.length, k * unit.length);
+        let tape = measure_loop(&mesh, &Topology::new(&mesh), "test", &points, LoopMeasure::Tape).expect("tape");
+        let tape_scaled = measure_loop(&scaled, &Topology::new(&scaled), "test", &points, LoopMeasure::Tape).expect("tape");
         assert!((tape_scaled.length / (k * tape.length) - 1.0).abs() < 1e-9);
     }
 }
@@ -437,14 +315,7 @@ fn scaling_the_mesh_scales_the_length() {
 #[wasm_bindgen_test(unsupported = test)]
 fn crossed_faces_carry_the_whole_length() {
     let mesh = cylinder(1.0, 48, 16, 7);
-    let points = snap(
-        &mesh,
-        &[
-            DVec3::new(1.0, 1.0, 0.0),
-            DVec3::new(-0.5, 1.1, 0.87),
-            DVec3::new(-0.5, 0.9, -0.87),
-        ],
-    );
+    let points = snap(&mesh, &[DVec3::new(1.0, 1.0, 0.0), DVec3::new(-0.5, 1.1, 0.87), DVec3::new(-0.5, 0.9, -0.87)]);
     let result = geodesic(&mesh, &points);
     let faces = result.crossed_faces();
     let total: f64 = faces.iter().map(|f| f.length).sum();
@@ -452,10 +323,7 @@ fn crossed_faces_carry_the_whole_length() {
     let mut seen = std::collections::HashSet::new();
     for f in &faces {
         assert!(seen.insert(f.face), "face {} listed twice", f.face);
-        assert!(
-            (f.weights.iter().sum::<f64>() - 1.0).abs() < 1e-9
-                && f.weights.iter().all(|w| *w >= -1e-12)
-        );
+        assert!((f.weights.iter().sum::<f64>() - 1.0).abs() < 1e-9 && f.weights.iter().all(|w| *w >= -1e-12));
     }
     // A loop round a 48-sided tube crosses at least one face per side.
     assert!(faces.len() >= 48);
@@ -463,18 +331,13 @@ fn crossed_faces_carry_the_whole_length() {
 
 /// Perimeter of the convex hull by gift wrapping (independent of the solver's monotone chain).
 fn gift_wrap_perimeter(points: &[DVec2]) -> f64 {
-    let start = (0..points.len())
-        .min_by(|&a, &b| points[a].x.total_cmp(&points[b].x))
-        .expect("points");
+    let start = (0..points.len()).min_by(|&a, &b| points[a].x.total_cmp(&points[b].x)).expect("points");
     let (mut at, mut perimeter) = (start, 0.0);
     loop {
         let mut next = (at + 1) % points.len();
         for (k, p) in points.iter().enumerate() {
             let turn = (points[next] - points[at]).perp_dot(*p - points[at]);
-            if turn < 0.0
-                || (turn == 0.0
-                    && (*p - points[at]).length() > (points[next] - points[at]).length())
-            {
+            if turn < 0.0 || (turn == 0.0 && (*p - points[at]).length() > (points[next] - points[at]).length()) {
                 next = k;
             }
         }
@@ -491,41 +354,17 @@ fn tape_on_a_cylinder_is_two_pi_r() {
     let radius = 0.8;
     let around = 96;
     let mesh = cylinder(radius, around, 20, 11);
-    let points = snap(
-        &mesh,
-        &[
-            DVec3::new(radius, 0.8, 0.0),
-            DVec3::new(0.0, 0.8, radius),
-            DVec3::new(-radius, 0.8, 0.0),
-        ],
-    );
-    let tape = measure_loop(
-        &mesh,
-        &Topology::new(&mesh),
-        "bust",
-        &points,
-        LoopMeasure::Tape,
-    )
-    .expect("tape");
+    let points = snap(&mesh, &[DVec3::new(radius, 0.8, 0.0), DVec3::new(0.0, 0.8, radius), DVec3::new(-radius, 0.8, 0.0)]);
+    let tape = measure_loop(&mesh, &Topology::new(&mesh), "bust", &points, LoopMeasure::Tape).expect("tape");
     assert_eq!(tape.measure, LoopMeasure::Tape);
     // The section is a polygon inscribed in the circle: short of 2 pi r by the chord error, at most
     // about pi^2 / (6 n^2) for n sides (jittered sides: allow twice that).
     let exact = 2.0 * PI * radius;
     let error = 1.0 - tape.length / exact;
-    println!(
-        "tape on a {around}-sided cylinder: {:+.4} %",
-        -100.0 * error
-    );
-    assert!(
-        error >= -1e-9 && error < 2.0 * PI * PI / (6.0 * (around * around) as f64),
-        "tape {} vs {exact}",
-        tape.length
-    );
+    println!("tape on a {around}-sided cylinder: {:+.4} %", -100.0 * error);
+    assert!(error >= -1e-9 && error < 2.0 * PI * PI / (6.0 * (around * around) as f64), "tape {} vs {exact}", tape.length);
     // The section of a jittered tube is all but convex: the tape follows it within a hair.
-    assert!(
-        tape.length <= tape.path_length() + 1e-12
-            && tape.path_length() - tape.length < 1e-3 * exact
-    );
+    assert!(tape.length <= tape.path_length() + 1e-12 && tape.path_length() - tape.length < 1e-3 * exact);
 }
 
 #[wasm_bindgen_test(unsupported = test)]
@@ -534,44 +373,15 @@ fn tape_bridges_the_hollows_of_a_peanut() {
     let around = 120;
     // No jitter in height, so that the section at mid-height runs through a row of vertices.
     let mesh = extrusion(&profile, 1.0, around, 10, 0.0, 5);
-    let row: Vec<DVec3> = mesh
-        .positions
-        .iter()
-        .copied()
-        .filter(|p| (p.y - 0.5).abs() < 1e-12)
-        .collect();
+    let row: Vec<DVec3> = mesh.positions.iter().copied().filter(|p| (p.y - 0.5).abs() < 1e-12).collect();
     assert_eq!(row.len(), around);
-    let points = snap(
-        &mesh,
-        &[
-            row[0],
-            row[around / 4],
-            row[around / 2],
-            row[3 * around / 4],
-        ],
-    );
-    let tape = measure_loop(
-        &mesh,
-        &Topology::new(&mesh),
-        "hips",
-        &points,
-        LoopMeasure::Tape,
-    )
-    .expect("tape");
+    let points = snap(&mesh, &[row[0], row[around / 4], row[around / 2], row[3 * around / 4]]);
+    let tape = measure_loop(&mesh, &Topology::new(&mesh), "hips", &points, LoopMeasure::Tape).expect("tape");
     let section: Vec<DVec2> = row.iter().map(|p| DVec2::new(p.x, p.z)).collect();
-    let section_perimeter: f64 = (0..around)
-        .map(|k| (section[(k + 1) % around] - section[k]).length())
-        .sum();
+    let section_perimeter: f64 = (0..around).map(|k| (section[(k + 1) % around] - section[k]).length()).sum();
     let hull = gift_wrap_perimeter(&section);
-    println!(
-        "peanut: tape {:.5}, hull {hull:.5}, section {section_perimeter:.5}",
-        tape.length
-    );
-    assert!(
-        (tape.length - hull).abs() < 1e-9 * hull,
-        "tape {} vs hull {hull}",
-        tape.length
-    );
+    println!("peanut: tape {:.5}, hull {hull:.5}, section {section_perimeter:.5}", tape.length);
+    assert!((tape.length - hull).abs() < 1e-9 * hull, "tape {} vs hull {hull}", tape.length);
     assert!(tape.length < 0.97 * section_perimeter);
     assert!((tape.path_length() - section_perimeter).abs() < 1e-9 * section_perimeter);
     // The geodesic through the same points follows the hollows: longer than the tape.
@@ -585,49 +395,18 @@ fn tape_keeps_the_section_nearest_the_points() {
     let near = cylinder(1.0, 48, 8, 3);
     let mut positions = near.positions.clone();
     let offset = positions.len() as u32;
-    positions.extend(
-        cylinder(0.5, 48, 8, 4)
-            .positions
-            .iter()
-            .map(|p| *p + DVec3::new(4.0, 0.0, 0.0)),
-    );
+    positions.extend(cylinder(0.5, 48, 8, 4).positions.iter().map(|p| *p + DVec3::new(4.0, 0.0, 0.0)));
     let mut triangles = near.triangles.clone();
-    triangles.extend(
-        cylinder(0.5, 48, 8, 4)
-            .triangles
-            .iter()
-            .map(|t| t.map(|v| v + offset)),
-    );
+    triangles.extend(cylinder(0.5, 48, 8, 4).triangles.iter().map(|t| t.map(|v| v + offset)));
     let mesh = mesh_of("two tubes", positions, triangles);
-    let points = snap(
-        &mesh,
-        &[
-            DVec3::new(1.0, 1.0, 0.0),
-            DVec3::new(0.0, 1.0, 1.0),
-            DVec3::new(-1.0, 1.0, 0.0),
-        ],
-    );
-    let tape = measure_loop(
-        &mesh,
-        &Topology::new(&mesh),
-        "thigh",
-        &points,
-        LoopMeasure::Tape,
-    )
-    .expect("tape");
-    assert!(
-        (tape.length / (2.0 * PI) - 1.0).abs() < 0.005,
-        "tape {}",
-        tape.length
-    );
+    let points = snap(&mesh, &[DVec3::new(1.0, 1.0, 0.0), DVec3::new(0.0, 1.0, 1.0), DVec3::new(-1.0, 1.0, 0.0)]);
+    let tape = measure_loop(&mesh, &Topology::new(&mesh), "thigh", &points, LoopMeasure::Tape).expect("tape");
+    assert!((tape.length / (2.0 * PI) - 1.0).abs() < 0.005, "tape {}", tape.length);
 }
 
 fn input_error(result: garment_solver::Result<SurfaceLoop>) -> String {
     match result {
-        Ok(l) => panic!(
-            "should have been refused, got a loop of length {} through {:?}",
-            l.length, l.points
-        ),
+        Ok(l) => panic!("should have been refused, got a loop of length {} through {:?}", l.length, l.points),
         Err(e) => {
             assert!(e.is_input(), "expected an input error, got {e}");
             e.to_string()
@@ -645,15 +424,9 @@ fn bad_loops_are_refused_with_their_name_and_point() {
     let b = on(DVec3::new(-1.0, 1.0, 0.0));
 
     let message = input_error(geodesic_loop(&mesh, &topology, "waist", &[a]));
-    assert!(
-        message.contains("waist") && message.contains("2 distinct"),
-        "{message}"
-    );
+    assert!(message.contains("waist") && message.contains("2 distinct"), "{message}");
     let message = input_error(geodesic_loop(&mesh, &topology, "waist", &[a, a, a]));
-    assert!(
-        message.contains("waist") && message.contains("2 distinct"),
-        "{message}"
-    );
+    assert!(message.contains("waist") && message.contains("2 distinct"), "{message}");
     let message = input_error(geodesic_loop(&mesh, &topology, "waist", &[]));
     assert!(message.contains("waist"), "{message}");
 
@@ -663,119 +436,38 @@ fn bad_loops_are_refused_with_their_name_and_point() {
     near_a.barycentric[1] -= 1e-14;
     nearer_a.barycentric[2] += 1e-14;
     nearer_a.barycentric[1] -= 1e-14;
-    let message = input_error(geodesic_loop(
-        &mesh,
-        &topology,
-        "waist",
-        &[a, near_a, nearer_a],
-    ));
-    assert!(
-        message.contains("waist") && message.contains("zero length"),
-        "{message}"
-    );
+    let message = input_error(geodesic_loop(&mesh, &topology, "waist", &[a, near_a, nearer_a]));
+    assert!(message.contains("waist") && message.contains("zero length"), "{message}");
 
     // A point on another connected part.
     let mut positions = mesh.positions.clone();
     let offset = positions.len() as u32;
-    positions.extend(
-        mesh.positions
-            .iter()
-            .map(|p| *p + DVec3::new(5.0, 0.0, 0.0)),
-    );
+    positions.extend(mesh.positions.iter().map(|p| *p + DVec3::new(5.0, 0.0, 0.0)));
     let mut triangles = mesh.triangles.clone();
     triangles.extend(mesh.triangles.iter().map(|t| t.map(|v| v + offset)));
     let two = mesh_of("two tubes", positions, triangles);
-    let other = SurfacePoint {
-        face: mesh.triangle_count() as u32 + a.face,
-        barycentric: a.barycentric,
-    };
-    let message = input_error(geodesic_loop(
-        &two,
-        &Topology::new(&two),
-        "hips",
-        &[a, b, other],
-    ));
-    assert!(
-        message.contains("hips") && message.contains("point 2") && message.contains("connected"),
-        "{message}"
-    );
+    let other = SurfacePoint { face: mesh.triangle_count() as u32 + a.face, barycentric: a.barycentric };
+    let message = input_error(geodesic_loop(&two, &Topology::new(&two), "hips", &[a, b, other]));
+    assert!(message.contains("hips") && message.contains("point 2") && message.contains("connected"), "{message}");
 
     // A face out of range, and weights that are not barycentric.
-    let message = input_error(geodesic_loop(
-        &mesh,
-        &topology,
-        "neck",
-        &[
-            a,
-            b,
-            SurfacePoint {
-                face: 1_000_000,
-                barycentric: [1.0, 0.0, 0.0],
-            },
-        ],
-    ));
-    assert!(
-        message.contains("neck") && message.contains("point 2") && message.contains("1000000"),
-        "{message}"
-    );
-    let message = input_error(geodesic_loop(
-        &mesh,
-        &topology,
-        "neck",
-        &[
-            a,
-            SurfacePoint {
-                face: 0,
-                barycentric: [0.5, f64::NAN, 0.5],
-            },
-        ],
-    ));
-    assert!(
-        message.contains("neck") && message.contains("point 1"),
-        "{message}"
-    );
+    let message = input_error(geodesic_loop(&mesh, &topology, "neck", &[a, b, SurfacePoint { face: 1_000_000, barycentric: [1.0, 0.0, 0.0] }]));
+    assert!(message.contains("neck") && message.contains("point 2") && message.contains("1000000"), "{message}");
+    let message = input_error(geodesic_loop(&mesh, &topology, "neck", &[a, SurfacePoint { face: 0, barycentric: [0.5, f64::NAN, 0.5] }]));
+    assert!(message.contains("neck") && message.contains("point 1"), "{message}");
 
     // A position off the mesh (more than 5 % of the diagonal away), and a non-finite one.
-    let message = input_error(
-        snap_points(
-            &mesh,
-            &bvh,
-            &[DVec3::new(1.0, 1.0, 0.0), DVec3::new(0.0, 1.0, 30.0)],
-            "knee",
-        )
-        .map(|_| unreachable_loop()),
-    );
-    assert!(
-        message.contains("knee") && message.contains("point 1") && message.contains("not on"),
-        "{message}"
-    );
-    let message = input_error(
-        snap_points(&mesh, &bvh, &[DVec3::new(f64::NAN, 1.0, 0.0)], "knee")
-            .map(|_| unreachable_loop()),
-    );
-    assert!(
-        message.contains("knee") && message.contains("point 0"),
-        "{message}"
-    );
+    let message = input_error(snap_points(&mesh, &bvh, &[DVec3::new(1.0, 1.0, 0.0), DVec3::new(0.0, 1.0, 30.0)], "knee").map(|_| unreachable_loop()));
+    assert!(message.contains("knee") && message.contains("point 1") && message.contains("not on"), "{message}");
+    let message = input_error(snap_points(&mesh, &bvh, &[DVec3::new(f64::NAN, 1.0, 0.0)], "knee").map(|_| unreachable_loop()));
+    assert!(message.contains("knee") && message.contains("point 0"), "{message}");
     // A point just off the surface (within the limit) snaps onto it.
     assert!(snap_points(&mesh, &bvh, &[DVec3::new(1.05, 1.0, 0.0)], "knee").is_ok());
 
     // The tape measure needs a plane: three points on one line have none.
-    let line = [[1.0, 0.0, 0.0], [0.5, 0.5, 0.0], [0.0, 1.0, 0.0]].map(|w| SurfacePoint {
-        face: 40,
-        barycentric: w,
-    });
-    let message = input_error(measure_loop(
-        &mesh,
-        &topology,
-        "sleeve",
-        &line,
-        LoopMeasure::Tape,
-    ));
-    assert!(
-        message.contains("sleeve") && message.contains("line"),
-        "{message}"
-    );
+    let line = [[1.0, 0.0, 0.0], [0.5, 0.5, 0.0], [0.0, 1.0, 0.0]].map(|w| SurfacePoint { face: 40, barycentric: w });
+    let message = input_error(measure_loop(&mesh, &topology, "sleeve", &line, LoopMeasure::Tape));
+    assert!(message.contains("sleeve") && message.contains("line"), "{message}");
 
     // Moving a point of an edited loop onto another part is refused and leaves the loop as it was.
     let solver = GeodesicSolver::new(&two, &Topology::new(&two));
@@ -794,17 +486,10 @@ fn unreachable_loop() -> SurfaceLoop {
 fn two_point_loop_goes_round_both_sides() {
     let radius = 1.0;
     let mesh = cylinder(radius, 64, 16, 21);
-    let points = snap(
-        &mesh,
-        &[DVec3::new(radius, 1.0, 0.0), DVec3::new(-radius, 1.0, 0.1)],
-    );
+    let points = snap(&mesh, &[DVec3::new(radius, 1.0, 0.0), DVec3::new(-radius, 1.0, 0.1)]);
     let result = geodesic(&mesh, &points);
     assert_closed_on_surface(&mesh, &result);
-    assert!(
-        (result.length / (2.0 * PI * radius) - 1.0).abs() < 0.005,
-        "length {}",
-        result.length
-    );
+    assert!((result.length / (2.0 * PI * radius) - 1.0).abs() < 0.005, "length {}", result.length);
 }
 
 #[wasm_bindgen_test(unsupported = test)]
@@ -814,29 +499,15 @@ fn points_on_vertices_and_edges() {
     let topology = Topology::new(&mesh);
     // Points exactly at vertices of the middle row, and one on an edge between two of them.
     let vertex_point = |v: u32| {
-        let f = mesh
-            .triangles
-            .iter()
-            .position(|t| t.contains(&v))
-            .expect("used vertex");
-        let k = mesh.triangles[f]
-            .iter()
-            .position(|&x| x == v)
-            .expect("corner");
+        let f = mesh.triangles.iter().position(|t| t.contains(&v)).expect("used vertex");
+        let k = mesh.triangles[f].iter().position(|&x| x == v).expect("corner");
         let mut w = [0.0; 3];
         w[k] = 1.0;
-        SurfacePoint {
-            face: f as u32,
-            barycentric: w,
-        }
+        SurfacePoint { face: f as u32, barycentric: w }
     };
     let row = 8 * 64;
     let edge_point = {
-        let f = mesh
-            .triangles
-            .iter()
-            .position(|t| t.contains(&(row as u32 + 40)) && t.contains(&(row as u32 + 41)))
-            .expect("edge");
+        let f = mesh.triangles.iter().position(|t| t.contains(&(row as u32 + 40)) && t.contains(&(row as u32 + 41))).expect("edge");
         let t = mesh.triangles[f];
         SurfacePoint {
             face: f as u32,
@@ -851,26 +522,14 @@ fn points_on_vertices_and_edges() {
             }),
         }
     };
-    let points = [
-        vertex_point(row as u32),
-        vertex_point(row as u32 + 20),
-        edge_point,
-    ];
+    let points = [vertex_point(row as u32), vertex_point(row as u32 + 20), edge_point];
     let result = geodesic_loop(&mesh, &topology, "cuff", &points).expect("valid");
     assert_closed_on_surface(&mesh, &result);
-    assert!(
-        (result.length / (2.0 * PI * radius) - 1.0).abs() < 0.005,
-        "length {}",
-        result.length
-    );
+    assert!((result.length / (2.0 * PI * radius) - 1.0).abs() < 0.005, "length {}", result.length);
     // The path passes through the points themselves.
     for p in &points {
         let at = p.position(&mesh);
-        let nearest = result
-            .path
-            .iter()
-            .map(|q| (q.position(&mesh) - at).length())
-            .fold(f64::INFINITY, f64::min);
+        let nearest = result.path.iter().map(|q| (q.position(&mesh) - at).length()).fold(f64::INFINITY, f64::min);
         assert!(nearest < 1e-9, "the loop misses a point by {nearest}");
     }
 }

@@ -46,9 +46,7 @@ fn relative_difference(a: &[f64], b: &[f64]) -> f64 {
 /// and checks the solutions agree within 1e-6 relative and reach the CPU path's 1e-8.
 async fn gpu_matches_cpu(ctx: &GpuContext, system: &BenchSystem, kind: GpuPreconditionerKind) {
     let tolerance = 1e-10;
-    let cpu = SpdSolver::new(system.matrix.clone(), PreconditionerKind::Cholesky)
-        .expect("cpu solver")
-        .with_options(PcgOptions { tolerance, max_iterations: 20_000 });
+    let cpu = SpdSolver::new(system.matrix.clone(), PreconditionerKind::Cholesky).expect("cpu solver").with_options(PcgOptions { tolerance, max_iterations: 20_000 });
     let gpu = GpuSystem::new(ctx, &system.matrix, kind, Some(cpu.preconditioner())).await.expect("gpu system");
     let options = GpuPcgOptions { tolerance, ..Default::default() };
     for (c, b) in system.rhs.iter().enumerate() {
@@ -132,7 +130,8 @@ async fn closest_points_match_the_cpu_bvh() {
     let tolerance = tie_tolerance(body.diagonal());
     // plain queries, then the correspondence stage's filtered form (normals agree, a search radius)
     let vertex_normals = body.vertex_normals();
-    let query_normals: Vec<DVec3> = points.iter().map(|p| bvh.closest_point(*p).map_or(DVec3::Y, |h| vertex_normals[body.triangles[h.point.face as usize][0] as usize] * -1.0)).collect();
+    let query_normals: Vec<DVec3> =
+        points.iter().map(|p| bvh.closest_point(*p).map_or(DVec3::Y, |h| vertex_normals[body.triangles[h.point.face as usize][0] as usize] * -1.0)).collect();
     let radius = 0.02 * body.diagonal();
     for (label, normals, max_distance) in [("plain", None, f64::INFINITY), ("filtered", Some(query_normals.as_slice()), radius)] {
         let got = gpu.closest_points(&points, normals, max_distance).await.expect("gpu queries");

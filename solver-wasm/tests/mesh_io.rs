@@ -136,10 +136,7 @@ fn welding_is_relative_to_the_bounding_box() {
     // The same split-vertex square at millimetre and kilometre scale welds the same way.
     for scale in [1e-3, 1.0, 1e3] {
         let s = |x: f64| x * scale;
-        let text = format!(
-            "v 0 0 0\nv {a} 0 0\nv 0 {a} 0\nv {a} 0 0\nv {a} {a} 0\nv 0 {a} 0\nf 1 2 3\nf 4 5 6\n",
-            a = s(1.0)
-        );
+        let text = format!("v 0 0 0\nv {a} 0 0\nv 0 {a} 0\nv {a} 0 0\nv {a} {a} 0\nv 0 {a} 0\nf 1 2 3\nf 4 5 6\n", a = s(1.0));
         let mesh = load("square.obj", text.as_bytes());
         assert_eq!(mesh.vertex_count(), 4, "scale {scale}");
         assert_eq!(Topology::new(&mesh).edges.len(), 5);
@@ -185,7 +182,8 @@ fn gltf_with_a_missing_external_buffer_names_it() {
     assert_eq!(mesh.triangle_count(), 1);
     assert!(mesh.positions.iter().all(|p| p.z == 5.0));
     // Draco-compressed files are refused with a hint.
-    let draco = String::from_utf8_lossy(json).replace(r#""asset""#, r#""extensionsUsed":["KHR_draco_mesh_compression"],"extensionsRequired":["KHR_draco_mesh_compression"],"asset""#);
+    let draco =
+        String::from_utf8_lossy(json).replace(r#""asset""#, r#""extensionsUsed":["KHR_draco_mesh_compression"],"extensionsRequired":["KHR_draco_mesh_compression"],"asset""#);
     let message = load_error("draco.gltf", draco.as_bytes());
     assert!(message.contains("Draco"), "{message}");
 }
@@ -225,12 +223,7 @@ fn closest_points_match_brute_force() {
 fn export_then_import_gives_back_the_same_mesh() {
     for (name, bytes) in [("shirt.obj", SHIRT), ("Fox.glb", FOX)] {
         let mesh = load(name, bytes);
-        let item = ExportItem {
-            name: mesh.name.clone(),
-            buffers: mesh.render_buffers(),
-            texture: mesh.texture.clone(),
-            material_name: mesh.material_name.clone(),
-        };
+        let item = ExportItem { name: mesh.name.clone(), buffers: mesh.render_buffers(), texture: mesh.texture.clone(), material_name: mesh.material_name.clone() };
         let glb = write_glb(&[item]).unwrap_or_else(|e| panic!("{e}"));
         let back = load("back.glb", &glb);
         assert_eq!(back.triangles, mesh.triangles, "{name}: indices");

@@ -47,10 +47,14 @@ fn the_shirt_on_the_cow_flattens_into_panels_that_sew_back() {
         assert!((seam.ease() - ease).abs() < 1e-12);
     }
     // no overlap: the cutting lines' boxes are apart, and inside the sheet
-    let boxes: Vec<(DVec2, DVec2)> = pattern.panels.iter().map(|p| {
-        let points: Vec<DVec2> = p.cut.iter().flatten().copied().collect();
-        (points.iter().fold(DVec2::INFINITY, |a, b| a.min(*b)), points.iter().fold(DVec2::NEG_INFINITY, |a, b| a.max(*b)))
-    }).collect();
+    let boxes: Vec<(DVec2, DVec2)> = pattern
+        .panels
+        .iter()
+        .map(|p| {
+            let points: Vec<DVec2> = p.cut.iter().flatten().copied().collect();
+            (points.iter().fold(DVec2::INFINITY, |a, b| a.min(*b)), points.iter().fold(DVec2::NEG_INFINITY, |a, b| a.max(*b)))
+        })
+        .collect();
     for (i, a) in boxes.iter().enumerate() {
         assert!(a.0.x >= 0.0 && a.0.y >= 0.0 && a.1.x <= pattern.sheet.x && a.1.y <= pattern.sheet.y, "panel {i} on the sheet");
         for b in &boxes[i + 1..] {
@@ -100,10 +104,14 @@ fn the_pdf_tiles_the_sheet_at_true_scale() {
         // every `x y w h re` of the content streams; the calibration square is one 283.46 pt each way
         let numbers: Vec<&str> = text.split_whitespace().collect();
         let ten_cm = 0.1 * 72.0 / 0.0254;
-        let squares = numbers.windows(5).filter(|w| w[4] == "re").filter(|w| {
-            let (width, height) = (w[2].parse::<f64>().unwrap_or(0.0), w[3].parse::<f64>().unwrap_or(0.0));
-            (width - ten_cm).abs() < 0.01 && (height - ten_cm).abs() < 0.01
-        }).count();
+        let squares = numbers
+            .windows(5)
+            .filter(|w| w[4] == "re")
+            .filter(|w| {
+                let (width, height) = (w[2].parse::<f64>().unwrap_or(0.0), w[3].parse::<f64>().unwrap_or(0.0));
+                (width - ten_cm).abs() < 0.01 && (height - ten_cm).abs() < 0.01
+            })
+            .count();
         assert!(squares >= 1, "{paper:?}: the 10 cm square is drawn at {ten_cm:.3} pt");
         assert!(text.contains("page 1 of"), "pages are numbered");
     }

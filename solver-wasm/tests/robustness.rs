@@ -70,10 +70,7 @@ fn loaded(case: &str, name: &str, bytes: &[u8]) -> Mesh {
 }
 
 fn warned<'a>(case: &str, mesh: &'a Mesh, needle: &str) -> &'a str {
-    mesh.warnings
-        .iter()
-        .find(|w| w.contains(needle))
-        .unwrap_or_else(|| panic!("{case}: no warning with '{needle}' in {:?}", mesh.warnings))
+    mesh.warnings.iter().find(|w| w.contains(needle)).unwrap_or_else(|| panic!("{case}: no warning with '{needle}' in {:?}", mesh.warnings))
 }
 
 /// An OBJ of the given vertices and one-based faces.
@@ -204,7 +201,11 @@ fn accessors_of_a_type_the_reader_cannot_read_are_refused() {
     // (fuzz/regressions/gltf/crash-3135...).
     let message = refused("float indices", "float.gltf", gltf_with("\"componentType\":5123", "\"componentType\":5126").as_bytes());
     assert!(message.contains("the indices (accessor 2) is Scalar F32") && message.contains("unsigned"), "{message}");
-    let message = refused("signed texture coordinates", "signed.gltf", gltf_with("\"componentType\":5126,\"count\":4,\"type\":\"VEC2\"", "\"componentType\":5122,\"count\":4,\"type\":\"VEC2\"").as_bytes());
+    let message = refused(
+        "signed texture coordinates",
+        "signed.gltf",
+        gltf_with("\"componentType\":5126,\"count\":4,\"type\":\"VEC2\"", "\"componentType\":5122,\"count\":4,\"type\":\"VEC2\"").as_bytes(),
+    );
     assert!(message.contains("TEXCOORD_0"), "{message}");
 }
 
@@ -327,11 +328,7 @@ fn units_and_placement_do_not_change_the_topology() {
             .collect();
         let mesh = read_mesh("shirt.obj", moved.as_bytes(), &|_| None).unwrap_or_else(|e| panic!("{case}: {e}"));
         let figures = mesh_figures(&mesh, &Topology::new(&mesh));
-        assert_eq!(
-            (figures.vertices, figures.triangles, figures.boundary_loops),
-            (base_figures.vertices, base_figures.triangles, base_figures.boundary_loops),
-            "{case}"
-        );
+        assert_eq!((figures.vertices, figures.triangles, figures.boundary_loops), (base_figures.vertices, base_figures.triangles, base_figures.boundary_loops), "{case}");
         if offset > 0.0 {
             note(case, warned(case, &mesh, "from the origin"));
         } else {
@@ -443,10 +440,12 @@ fn job_for(unit: f64, extra: &str) -> Job {
     let t = |v: [f64; 3]| p([v[0] * 1.3, v[1] * 0.9, v[2] * 1.1]);
     let axes = [[0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]];
     let markers: Vec<String> = axes.iter().map(|&a| format!("{{\"source\":{},\"target\":{}}}", p(a), t(a))).collect();
-    let ring: Vec<[f64; 3]> = (0..6).map(|k| {
-        let phi = std::f64::consts::TAU * k as f64 / 6.0;
-        [phi.cos(), 0.0, phi.sin()]
-    }).collect();
+    let ring: Vec<[f64; 3]> = (0..6)
+        .map(|k| {
+            let phi = std::f64::consts::TAU * k as f64 / 6.0;
+            [phi.cos(), 0.0, phi.sin()]
+        })
+        .collect();
     let source: Vec<String> = ring.iter().map(|&v| p(v)).collect();
     let target: Vec<String> = ring.iter().map(|&v| t(v)).collect();
     let text = format!(
@@ -570,10 +569,8 @@ fn a_solve_that_does_not_converge_reports_its_residual() {
         }
     }
     let matrix = triplets.to_csr("chain").unwrap_or_else(|e| panic!("{e}"));
-    let solver = SpdSolver::new(matrix, PreconditionerKind::Jacobi)
-        .unwrap_or_else(|e| panic!("{e}"))
-        .with_options(PcgOptions { tolerance: 1e-12, max_iterations: 3 })
-        .named("scale field");
+    let solver =
+        SpdSolver::new(matrix, PreconditionerKind::Jacobi).unwrap_or_else(|e| panic!("{e}")).with_options(PcgOptions { tolerance: 1e-12, max_iterations: 3 }).named("scale field");
     let error = solver.solve(&vec![1.0; n], None).map(|_| ()).unwrap_err();
     let message = error.to_string();
     assert!(matches!(error, Error::NotConverged { iterations: 3, .. }), "{message}");

@@ -64,10 +64,8 @@ fn two_loops_give_a_monotone_field_within_their_ratios() {
 
 /// Vertices of the body within a thin horizontal slab, as a stand-in loop.
 fn slab(positions: &[DVec3], y: f64, thickness: f64, ratio: f64) -> LoopConstraint {
-    let vertex_weights = (0..positions.len() as u32)
-        .filter(|&v| (positions[v as usize].y - y).abs() < thickness && positions[v as usize].x.abs() < 2.0)
-        .map(|v| (v, 1.0))
-        .collect();
+    let vertex_weights =
+        (0..positions.len() as u32).filter(|&v| (positions[v as usize].y - y).abs() < thickness && positions[v as usize].x.abs() < 2.0).map(|v| (v, 1.0)).collect();
     LoopConstraint { ratio, vertex_weights }
 }
 
@@ -91,11 +89,7 @@ fn paper_energy_overshoots_and_harmonic_stays_in_range() {
     // Smooth: across any edge the field changes by a small share of the ratio range, no more than
     // eq. 1's own field does.
     let worst_jump = |values: &[f64]| {
-        body.triangles
-            .iter()
-            .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
-            .map(|(a, b)| (values[a as usize] - values[b as usize]).abs())
-            .fold(0.0, f64::max)
+        body.triangles.iter().flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])]).map(|(a, b)| (values[a as usize] - values[b as usize]).abs()).fold(0.0, f64::max)
     };
     let (harmonic_jump, paper_jump) = (worst_jump(&harmonic.values), worst_jump(&paper.values));
     println!("largest change across an edge: harmonic {harmonic_jump:.4}, eq. 1 {paper_jump:.4}");

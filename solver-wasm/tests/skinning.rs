@@ -242,7 +242,8 @@ fn skinned_triangle(joints: (u32, &str, bool), weights: (u32, &str, bool)) -> Ve
     while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
-    let accessor = |view: usize, (kind, dims, normalized): (u32, &str, bool)| format!(r#"{{"bufferView":{view},"componentType":{kind},"count":3,"type":"{dims}","normalized":{normalized}}}"#);
+    let accessor =
+        |view: usize, (kind, dims, normalized): (u32, &str, bool)| format!(r#"{{"bufferView":{view},"componentType":{kind},"count":3,"type":"{dims}","normalized":{normalized}}}"#);
     let json = format!(
         r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0,1]}}],
         "nodes":[{{"mesh":0,"skin":0}},{{"name":"a","children":[2]}},{{"name":"b","translation":[0,1,0]}}],

@@ -53,7 +53,8 @@ fn scaling_the_garment_scales_the_print_in_keep_world_size_and_not_in_scale_with
     let grown: Vec<DVec3> = shirt.positions.iter().map(|p| center + (*p - center) * 2.0).collect();
     let weights = vec![1.0; shirt.positions.len()];
     let keep = TextureSolver::new(&shirt, &grown, &weights, &TextureOptions::default()).expect("prepare").solve(None).expect("solve");
-    let scale = TextureSolver::new(&shirt, &grown, &weights, &TextureOptions { mode: TextureMode::ScaleWithGarment, ..Default::default() }).expect("prepare").solve(None).expect("solve");
+    let scale =
+        TextureSolver::new(&shirt, &grown, &weights, &TextureOptions { mode: TextureMode::ScaleWithGarment, ..Default::default() }).expect("prepare").solve(None).expect("solve");
     assert!(max_distance(&scale.uvs, &shirt.uvs) < 1e-6, "scale with garment keeps the UVs of a uniformly scaled garment");
     for t in &shirt.triangle_uvs {
         let (e_keep, e_src) = (keep.uvs[t[1] as usize] - keep.uvs[t[0] as usize], shirt.uvs[t[1] as usize] - shirt.uvs[t[0] as usize]);
@@ -85,7 +86,12 @@ fn the_shirt_on_the_cow_keeps_its_print() {
     let excess = |v: &serde_json::Value| figure(v, "texture_anisotropy") - 1.0;
     assert!(excess(after) <= 0.5 * excess(before), "anisotropy {} -> {}", figure(before, "texture_anisotropy"), figure(after, "texture_anisotropy"));
     // the issue asks for half; measured 13 Dec (session 4): 0.346 -> 0.119
-    assert!(figure(after, "texture_scale_spread") <= 0.5 * figure(before, "texture_scale_spread"), "scale spread {} -> {}", figure(before, "texture_scale_spread"), figure(after, "texture_scale_spread"));
+    assert!(
+        figure(after, "texture_scale_spread") <= 0.5 * figure(before, "texture_scale_spread"),
+        "scale spread {} -> {}",
+        figure(before, "texture_scale_spread"),
+        figure(after, "texture_scale_spread")
+    );
     assert_eq!(m["uv_flips"], 0);
     // the brushed region: closer to the source's look than before and than the garment as a whole
     let (weighted_before, weighted_after) = (figure(before, "texture_anisotropy_weighted"), figure(after, "texture_anisotropy_weighted"));
@@ -109,7 +115,16 @@ fn a_new_dab_resolves_from_a_warm_start_with_the_same_figures() {
     let warm = solver.solve(Some(&first.uvs)).expect("warm");
     let cold = TextureSolver::new(&shirt, &bent, &weighted, &TextureOptions::default()).expect("prepare").solve(None).expect("cold");
     let figures = |uvs: &[DVec2]| {
-        texture_figures(&TextureInput { source_positions: &shirt.positions, source_uvs: &shirt.uvs, positions: &bent, uvs, triangles: &shirt.triangles, triangle_uvs: &shirt.triangle_uvs, weighted: Some(solver.heavy_triangles()) }).expect("figures")
+        texture_figures(&TextureInput {
+            source_positions: &shirt.positions,
+            source_uvs: &shirt.uvs,
+            positions: &bent,
+            uvs,
+            triangles: &shirt.triangles,
+            triangle_uvs: &shirt.triangle_uvs,
+            weighted: Some(solver.heavy_triangles()),
+        })
+        .expect("figures")
     };
     let (w, c) = (figures(&warm.uvs), figures(&cold.uvs));
     // not identical: a warm start ends elsewhere than the cold start (the guarded iteration stops
@@ -165,7 +180,15 @@ fn both_sides_of_a_seam_keep_one_texel_density() {
     let figures = |seams: SeamMode| {
         let options = TextureOptions { seams, ..Default::default() };
         let solution = TextureSolver::new(&shirt, &positions, &weights, &options).expect("prepare").solve(None).expect("solve");
-        let input = TextureInput { source_positions: &shirt.positions, source_uvs: &shirt.uvs, positions: &positions, uvs: &solution.uvs, triangles: &shirt.triangles, triangle_uvs: &shirt.triangle_uvs, weighted: None };
+        let input = TextureInput {
+            source_positions: &shirt.positions,
+            source_uvs: &shirt.uvs,
+            positions: &positions,
+            uvs: &solution.uvs,
+            triangles: &shirt.triangles,
+            triangle_uvs: &shirt.triangle_uvs,
+            weighted: None,
+        };
         (texture_figures(&TextureInput { uvs: &shirt.uvs, ..input }).expect("before"), texture_figures(&input).expect("after"))
     };
     let (source, keep) = figures(SeamMode::Keep);

@@ -69,8 +69,21 @@ fn dab_after_dab_every_warm_resolve_converges_and_keeps_the_figures() {
             fresh_iterations += fresh.iterations;
             let cold = texture_figures(&TextureInput { uvs: &fresh.uvs, ..input }).expect("fresh figures");
             let before = texture_figures(&TextureInput { uvs: &shirt.uvs, ..input }).expect("before");
-            println!("{n} dabs: anisotropy {:.3} warm, {:.3} fresh, {:.3} before; spread {:.3} warm, {:.3} fresh, {:.3} before", figures.texture_anisotropy, cold.texture_anisotropy, before.texture_anisotropy, figures.texture_scale_spread, cold.texture_scale_spread, before.texture_scale_spread);
-            assert!(figures.texture_anisotropy - 1.0 <= 0.5 * (before.texture_anisotropy - 1.0), "{n} dabs: anisotropy {} -> {}", before.texture_anisotropy, figures.texture_anisotropy);
+            println!(
+                "{n} dabs: anisotropy {:.3} warm, {:.3} fresh, {:.3} before; spread {:.3} warm, {:.3} fresh, {:.3} before",
+                figures.texture_anisotropy,
+                cold.texture_anisotropy,
+                before.texture_anisotropy,
+                figures.texture_scale_spread,
+                cold.texture_scale_spread,
+                before.texture_scale_spread
+            );
+            assert!(
+                figures.texture_anisotropy - 1.0 <= 0.5 * (before.texture_anisotropy - 1.0),
+                "{n} dabs: anisotropy {} -> {}",
+                before.texture_anisotropy,
+                figures.texture_anisotropy
+            );
             assert!(figures.texture_scale_spread <= 0.5 * before.texture_scale_spread, "{n} dabs: spread {} -> {}", before.texture_scale_spread, figures.texture_scale_spread);
             let (b, a) = (before.texture_anisotropy_weighted.expect("brushed"), figures.texture_anisotropy_weighted.expect("brushed"));
             assert!(a - 1.0 < 0.5 * (b - 1.0), "{n} dabs: the brushed region's anisotropy {b} -> {a}");

@@ -20,7 +20,6 @@ fn chest_dab(shirt: &Mesh, weight: f64) -> WeightDab {
     WeightDab { garment: 0, center: chest.to_array(), radius: 0.6, weight }
 }
 
-
 /// Points of the logo's outline (ink samples with a blank neighbour) in its own unit square.
 fn logo_outline(samples: usize) -> Vec<DVec2> {
     let at = |i: usize, j: usize| DVec2::new((i as f64 + 0.5) / samples as f64, (j as f64 + 0.5) / samples as f64);
@@ -94,7 +93,15 @@ fn the_logo_keeps_its_shape_under_a_chest_dab() {
     let (with_dab, heavy) = solve(&[(0, &dab)]);
     let (without_dab, _) = solve(&[]);
     assert!(with_dab.converged);
-    let input = TextureInput { source_positions: &shirt.positions, source_uvs: &shirt.uvs, positions: &positions, uvs: &with_dab.uvs, triangles: &shirt.triangles, triangle_uvs: &shirt.triangle_uvs, weighted: Some(&heavy) };
+    let input = TextureInput {
+        source_positions: &shirt.positions,
+        source_uvs: &shirt.uvs,
+        positions: &positions,
+        uvs: &with_dab.uvs,
+        triangles: &shirt.triangles,
+        triangle_uvs: &shirt.triangle_uvs,
+        weighted: Some(&heavy),
+    };
     let after = texture_figures(&input).expect("after");
     let before = texture_figures(&TextureInput { uvs: &shirt.uvs, ..input }).expect("before");
     let plain = texture_figures(&TextureInput { uvs: &without_dab.uvs, ..input }).expect("no dab");

@@ -76,9 +76,7 @@ fn run(source_body: &Mesh, garment: &Mesh, deformed: &[DVec3], s: &[f64], option
 /// vertices that the push-out moves on purpose.
 fn near_inside(garment: &Mesh, signed: &[f64]) -> Vec<bool> {
     let topology = garment_solver::topology::Topology::new(garment);
-    (0..garment.vertex_count() as u32)
-        .map(|v| signed[v as usize] < 0.0 || topology.one_ring(v).iter().any(|&u| signed[u as usize] < 0.0))
-        .collect()
+    (0..garment.vertex_count() as u32).map(|v| signed[v as usize] < 0.0 || topology.one_ring(v).iter().any(|&u| signed[u as usize] < 0.0)).collect()
 }
 
 fn shear() -> (DMat3, DVec3) {
@@ -156,8 +154,12 @@ fn same_body_gives_the_shirt_back_with_penetrations_pushed_out() {
     );
     let worst = (0..shirt.vertex_count()).filter(|&i| !near[i]).max_by(|&a, &b| moved[a].total_cmp(&moved[b])).unwrap();
     let nearest_inside = inside.iter().map(|&i| shirt.positions[i].distance(shirt.positions[worst]) / d).fold(f64::INFINITY, f64::min);
-    println!("worst outside vertex {worst}: eps {:.3e} D, moved {:.3e} D, nearest inside vertex {nearest_inside:.3e} D away, hem? {}",
-        r.source_signed[worst] / d, moved[worst], garment_solver::topology::Topology::new(&shirt).boundary_loops.iter().any(|l| l.contains(&(worst as u32))));
+    println!(
+        "worst outside vertex {worst}: eps {:.3e} D, moved {:.3e} D, nearest inside vertex {nearest_inside:.3e} D away, hem? {}",
+        r.source_signed[worst] / d,
+        moved[worst],
+        garment_solver::topology::Topology::new(&shirt).boundary_loops.iter().any(|l| l.contains(&(worst as u32)))
+    );
     assert!(!inside.is_empty() && inside.len() * 20 < shirt.vertex_count(), "{} inside", inside.len());
     // The stiff hem term (lambda2 = 10) carries the push-out of the inside vertices along an opening
     // a little beyond their one-rings: about 1e-3 D (2 mm on this body).
@@ -376,7 +378,12 @@ fn the_shirt_on_a_bent_body_fits_outside_it_in_a_few_solves() {
     // what the timing run checks (issue 19: it asserted only finiteness): the fit's solves ran and
     // converged in few iterations, and the shirt ends outside the bent body (SPEC section 5's bound)
     assert!(fitted.positions.iter().all(|p| p.is_finite()));
-    assert!(fitted.solves >= 1 && !fitted.pcg_iterations.is_empty() && fitted.pcg_iterations.iter().all(|&i| i > 0 && i < 1000), "{} solves, {:?}", fitted.solves, fitted.pcg_iterations);
+    assert!(
+        fitted.solves >= 1 && !fitted.pcg_iterations.is_empty() && fitted.pcg_iterations.iter().all(|&i| i > 0 && i < 1000),
+        "{} solves, {:?}",
+        fitted.solves,
+        fitted.pcg_iterations
+    );
     let diagonal = deformed_diagonal(&deformed);
     let inside = surface.signed_distances(&fitted.positions).iter().filter(|&&d| d < -0.001 * diagonal).count();
     assert!(inside as f64 <= 0.005 * fitted.positions.len() as f64, "{inside} of {} shirt vertices inside the bent body", fitted.positions.len());
@@ -387,8 +394,6 @@ fn deformed_diagonal(positions: &[DVec3]) -> f64 {
     let hi = positions.iter().fold(DVec3::NEG_INFINITY, |a, b| a.max(*b));
     (hi - lo).length()
 }
-
-
 
 /// Seconds since an arbitrary origin (wall clock natively; 0 on wasm, where the figures are not read).
 fn web_time() -> impl Fn() -> f64 {

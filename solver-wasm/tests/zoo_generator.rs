@@ -39,10 +39,13 @@ fn untransformed(case: &ZooCase) -> bool {
 }
 
 fn signed_volume(mesh: &Mesh) -> f64 {
-    mesh.triangles.iter().map(|t| {
-        let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
-        a.dot(b.cross(c)) / 6.0
-    }).sum()
+    mesh.triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
+            a.dot(b.cross(c)) / 6.0
+        })
+        .sum()
 }
 
 /// For each vertex, whether the triangles around it form one fan (a cycle inside, a path on the
@@ -300,8 +303,16 @@ fn sizes_follow_the_breeds() {
         let (width, height, length) = (hi.x - lo.x, hi.y - lo.y, hi.z - lo.z);
         assert!(width > 2.0 * breed.chest_radius.max(breed.hip_radius) * 0.95, "{name}: width {width}");
         if case.pose == Pose::Rest {
-            assert!(length > breed.body_length + breed.chest_radius && length < breed.body_length + 2.5 * (breed.neck_length + breed.snout_length + breed.head_radius * 2.0 + breed.tail_length + breed.chest_radius), "{name}: length {length}");
-            assert!(height > breed.leg_length + breed.hip_radius && height < breed.leg_length * breed.front_legs + breed.chest_radius + breed.neck_length + 3.0 * breed.head_radius + 0.1, "{name}: height {height}");
+            assert!(
+                length > breed.body_length + breed.chest_radius
+                    && length < breed.body_length + 2.5 * (breed.neck_length + breed.snout_length + breed.head_radius * 2.0 + breed.tail_length + breed.chest_radius),
+                "{name}: length {length}"
+            );
+            assert!(
+                height > breed.leg_length + breed.hip_radius
+                    && height < breed.leg_length * breed.front_legs + breed.chest_radius + breed.neck_length + 3.0 * breed.head_radius + 0.1,
+                "{name}: height {height}"
+            );
             assert!(lo.y.abs() < 0.01 * d, "{name}: standing on y = 0 (lowest point at {})", lo.y);
             let torso = height / length;
             match case.breed.as_str() {

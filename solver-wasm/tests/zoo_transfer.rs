@@ -164,7 +164,8 @@ fn layered_shirt_and_trousers_stay_in_order_on_zoo_characters() {
     let cases = zoo::cases();
     let picked: Vec<_> = cases.iter().filter(|c| ["dog_rest", "cow_walk", "lion_sit", "horse_rest"].contains(&c.name.as_str())).collect();
     assert_eq!(picked.len(), 4, "the layered cases are in the zoo");
-    let rows: Vec<Row> = picked.iter().map(|case| run(&format!("{} (layered)", case.name), &zoo::job_json(case, &template, None), &source, &case.mesh, &[pants.clone(), shirt.clone()])).collect();
+    let rows: Vec<Row> =
+        picked.iter().map(|case| run(&format!("{} (layered)", case.name), &zoo::job_json(case, &template, None), &source, &case.mesh, &[pants.clone(), shirt.clone()])).collect();
     let failures = check(&rows, &LAYERED_BOUNDS);
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
@@ -249,7 +250,10 @@ fn the_crease_repair_when_on_leaves_fewer_body_triangles_flipped() {
             let job = Job::parse(&job.to_string(), name).unwrap_or_else(|e| panic!("{name}: {e}"));
             let result = run_transfer(&job, &source, &case.mesh, std::slice::from_ref(&shirt), &|| 0.0, &mut |_| {}).unwrap_or_else(|e| panic!("{name}: {e}"));
             let report = result.report;
-            (report["correspondence"]["flipped_triangles"].as_f64().expect("flipped"), report["solver"]["correspondence_folds"]["crease_repair"]["repaired"].as_u64().expect("repaired"))
+            (
+                report["correspondence"]["flipped_triangles"].as_f64().expect("flipped"),
+                report["solver"]["correspondence_folds"]["crease_repair"]["repaired"].as_u64().expect("repaired"),
+            )
         };
         let (off, none) = figures(serde_json::json!([]));
         let (on, repaired) = figures(serde_json::json!([2, 4]));

@@ -16,8 +16,8 @@
 //!    the longest with a fan; nothing is lifted into a fan.
 //! 3. In the chart the patch's free vertices are solved for a map without folds by the untangling energy
 //!    of Garanzha et al. 2021 ("Foldover-free maps in 50 lines of code"): per triangle, against its rest
-//!    shape scaled to the area its rim encloses, `(1 - theta) |J|^2 / chi(det J, eps) + theta (det J^2 +
-//!    1) / chi(det J, eps)` with `chi(d, eps) = (d + sqrt(eps^2 + d^2)) / 2`, minimized by L-BFGS while
+//!    shape scaled to the area its rim encloses,
+//!    `(1 - theta) |J|^2 / chi(det J, eps) + theta (det J^2 + 1) / chi(det J, eps)` with `chi(d, eps) = (d + sqrt(eps^2 + d^2)) / 2`, minimized by L-BFGS while
 //!    `eps` is lowered by the paper's rule. The energy is finite for any `eps > 0` (a folded start is
 //!    allowed, unlike a barrier's), and as `eps` falls its minimizers have every `det J > 0` wherever the
 //!    rim admits such a map at all.
@@ -39,20 +39,20 @@
 //!   3.21%); hems within 1.5: 28 -> 27 (pig walking 1.10 -> 1.70).
 //! - The correspondence took about twice as long (median over the zoo 1.5 -> 3.3 s; the machine was
 //!   shared, so only the ratio means anything): most patches are solved and then not kept.
+//!
 //! Why so little: of a case's 30-40 patches, about 3 were kept. The creases under the garments (an
 //! armpit closing as the arm becomes a front leg) are rings around the leg's top, 300-900 triangles,
 //! where the patch's own rim already folds over the target: no map without folds has that rim, and
 //! growing the patch (4 rings) grows the folded rim with it. Before the Tutte chart a plane across the
 //! mean normal was tried: on the horse grazing 24 of its 36 patches had target normals more than 70
-//! degrees apart (no height field), and it kept 1 patch there, 1 on the giraffe grazing. What this suggests next: a
-//! repair that may move the rim too (the whole ring solved on an annulus chart of the leg's top, with
+//! degrees apart (no height field), and it kept 1 patch there, 1 on the giraffe grazing. What this
+//! suggests next: a repair that may move the rim too (the whole ring solved on an annulus chart of the leg's top, with
 //! the rest of the body as soft rather than fixed boundary), or folds prevented during the schedule
 //! (a barrier on orientation in the closest-point solves) rather than repaired after it. A cheap form
 //! of the latter was tried and dropped: lowering the closest-point pull on folded parts after each
 //! solve of the schedule (each vertex's weight times `1 - 0.9 f`, `f` the foldedness around it) left
 //! fewer zoo cases within the bounds (`flipped_under_garments` within 1%: 4 -> 2 of 35,
 //! `garment_turned` within 1%: 15 -> 8).
-
 
 use glam::{DMat2, DVec2, DVec3};
 
@@ -119,7 +119,15 @@ pub struct Surface<'a> {
 
 /// Repairs the creases of `positions` (the deformed body, triangles `triangles` with rest corners
 /// `rest`): see the module's note. `fixed` vertices never move.
-pub fn repair_creases(positions: &mut [DVec3], rest: &[DVec3], triangles: &[[u32; 3]], topology: &Topology, fixed: &[bool], surface: &Surface, options: &CreaseRepairOptions) -> CreaseRepair {
+pub fn repair_creases(
+    positions: &mut [DVec3],
+    rest: &[DVec3],
+    triangles: &[[u32; 3]],
+    topology: &Topology,
+    fixed: &[bool],
+    surface: &Surface,
+    options: &CreaseRepairOptions,
+) -> CreaseRepair {
     let n = positions.len();
     let mut report = CreaseRepair::default();
     if options.rings.is_empty() {
@@ -334,10 +342,8 @@ fn tutte(mesh: &Mesh, faces: &[u32]) -> Option<std::collections::HashMap<u32, DV
     let mut neighbours: HashMap<u32, Vec<u32>> = HashMap::new();
     let mut undirected = 0usize;
     for &(a, b) in directed.keys() {
-        if !directed.contains_key(&(b, a)) {
-            if next.insert(a, b).is_some() {
-                return None;
-            }
+        if !directed.contains_key(&(b, a)) && next.insert(a, b).is_some() {
+            return None;
         }
         if a < b || !directed.contains_key(&(b, a)) {
             undirected += 1;
@@ -449,7 +455,17 @@ fn tutte(mesh: &Mesh, faces: &[u32]) -> Option<std::collections::HashMap<u32, DV
 }
 
 #[allow(clippy::too_many_arguments)]
-fn repair_patch(positions: &mut [DVec3], rest: &[DVec3], triangles: &[[u32; 3]], vertex_faces: &[Vec<u32>], pinned: &[bool], patch: &[usize], surface: &Surface, adjacency: &TargetAdjacency, options: &CreaseRepairOptions) -> Outcome {
+fn repair_patch(
+    positions: &mut [DVec3],
+    rest: &[DVec3],
+    triangles: &[[u32; 3]],
+    vertex_faces: &[Vec<u32>],
+    pinned: &[bool],
+    patch: &[usize],
+    surface: &Surface,
+    adjacency: &TargetAdjacency,
+    options: &CreaseRepairOptions,
+) -> Outcome {
     let in_patch = |f: u32| patch.binary_search(&(f as usize)).is_ok();
     let mut vertices: Vec<u32> = patch.iter().flat_map(|&f| triangles[f]).collect();
     vertices.sort_unstable();
@@ -790,10 +806,13 @@ mod tests {
         let mut x: Vec<DVec2> = free.iter().map(|&v| centre * 2.0 - rest[v as usize].truncate() + DVec2::new(0.3, -0.2)).collect();
         let slot = |v: u32| free.binary_search(&v).ok();
         let corners: Vec<[Corner; 3]> = triangles.iter().map(|t| t.map(|v| slot(v).map_or(Corner::Rim(rest[v as usize].truncate()), Corner::Free))).collect();
-        let shapes: Vec<Shape> = triangles.iter().map(|&t| {
-            let r = rest_triangle(&rest, t);
-            Shape { inverse: r.inverse(), weight: r.determinant().abs() * 0.5 }
-        }).collect();
+        let shapes: Vec<Shape> = triangles
+            .iter()
+            .map(|&t| {
+                let r = rest_triangle(&rest, t);
+                Shape { inverse: r.inverse(), weight: r.determinant().abs() * 0.5 }
+            })
+            .collect();
         let problem = Problem { corners: &corners, shapes: &shapes };
         assert!(problem.min_det(&x) < 0.0, "the start is folded");
         assert!(problem.untangle(&mut x, 5000));
@@ -809,10 +828,13 @@ mod tests {
     fn gradient_matches_differences() {
         let rest = vec![DVec3::ZERO, DVec3::X, DVec3::new(0.3, 0.9, 0.0), DVec3::new(1.2, 1.1, 0.0)];
         let corners = vec![[Corner::Rim(DVec2::ZERO), Corner::Free(0), Corner::Free(1)], [Corner::Free(0), Corner::Rim(DVec2::new(1.3, 1.0)), Corner::Free(1)]];
-        let shapes: Vec<Shape> = [[0u32, 1, 2], [1, 3, 2]].iter().map(|&t| {
-            let r = rest_triangle(&rest, t);
-            Shape { inverse: r.inverse(), weight: r.determinant().abs() * 0.5 }
-        }).collect();
+        let shapes: Vec<Shape> = [[0u32, 1, 2], [1, 3, 2]]
+            .iter()
+            .map(|&t| {
+                let r = rest_triangle(&rest, t);
+                Shape { inverse: r.inverse(), weight: r.determinant().abs() * 0.5 }
+            })
+            .collect();
         let problem = Problem { corners: &corners, shapes: &shapes };
         let x = vec![DVec2::new(0.9, 0.2), DVec2::new(0.2, -0.4)];
         for eps in [1e-3, 0.3] {

@@ -126,9 +126,7 @@ pub fn relax_folds(
             }
         }
         for _ in 0..options.rings {
-            let spread: Vec<f64> = (0..n)
-                .map(|v| topology.one_ring(v as u32).iter().fold(weight[v], |w, &u| w.max(options.ring_decay * weight[u as usize])))
-                .collect();
+            let spread: Vec<f64> = (0..n).map(|v| topology.one_ring(v as u32).iter().fold(weight[v], |w, &u| w.max(options.ring_decay * weight[u as usize]))).collect();
             weight = spread;
         }
         for (w, &f) in weight.iter_mut().zip(fixed) {
@@ -171,7 +169,15 @@ pub fn relax_folds(
 /// over. Where the relaxation made the triangles around a vertex more folded than before, the vertex
 /// goes back toward where it was, by a smooth step of the change averaged over a few rings (again no
 /// yes-or-no decision).
-fn keep_where_better(positions: &mut [DVec3], before: &[DVec3], triangles: &[[u32; 3]], topology: &Topology, before_fold: &[f64], after_fold: &[f64], options: &FoldRelaxationOptions) {
+fn keep_where_better(
+    positions: &mut [DVec3],
+    before: &[DVec3],
+    triangles: &[[u32; 3]],
+    topology: &Topology,
+    before_fold: &[f64],
+    after_fold: &[f64],
+    options: &FoldRelaxationOptions,
+) {
     let n = positions.len();
     let mut change = vec![0.0f64; n];
     let mut count = vec![0.0f64; n];
@@ -183,9 +189,8 @@ fn keep_where_better(positions: &mut [DVec3], before: &[DVec3], triangles: &[[u3
         }
     }
     for _ in 0..options.judge_rings {
-        let (c, k): (Vec<f64>, Vec<f64>) = (0..n)
-            .map(|v| topology.one_ring(v as u32).iter().fold((change[v], count[v]), |(c, k), &u| (c + change[u as usize], k + count[u as usize])))
-            .unzip();
+        let (c, k): (Vec<f64>, Vec<f64>) =
+            (0..n).map(|v| topology.one_ring(v as u32).iter().fold((change[v], count[v]), |(c, k), &u| (c + change[u as usize], k + count[u as usize]))).unzip();
         change = c;
         count = k;
     }
@@ -245,7 +250,8 @@ pub fn untangle(
     // A vertex whose star has not changed since it was last offered its moves would refuse them again.
     let mut stale = vec![true; n];
     for _ in 0..sweeps {
-        let mut candidates: Vec<u32> = fold.iter().enumerate().filter(|(_, &b)| b > CANDIDATE_FOLD).flat_map(|(f, _)| triangles[f]).filter(|&v| !fixed[v as usize] && stale[v as usize]).collect();
+        let mut candidates: Vec<u32> =
+            fold.iter().enumerate().filter(|(_, &b)| b > CANDIDATE_FOLD).flat_map(|(f, _)| triangles[f]).filter(|&v| !fixed[v as usize] && stale[v as usize]).collect();
         candidates.sort_unstable();
         candidates.dedup();
         if candidates.is_empty() {

@@ -22,9 +22,7 @@ pub const HARDWARE_CROSSOVER_UNKNOWNS: usize = 160_000;
 /// Decides where a job's solves run; the context is returned when the GPU was chosen.
 /// `largest_unknowns` is the size of the job's largest system.
 pub fn decide(requested: SolverBackend, largest_unknowns: usize, options: &GpuOptions) -> (BackendDecision, Option<GpuContext>) {
-    let cpu = |why: String, adapter: Option<String>| {
-        (BackendDecision { backend: "cpu-pcg".into(), requested, why, adapter }, None)
-    };
+    let cpu = |why: String, adapter: Option<String>| (BackendDecision { backend: "cpu-pcg".into(), requested, why, adapter }, None);
     if requested == SolverBackend::Cpu {
         return cpu("the job asks for the CPU (options.backend = cpu)".into(), None);
     }
@@ -35,29 +33,15 @@ pub fn decide(requested: SolverBackend, largest_unknowns: usize, options: &GpuOp
     let adapter = Some(context.adapter_name.clone());
     if requested == SolverBackend::Auto {
         if context.software {
-            return cpu(
-                format!(
-                    "auto: the adapter {} is a software rasterizer, slower than the CPU PCG at every size the GPU bench measured",
-                    context.adapter_name
-                ),
-                adapter,
-            );
+            return cpu(format!("auto: the adapter {} is a software rasterizer, slower than the CPU PCG at every size the GPU bench measured", context.adapter_name), adapter);
         }
         if largest_unknowns < HARDWARE_CROSSOVER_UNKNOWNS {
-            return cpu(
-                format!(
-                    "auto: the largest system has {largest_unknowns} unknowns, below the GPU crossover of {HARDWARE_CROSSOVER_UNKNOWNS}"
-                ),
-                adapter,
-            );
+            return cpu(format!("auto: the largest system has {largest_unknowns} unknowns, below the GPU crossover of {HARDWARE_CROSSOVER_UNKNOWNS}"), adapter);
         }
     }
     let why = match requested {
         SolverBackend::Gpu => format!("the job asks for the GPU (options.backend = gpu); adapter {}", context.adapter_name),
-        _ => format!(
-            "auto: {largest_unknowns} unknowns, above the GPU crossover of {HARDWARE_CROSSOVER_UNKNOWNS}, on {}",
-            context.adapter_name
-        ),
+        _ => format!("auto: {largest_unknowns} unknowns, above the GPU crossover of {HARDWARE_CROSSOVER_UNKNOWNS}, on {}", context.adapter_name),
     };
     (BackendDecision { backend: "gpu-pcg".into(), requested, why, adapter }, Some(context))
 }
@@ -114,44 +98,21 @@ impl Drop for RouteGuard {
 /// size, solves every column on the GPU (mixed precision, the solver's own preconditioner applied on
 /// the host, the solver's tolerance) and returns the solutions; `None` means "solve on the CPU"
 /// (no route, a small system, or a GPU failure, which is logged with its message).
-pub fn routed_solve(
-    solver: &crate::pcg::SpdSolver,
-    rhs: &[&[f64]],
-    warm_start: Option<&[&[f64]]>,
-) -> Option<crate::Result<Vec<crate::pcg::Solution>>> {
+pub fn routed_solve(solver: &crate::pcg::SpdSolver, rhs: &[&[f64]], warm_start: Option<&[&[f64]]>) -> Option<crate::Result<Vec<crate::pcg::Solution>>> {
     ROUTE.with(|cell| {
         let mut borrowed = cell.try_borrow_mut().ok()?;
         let route = borrowed.as_mut()?;
         let n = solver.size();
-        let mut entry = RoutedSolve {
-            system: solver.name().to_string(),
-            unknowns: n,
-            ran_on: "cpu".into(),
-            iterations: 0,
-            refinements: 0,
-            note: None,
-        };
+        let mut entry = RoutedSolve { system: solver.name().to_string(), unknowns: n, ran_on: "cpu".into(), iterations: 0, refinements: 0, note: None };
         if n < route.min_unknowns {
             entry.note = Some(format!("{n} unknowns, below the GPU crossover of {}", route.min_unknowns));
             route.log.push(entry);
             return None;
         }
-        let options = super::pcg::GpuPcgOptions {
-            tolerance: solver.options().tolerance,
-            max_iterations: solver.options().max_iterations,
-            ..Default::default()
-        };
+        let options = super::pcg::GpuPcgOptions { tolerance: solver.options().tolerance, max_iterations: solver.options().max_iterations, ..Default::default() };
         let solved = (|| {
-            let system = pollster::block_on(super::pcg::GpuSystem::new(
-                &route.context,
-                solver.matrix(),
-                super::pcg::GpuPreconditionerKind::Host,
-                Some(solver.preconditioner()),
-            ))?;
-            rhs.iter()
-                .enumerate()
-                .map(|(c, b)| system.solve_blocking(b, warm_start.map(|w| w[c]), &options))
-                .collect::<super::GpuResult<Vec<_>>>()
+            let system = pollster::block_on(super::pcg::GpuSystem::new(&route.context, solver.matrix(), super::pcg::GpuPreconditionerKind::Host, Some(solver.preconditioner())))?;
+            rhs.iter().enumerate().map(|(c, b)| system.solve_blocking(b, warm_start.map(|w| w[c]), &options)).collect::<super::GpuResult<Vec<_>>>()
         })();
         match solved {
             Ok(solutions) => {
@@ -159,10 +120,7 @@ pub fn routed_solve(
                 entry.iterations = solutions.iter().map(|s| s.iterations).sum();
                 entry.refinements = solutions.iter().map(|s| s.refinements).max().unwrap_or(0);
                 route.log.push(entry);
-                Some(Ok(solutions
-                    .into_iter()
-                    .map(|s| crate::pcg::Solution { x: s.x, iterations: s.iterations, relative_residual: s.relative_residual })
-                    .collect()))
+                Some(Ok(solutions.into_iter().map(|s| crate::pcg::Solution { x: s.x, iterations: s.iterations, relative_residual: s.relative_residual }).collect()))
             }
             Err(e) => {
                 entry.note = Some(format!("{e}; fell back to the CPU"));

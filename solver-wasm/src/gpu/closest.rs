@@ -85,20 +85,9 @@ impl<'a> GpuBvh<'a> {
     /// # Errors
     /// `GpuError::Input` when the sizes disagree or the tree is deeper than the kernel's stack;
     /// `GpuError::OutOfMemory` / `Lost` from the device.
-    pub async fn new(
-        context: &'a GpuContext,
-        bvh: &Bvh,
-        positions: &[DVec3],
-        triangles: &[[u32; 3]],
-        face_normals: Option<&[DVec3]>,
-    ) -> GpuResult<GpuBvh<'a>> {
+    pub async fn new(context: &'a GpuContext, bvh: &Bvh, positions: &[DVec3], triangles: &[[u32; 3]], face_normals: Option<&[DVec3]>) -> GpuResult<GpuBvh<'a>> {
         if bvh.order.len() != triangles.len() || face_normals.is_some_and(|n| n.len() != triangles.len()) {
-            return Err(GpuError::Input(format!(
-                "the BVH has {} triangles, the mesh {} (normals {:?})",
-                bvh.order.len(),
-                triangles.len(),
-                face_normals.map(<[DVec3]>::len)
-            )));
+            return Err(GpuError::Input(format!("the BVH has {} triangles, the mesh {} (normals {:?})", bvh.order.len(), triangles.len(), face_normals.map(<[DVec3]>::len))));
         }
         if let Some(bad) = triangles.iter().flatten().find(|&&v| v as usize >= positions.len()) {
             return Err(GpuError::Input(format!("a triangle names vertex {bad} of {}", positions.len())));
@@ -123,8 +112,7 @@ impl<'a> GpuBvh<'a> {
                 leaf.push([p.x as f32, p.y as f32, p.z as f32, w]);
             }
         }
-        let normal_words: Vec<[f32; 4]> =
-            face_normals.unwrap_or(&[]).iter().map(|n| [n.x as f32, n.y as f32, n.z as f32, 0.0]).collect();
+        let normal_words: Vec<[f32; 4]> = face_normals.unwrap_or(&[]).iter().map(|n| [n.x as f32, n.y as f32, n.z as f32, 0.0]).collect();
         let scope = context.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let nodes = context.storage("bvh nodes", &node_words)?;
         let leaf_corners = context.storage("bvh corners", &leaf)?;
@@ -167,10 +155,8 @@ impl<'a> GpuBvh<'a> {
             words.push([n.x as f32, n.y as f32, n.z as f32, 0.0]);
         }
         let max_squared = if max_distance.is_finite() { (max_distance * max_distance * (1.0 + 1e-5)) as f32 } else { f32::MAX };
-        let params = ctx.uniform(
-            "closest params",
-            &Params { queries: queries.len() as u32, max_distance_squared: max_squared, use_normals: u32::from(normals.is_some()), slack: 1e-5 },
-        );
+        let params =
+            ctx.uniform("closest params", &Params { queries: queries.len() as u32, max_distance_squared: max_squared, use_normals: u32::from(normals.is_some()), slack: 1e-5 });
         let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let query_buffer = ctx.storage("queries", &words)?;
         let hits = ctx.storage_zeroed("hits", 2 * queries.len())?;
@@ -200,11 +186,7 @@ impl<'a> GpuBvh<'a> {
                 let [a, b, c] = self.corners[face as usize];
                 let (position, barycentric) = closest_point_on_triangle(q, a, b, c);
                 let squared = position.distance_squared(q);
-                (squared < max_squared64).then(|| ClosestPoint {
-                    point: SurfacePoint { face, barycentric },
-                    position,
-                    distance: squared.sqrt(),
-                })
+                (squared < max_squared64).then(|| ClosestPoint { point: SurfacePoint { face, barycentric }, position, distance: squared.sqrt() })
             })
             .collect())
     }

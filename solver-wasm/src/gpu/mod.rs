@@ -113,26 +113,16 @@ impl GpuContext {
         descriptor.backends = options.backends;
         let instance = wgpu::Instance::new(descriptor);
         let adapter = instance
-            .request_adapter(&wgpu::RequestAdapterOptions {
-                power_preference: wgpu::PowerPreference::HighPerformance,
-                ..Default::default()
-            })
+            .request_adapter(&wgpu::RequestAdapterOptions { power_preference: wgpu::PowerPreference::HighPerformance, ..Default::default() })
             .await
             .map_err(|e| GpuError::NoAdapter(e.to_string()))?;
         let info = adapter.get_info();
         let available = adapter.limits();
         // the default limits (8 storage buffers a stage), with buffers as large as the adapter binds
-        let limits = wgpu::Limits {
-            max_storage_buffer_binding_size: available.max_storage_buffer_binding_size,
-            max_buffer_size: available.max_buffer_size,
-            ..wgpu::Limits::default()
-        };
+        let limits =
+            wgpu::Limits { max_storage_buffer_binding_size: available.max_storage_buffer_binding_size, max_buffer_size: available.max_buffer_size, ..wgpu::Limits::default() };
         let (device, queue) = adapter
-            .request_device(&wgpu::DeviceDescriptor {
-                label: Some("garment-solver"),
-                required_limits: limits,
-                ..Default::default()
-            })
+            .request_device(&wgpu::DeviceDescriptor { label: Some("garment-solver"), required_limits: limits, ..Default::default() })
             .await
             .map_err(|e| GpuError::Device(e.to_string()))?;
         let errors = Arc::new(Mutex::new(Vec::new()));
@@ -148,27 +138,12 @@ impl GpuContext {
                 list.push(format!("device lost ({reason:?}): {message}"));
             }
         });
-        let linear = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("linear.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("linear.wgsl").into()),
-        });
-        let closest = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("closest.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("closest.wgsl").into()),
-        });
-        let software = info.device_type == wgpu::DeviceType::Cpu
-            || ["llvmpipe", "lavapipe", "swiftshader", "warp", "software"]
-                .iter()
-                .any(|s| info.name.to_lowercase().contains(s));
-        let context = GpuContext {
-            adapter_name: format!("{} ({:?}, {:?})", info.name, info.backend, info.device_type),
-            software,
-            device,
-            queue,
-            errors,
-            linear,
-            closest,
-        };
+        let linear = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("linear.wgsl"), source: wgpu::ShaderSource::Wgsl(include_str!("linear.wgsl").into()) });
+        let closest =
+            device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("closest.wgsl"), source: wgpu::ShaderSource::Wgsl(include_str!("closest.wgsl").into()) });
+        let software =
+            info.device_type == wgpu::DeviceType::Cpu || ["llvmpipe", "lavapipe", "swiftshader", "warp", "software"].iter().any(|s| info.name.to_lowercase().contains(s));
+        let context = GpuContext { adapter_name: format!("{} ({:?}, {:?})", info.name, info.backend, info.device_type), software, device, queue, errors, linear, closest };
         context.check("compiling the kernels")?;
         Ok(context)
     }
@@ -202,11 +177,7 @@ impl GpuContext {
         let limits = self.device.limits();
         let max = (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
         if bytes > max {
-            return Err(GpuError::OutOfMemory(format!(
-                "{what} needs a {:.0} MiB buffer; the device binds at most {:.0} MiB",
-                bytes as f64 / 1048576.0,
-                max as f64 / 1048576.0
-            )));
+            return Err(GpuError::OutOfMemory(format!("{what} needs a {:.0} MiB buffer; the device binds at most {:.0} MiB", bytes as f64 / 1048576.0, max as f64 / 1048576.0)));
         }
         Ok(())
     }
@@ -257,16 +228,8 @@ impl GpuContext {
 
     /// A bind group for `pipeline`'s group 0 with `buffers` at bindings 0, 1, ...
     pub(crate) fn bind(&self, pipeline: &wgpu::ComputePipeline, buffers: &[&wgpu::Buffer]) -> wgpu::BindGroup {
-        let entries: Vec<wgpu::BindGroupEntry> = buffers
-            .iter()
-            .enumerate()
-            .map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() })
-            .collect();
-        self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: None,
-            layout: &pipeline.get_bind_group_layout(0),
-            entries: &entries,
-        })
+        let entries: Vec<wgpu::BindGroupEntry> = buffers.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
+        self.device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout: &pipeline.get_bind_group_layout(0), entries: &entries })
     }
 
     /// Reads `count` 32-bit words of `buffer` from word `offset` (copy to a staging buffer, map).
@@ -295,9 +258,7 @@ impl GpuContext {
             }
         });
         #[cfg(not(target_arch = "wasm32"))]
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| GpuError::Lost(format!("waiting for the device: {e}")))?;
+        self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Lost(format!("waiting for the device: {e}")))?;
         mapped.await.map_err(|e| GpuError::Lost(format!("mapping a read-back buffer: {e}")))?;
         self.check("reading results back")?;
         let data = {

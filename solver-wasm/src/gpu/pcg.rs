@@ -37,7 +37,9 @@ const SCALARS: usize = 8;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum GpuPreconditionerKind {
     Jacobi,
-    Chebyshev { degree: u32 },
+    Chebyshev {
+        degree: u32,
+    },
     /// The CPU preconditioner given to `GpuSystem::new`, applied per iteration.
     Host,
 }
@@ -151,12 +153,7 @@ impl<'a> GpuSystem<'a> {
     /// `GpuError::Input` for a non-square matrix, a non-positive diagonal or a missing host
     /// preconditioner; `GpuError::OutOfMemory` when a buffer exceeds the device's limits or
     /// allocation fails; `GpuError::Lost` on a device error.
-    pub async fn new(
-        context: &'a GpuContext,
-        matrix: &'a CsrMatrix<f64>,
-        kind: GpuPreconditionerKind,
-        host: Option<&'a Preconditioner>,
-    ) -> GpuResult<GpuSystem<'a>> {
+    pub async fn new(context: &'a GpuContext, matrix: &'a CsrMatrix<f64>, kind: GpuPreconditionerKind, host: Option<&'a Preconditioner>) -> GpuResult<GpuSystem<'a>> {
         let n = matrix.nrows();
         if matrix.ncols() != n || n == 0 {
             return Err(GpuError::Input(format!("a {} x {} matrix: the GPU PCG needs a non-empty square one", n, matrix.ncols())));
@@ -211,9 +208,7 @@ impl<'a> GpuSystem<'a> {
         };
         let params = |slot: u32, a: f32, b: f32| context.uniform("params", &Params { n: n as u32, slot, a, b });
         let vector_params = params(0, 0.0, 0.0);
-        let reduce_params: Vec<wgpu::Buffer> = (0..4)
-            .map(|slot| context.uniform("reduce params", &Params { n: partial_count, slot, a: 0.0, b: 0.0 }))
-            .collect();
+        let reduce_params: Vec<wgpu::Buffer> = (0..4).map(|slot| context.uniform("reduce params", &Params { n: partial_count, slot, a: 0.0, b: 0.0 })).collect();
         let pl = &pipelines;
         let bind = |pipeline: &wgpu::ComputePipeline, buffers: &[&wgpu::Buffer]| context.bind(pipeline, buffers);
         let coefficients = match kind {
@@ -459,11 +454,7 @@ impl<'a> GpuSystem<'a> {
 /// interval `[lambda_max / 30, lambda_max]` of `D^-1 A`, `lambda_max` by Gershgorin
 /// (`max_i sum_j |a_ij| / a_ii`), Saad, Iterative Methods, algorithm 12.1.
 fn chebyshev_coefficients(matrix: &CsrMatrix<f64>, diagonal: &[f64], degree: u32) -> Vec<(f64, f64)> {
-    let lambda_max = matrix
-        .row_iter()
-        .zip(diagonal)
-        .map(|(row, d)| row.values().iter().map(|v| v.abs()).sum::<f64>() / d)
-        .fold(0.0, f64::max);
+    let lambda_max = matrix.row_iter().zip(diagonal).map(|(row, d)| row.values().iter().map(|v| v.abs()).sum::<f64>() / d).fold(0.0, f64::max);
     let lambda_min = lambda_max / 30.0;
     let theta = 0.5 * (lambda_max + lambda_min);
     let delta = 0.5 * (lambda_max - lambda_min);

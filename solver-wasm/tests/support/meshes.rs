@@ -50,4 +50,3 @@ pub fn sphere_obj(shape: &dyn Fn(DVec3) -> DVec3, rings: usize, segments: usize,
     }
     text
 }
-

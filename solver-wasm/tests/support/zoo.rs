@@ -491,11 +491,7 @@ impl Skeleton {
         for k in 0..4 {
             let front = k < 2;
             let side = side_of(k);
-            let root = if front {
-                shoulders + DVec3::new(side * 0.55 * rc, -0.35 * rc, 0.15 * rc)
-            } else {
-                hips + DVec3::new(side * 0.55 * rh, -0.35 * rh, -0.1 * rh)
-            };
+            let root = if front { shoulders + DVec3::new(side * 0.55 * rc, -0.35 * rc, 0.15 * rc) } else { hips + DVec3::new(side * 0.55 * rh, -0.35 * rh, -0.1 * rh) };
             let height = root.y;
             let ankle_height = (0.1 * height).max(1.6 * r_foot);
             let foot_length = (0.12 * height).max(1.6 * r_foot);
@@ -509,7 +505,13 @@ impl Skeleton {
             let toe = ankle + DVec3::new(0.0, -(ankle_height - r_toe), -foot_length);
             let thigh = if front { 1.25 * rl } else { b.thigh * rl };
             bones.push(Bone { parent: Some(TORSO), origin: root, rotation: DQuat::IDENTITY, axis: d1, capsules: vec![capsule(DVec3::ZERO, knee - root, thigh, 0.85 * rl)] });
-            bones.push(Bone { parent: Some(bones.len() - 1), origin: knee, rotation: DQuat::IDENTITY, axis: d2, capsules: vec![capsule(DVec3::ZERO, ankle - knee, 0.85 * rl, r_foot)] });
+            bones.push(Bone {
+                parent: Some(bones.len() - 1),
+                origin: knee,
+                rotation: DQuat::IDENTITY,
+                axis: d2,
+                capsules: vec![capsule(DVec3::ZERO, ankle - knee, 0.85 * rl, r_foot)],
+            });
             bones.push(Bone {
                 parent: Some(bones.len() - 1),
                 origin: ankle,
@@ -567,9 +569,7 @@ impl Skeleton {
             ]);
         }
         // loops: bottom, left (-x), top, right (+x), as the presets' chest, waist and hips targets
-        let around = |bone: usize, at: DVec3, up: DVec3| {
-            [probe(bone, at, -up), probe(bone, at, DVec3::NEG_X), probe(bone, at, up), probe(bone, at, DVec3::X)]
-        };
+        let around = |bone: usize, at: DVec3, up: DVec3| [probe(bone, at, -up), probe(bone, at, DVec3::NEG_X), probe(bone, at, up), probe(bone, at, DVec3::X)];
         let loops = vec![
             ("chest".to_string(), around(TORSO, station(0.17), spine_up)),
             ("waist".to_string(), around(TORSO, station(0.45), spine_up)),
@@ -849,7 +849,13 @@ fn marching_tetrahedra(field: &Field, lo: DVec3, hi: DVec3, h: f64) -> (Vec<DVec
             let first = if field.symmetric { half } else { 0 };
             for i in first..nx {
                 let v = field.value(position(i, j, k));
-                values[node(i, j, k)] = if v.abs() >= nudge { v } else if v < 0.0 { -nudge } else { nudge };
+                values[node(i, j, k)] = if v.abs() >= nudge {
+                    v
+                } else if v < 0.0 {
+                    -nudge
+                } else {
+                    nudge
+                };
             }
             for i in 0..first {
                 values[node(i, j, k)] = values[node(2 * half - i, j, k)];
@@ -1512,13 +1518,7 @@ pub fn cases() -> Vec<ZooCase> {
         transformed(&find(&out, "horse_walk"), DQuat::from_rotation_y(quarter), 1.0, DVec3::ZERO, "turn90"),
         transformed(&find(&out, "dog_sit"), DQuat::from_rotation_x(quarter), 1.0, DVec3::ZERO, "zup"),
         transformed(&find(&out, "pig_rest"), DQuat::from_rotation_y(-quarter), 100.0, DVec3::new(250.0, -40.0, 1000.0), "cm"),
-        transformed(
-            &find(&out, "greyhound_headturned"),
-            DQuat::from_axis_angle(DVec3::new(1.0, 2.0, 3.0).normalize(), 1.1),
-            0.5,
-            DVec3::new(0.3, 1.0, -2.0),
-            "tilted",
-        ),
+        transformed(&find(&out, "greyhound_headturned"), DQuat::from_axis_angle(DVec3::new(1.0, 2.0, 3.0).normalize(), 1.1), 0.5, DVec3::new(0.3, 1.0, -2.0), "tilted"),
     ];
     out.extend(extra);
     out
