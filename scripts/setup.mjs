@@ -216,6 +216,16 @@ function stepRustTarget() {
   run(step, 'rustup', ['target', 'add', WASM_TARGET], { quiet: true, cwd });
 }
 
+/** For the tests (--test): rustfmt and clippy, which the lint suites run (rustup's default profile has them). */
+function stepRustLintTools() {
+  const cwd = exists(CRATE_DIR) ? path.join(ROOT, CRATE_DIR) : ROOT;
+  const missing = [['rustfmt', ['fmt', '--version']], ['clippy', ['clippy', '--version']]].filter(([, probeArgs]) => !works('cargo', probeArgs, { cwd })).map(([c]) => c);
+  if (!missing.length) return say('rustfmt and clippy present, skipped');
+  if (!works('rustup', ['--version'], { cwd })) fail('Rust lint tools', `${missing.join(' and ')} missing and rustup was not found to add them`);
+  say(`rustup component add ${missing.join(' ')}`);
+  run('Rust lint tools', 'rustup', ['component', 'add', ...missing], { quiet: true, cwd });
+}
+
 function wasmBindgenVersion() {
   // The CLI must match the crate's wasm-bindgen exactly; Cargo.lock is authoritative.
   try {
@@ -278,6 +288,7 @@ function stepWasmBuild(kind) {
 stepNpm();
 stepSystemPackages();
 stepRustTarget();
+if (extraBuilds.includes('node-test')) stepRustLintTools();
 stepCargoTool('wasm-bindgen-cli', 'wasm-bindgen', wasmBindgenVersion());
 stepCargoTool('wasm-pack', 'wasm-pack', WASM_PACK_VERSION);
 stepWasmBuild('web');

@@ -86,6 +86,15 @@ function testPackages(dirs, plan) {
 // have tests, and tests/gpu.rs builds its systems with them).
 const NATIVE_PROFILE = ['--profile', 'test-fast'];
 const SUITES = [
+  // ---- lint (issue 19): the crate formatted as rustfmt.toml says, and clippy without a warning
+  {
+    id: 'f', name: 'rustfmt', title: 'Rust formatting (cargo fmt --check)',
+    plan: needs(['solver-wasm/Cargo.toml', 'solver-wasm/rustfmt.toml'], { cmd: 'cargo', args: ['fmt', '--check'], cwd: 'solver-wasm' }),
+  },
+  {
+    id: 'g', name: 'clippy', title: 'Rust lints (cargo clippy -D warnings)',
+    plan: needs(['solver-wasm/Cargo.toml'], { cmd: 'cargo', args: ['clippy', ...NATIVE_PROFILE, '--all-targets', '--features', 'bench,debug-faults', '--', '-D', 'warnings'], cwd: 'solver-wasm' }),
+  },
   {
     id: 'a', name: 'rust', title: 'native Rust tests',
     plan: needs(['solver-wasm/Cargo.toml'], { cmd: 'cargo', args: ['test', ...NATIVE_PROFILE, '--features', 'bench'], cwd: 'solver-wasm' }),
