@@ -200,7 +200,14 @@ describe('the Pattern view (issue 22)', { timeout: 600_000 }, () => {
     assert.equal(await sewPaths(page), 0);
     await view(page).locator('[data-pattern="unit-presets"] button', { hasText: /^cm$/ }).click();
     await waitSheet(page);
-    assert.ok((await sewPaths(page)) >= 2);
+    const foxPanels = await sewPaths(page);
+    assert.ok(foxPanels >= 2);
+    // Esc in the view closes it; opened again, the same result's sheet is still there
+    await view(page).locator('[data-pattern="units"]').press('Escape');
+    assert.equal(await view(page).isVisible(), false);
+    await page.click('#pattern-open');
+    assert.equal(await sewPaths(page), foxPanels);
+    assert.equal(await view(page).locator('[data-pattern="units"]').inputValue(), '0.01');
     assert.deepEqual(problems, []);
     await page.close();
   });

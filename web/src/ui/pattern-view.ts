@@ -260,9 +260,14 @@ export function mountPatternView(open: HTMLButtonElement, root: HTMLElement, hos
       if (units.value.trim() === '') units.focus();
     }
   });
-  part<HTMLButtonElement>(root, 'close').addEventListener('click', () => {
+  const close = () => {
     root.hidden = true;
     open.setAttribute('aria-pressed', 'false');
+  };
+  part<HTMLButtonElement>(root, 'close').addEventListener('click', close);
+  // Esc inside the view closes it (the page's own Esc shortcut is not given keys typed in a field)
+  root.addEventListener('keydown', (event) => {
+    if (event.key === 'Escape') close();
   });
   for (const field of [units, allowance, depth]) field.addEventListener('change', onSettings);
 
