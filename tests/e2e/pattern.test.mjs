@@ -1,7 +1,8 @@
 // End to end, the Pattern view (issue 22): after a transfer the result on screen is cut into
 // sewing-pattern panels by the solver's worker and drawn as its SVG sheet beside the result; the
 // units are asked (no preset job says options.units), a bad value is refused in words and loses
-// nothing; the SVG and the PDF (A4 and letter) download; another demo takes the pattern away with
+// nothing; the SVG and the PDF (A4 and letter) download; a brush stroke's re-solved result is cut
+// again; another demo takes the pattern away with
 // the result. A layered result's sheet holds every garment's panels; the units are kept for the same
 // character and asked again for another. Writes docs/screenshots/pattern-view.png and
 // pattern-view-zoom.png.
@@ -147,6 +148,34 @@ describe('the Pattern view (issue 22)', { timeout: 600_000 }, () => {
       }
       console.log(`# ${paper}: ${pages} pages of ${boxes[0].slice(2).join(' x ')} pt (${pdf.name}, ${(pdf.bytes.length / 1e6).toFixed(1)} MB, ${pdfMs} ms from the click to the download)`);
     }
+
+    // A brush stroke on the result re-solves its UVs (the panels are cut along them): the view cuts
+    // the re-solved result again, and its sheet is the pattern of the download's new glb.
+    const svgBefore = await page.locator('[data-testid="pattern-sheet"] svg').evaluate((svg) => svg.outerHTML);
+    await page.evaluate(() => {
+      window.__patternStates = [];
+      new MutationObserver(() => window.__patternStates.push(document.querySelector('#pattern-view').dataset.pattern ?? 'none')).observe(document.querySelector('#pattern-view'), { attributes: true, attributeFilter: ['data-pattern'] });
+    });
+    await page.keyboard.press('b');
+    const target = await page.locator('[data-testid="viewport-target"]').boundingBox();
+    await page.mouse.move(target.x + target.width / 2 - 50, target.y + target.height / 2 + 50);
+    await page.mouse.down();
+    await page.mouse.move(target.x + target.width / 2 + 50, target.y + target.height / 2 + 50, { steps: 12 });
+    await page.mouse.up();
+    await page.waitForFunction(() => document.body.dataset.texture === 'solved', null, { timeout: 60_000 });
+    await page.waitForFunction(() => window.__patternStates.includes('working') && document.querySelector('#pattern-view').dataset.pattern === 'shown', null, { timeout: 60_000 });
+    await page.keyboard.press('v');
+    const again = await page.evaluate(async (garment) => {
+      const app = window.garmentApp.app;
+      const loaded = await app.solver.loadMesh(`${garment}.glb`, app.resultOnScreen.glb.slice());
+      const pattern = await app.solver.pattern(loaded.id, { metresPerUnit: 1, seamAllowanceM: 0.01, cutDepth: 0 });
+      await app.solver.freeMesh(loaded.id);
+      const shown = new DOMParser().parseFromString(pattern.svg, 'image/svg+xml').documentElement;
+      return { svg: document.importNode(shown, true).outerHTML, dabs: app.job.texture_weights.length };
+    }, garment);
+    assert.ok(again.dabs >= 1, 'the stroke left no weight dab');
+    assert.equal(await page.locator('[data-testid="pattern-sheet"] svg').evaluate((svg) => svg.outerHTML.replace(/ style="[^"]*"/, '')), again.svg, "the sheet shown is not the re-solved result's pattern");
+    console.log(`# brush stroke: ${again.dabs} dabs; the sheet ${again.svg === svgBefore.replace(/ style="[^"]*"/, '') ? 'unchanged' : 'changed'} with the re-solved UVs`);
 
     // Another demo: the result leaves the view, and the pattern with it.
     await page.selectOption('#preset-select', 'fox');
