@@ -95,12 +95,7 @@ impl Session {
     /// seam allowance in metres, each chart cut in two up to `cut_depth` times where it flattens
     /// badly: JSON `{ "svg": sheet, "figures": per panel and seam }`.
     pub fn pattern(&self, id: u32, metres_per_unit: f64, seam_allowance: f64, cut_depth: u32) -> Result<String, JsError> {
-        let mesh = &self.loaded(id)?.mesh;
-        let options = crate::pattern::PatternOptions { seam_allowance, max_cut_depth: cut_depth as usize, ..crate::pattern::PatternOptions::new(metres_per_unit) };
-        if !(seam_allowance.is_finite() && seam_allowance >= 0.0) {
-            return Err(to_js(Error::input(format!("pattern: the seam allowance is {seam_allowance} m; give a length >= 0 (0.01 for 1 cm)"))));
-        }
-        let pattern = crate::pattern::make_pattern(mesh, &mesh.positions, &options).map_err(to_js)?;
+        let pattern = self.pattern_of(id, metres_per_unit, seam_allowance, cut_depth)?;
         serde_json::to_string(&serde_json::json!({ "svg": crate::pattern::svg(&pattern), "figures": crate::pattern::figures(&pattern) })).map_err(|e| JsError::new(&e.to_string()))
     }
 
@@ -111,10 +106,7 @@ impl Session {
             "letter" => crate::pattern::Paper::Letter,
             other => return Err(to_js(Error::input(format!("pattern: the paper '{other}' is not known; give a4 or letter")))),
         };
-        let mesh = &self.loaded(id)?.mesh;
-        let options = crate::pattern::PatternOptions { seam_allowance, max_cut_depth: cut_depth as usize, ..crate::pattern::PatternOptions::new(metres_per_unit) };
-        let pattern = crate::pattern::make_pattern(mesh, &mesh.positions, &options).map_err(to_js)?;
-        Ok(crate::pattern::pdf(&pattern, paper))
+        Ok(crate::pattern::pdf(&self.pattern_of(id, metres_per_unit, seam_allowance, cut_depth)?, paper))
     }
 
     /// The mesh's figures as JSON (see `inspect::MeshFigures`).
@@ -479,6 +471,13 @@ impl LoopEditor {
 }
 
 impl Session {
+    /// The sewing pattern of loaded mesh `id` (for `pattern` and `pattern_pdf`).
+    fn pattern_of(&self, id: u32, metres_per_unit: f64, seam_allowance: f64, cut_depth: u32) -> Result<crate::pattern::Pattern, JsError> {
+        let mesh = &self.loaded(id)?.mesh;
+        let options = crate::pattern::PatternOptions { seam_allowance, max_cut_depth: cut_depth as usize, ..crate::pattern::PatternOptions::new(metres_per_unit) };
+        crate::pattern::make_pattern(mesh, &mesh.positions, &options).map_err(to_js)
+    }
+
     fn loaded(&self, id: u32) -> Result<&LoadedMesh, JsError> {
         self.meshes.get(id as usize).and_then(Option::as_ref).ok_or_else(|| JsError::new(&format!("no mesh with id {id} is loaded")))
     }

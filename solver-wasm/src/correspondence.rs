@@ -417,7 +417,7 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
         // judged by the report's own flags (collapsed or turned against the target face).
         let flipped = |p: &[DVec3], f: usize| {
             let corners = source.triangles[f].map(|v| p[v as usize]);
-            triangle_area(corners) < 0.01 * rest_areas[f] * area_scale || triangle_turned(corners, &target_bvh, &target_normals)
+            collapsed(triangle_area(corners), rest_areas[f], area_scale) || triangle_turned(corners, &target_bvh, &target_normals)
         };
         let flip_degree = |p: &[DVec3], f: usize| meter.flip_degree(p, f, area_scale, &target_normals);
         let repair_surface =
@@ -708,12 +708,18 @@ struct AreaCheck {
     collapsed_share: f64,
 }
 
+/// SPEC section 5: a triangle has collapsed when its area is below 1% of its rest area scaled by the
+/// total area ratio.
+fn collapsed(area: f64, rest_area: f64, area_scale: f64) -> bool {
+    area < 0.01 * rest_area * area_scale
+}
+
 fn area_check(deformed: &[DVec3], source: &Mesh, rest_areas: &[f64]) -> AreaCheck {
     let areas: Vec<f64> = source.triangles.iter().map(|t| triangle_area(t.map(|v| deformed[v as usize]))).collect();
     let total: f64 = areas.iter().sum();
     let rest_total: f64 = rest_areas.iter().sum();
     let area_scale = if rest_total > 0.0 { total / rest_total } else { 1.0 };
-    let collapsed: Vec<bool> = (0..areas.len()).map(|f| areas[f] < 0.01 * rest_areas[f] * area_scale).collect();
+    let collapsed: Vec<bool> = (0..areas.len()).map(|f| collapsed(areas[f], rest_areas[f], area_scale)).collect();
     let collapsed_share = collapsed.iter().filter(|&&f| f).count() as f64 / collapsed.len().max(1) as f64;
     AreaCheck { area_scale, collapsed, collapsed_share }
 }

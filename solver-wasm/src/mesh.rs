@@ -207,6 +207,16 @@ pub fn triangle_area([a, b, c]: [DVec3; 3]) -> f64 {
     0.5 * (b - a).cross(c - a).length()
 }
 
+/// A triangle's corners in a frame of its own plane: the first at the origin, the second on +x, the
+/// third above (lengths and angles kept).
+pub fn triangle_in_plane([a, b, c]: [DVec3; 3]) -> [glam::DVec2; 3] {
+    let e1 = b - a;
+    let e2 = c - a;
+    let x = e1.normalize_or_zero();
+    let y = (e2 - x * e2.dot(x)).normalize_or_zero();
+    [glam::DVec2::ZERO, glam::DVec2::new(e1.length(), 0.0), glam::DVec2::new(e2.dot(x), e2.dot(y))]
+}
+
 /// Axis-aligned bounding box `(min, max)` of points; both zero when there are none.
 pub fn bounding_box(points: &[DVec3]) -> (DVec3, DVec3) {
     if points.is_empty() {

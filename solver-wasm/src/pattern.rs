@@ -172,15 +172,6 @@ fn charts(garment: &Mesh) -> Vec<u32> {
         .collect()
 }
 
-/// A triangle's corners in a frame of its own plane: columns are its edges from corner 0.
-fn in_plane(a: DVec3, b: DVec3, c: DVec3) -> [DVec2; 3] {
-    let e1 = b - a;
-    let e2 = c - a;
-    let x = e1.normalize_or_zero();
-    let y = (e2 - x * e2.dot(x)).normalize_or_zero();
-    [DVec2::ZERO, DVec2::new(e1.length(), 0.0), DVec2::new(e2.dot(x), e2.dot(y))]
-}
-
 fn cross2(a: DVec2, b: DVec2) -> f64 {
     a.perp_dot(b)
 }
@@ -195,6 +186,9 @@ pub fn make_pattern(garment: &Mesh, positions: &[DVec3], options: &PatternOption
     if !(options.metres_per_unit.is_finite() && options.metres_per_unit > 0.0) {
         return Err(Error::input(format!("pattern: the units are {} metres per model unit; give a number > 0 (0.01 for a model in centimetres)", options.metres_per_unit)));
     }
+    if !(options.seam_allowance.is_finite() && options.seam_allowance >= 0.0) {
+        return Err(Error::input(format!("pattern: the seam allowance is {} m; give a length >= 0 (0.01 for 1 cm)", options.seam_allowance)));
+    }
     if !garment.has_uvs() {
         return Err(Error::input(format!("pattern: {} has no UVs, so no charts to cut it into panels along; unwrap it (each UV chart becomes a panel)", garment.name)));
     }
@@ -208,7 +202,7 @@ pub fn make_pattern(garment: &Mesh, positions: &[DVec3], options: &PatternOption
     // each chart flattened; a panel the flattening distorts past the bounds cut in two, and again
     let mut work: Vec<(Vec<u32>, usize)> = (0..count).map(|c| ((0..garment.triangle_count() as u32).filter(|&f| chart[f as usize] == c as u32).collect(), 0)).collect();
     while let Some((faces, depth)) = work.pop() {
-        let panel = flatten_panel(garment, &metres, &faces, String::new(), options)?;
+        let panel = flatten_panel(garment, &metres, &faces, options)?;
         let f = panel.figures;
         let distorted = f.flipped > 0 || f.area_log_mean > options.max_area_error || f.edge_error_p95 > options.max_edge_error;
         if distorted && depth < options.max_cut_depth && faces.len() >= 2 * options.min_panel_triangles {
@@ -220,14 +214,12 @@ pub fn make_pattern(garment: &Mesh, positions: &[DVec3], options: &PatternOption
         }
         panels.push(panel);
     }
-    // names by size: the largest panels first
-    let mut order: Vec<usize> = (0..panels.len()).collect();
-    order.sort_by(|&a, &b| panels[b].faces.len().cmp(&panels[a].faces.len()).then(a.cmp(&b)));
-    let mut panels: Vec<Panel> = order.iter().map(|&k| panels[k].clone()).collect();
+    // names by size: the largest panels first (a stable sort keeps the order of equals)
+    panels.sort_by_key(|p| std::cmp::Reverse(p.faces.len()));
     for (k, p) in panels.iter_mut().enumerate() {
         p.name = format!("{} panel {}", garment.name, k + 1);
     }
-    let (seams, openings) = seams(garment, &panels);
+    let (seams, openings) = seams(&panels);
     let (sheet, calibration) = lay_out(&mut panels, options);
     Ok(Pattern { garment: garment.name.clone(), panels, seams, openings, sheet, calibration })
 }
@@ -302,7 +294,8 @@ fn edge_connected(garment: &Mesh, faces: &[u32]) -> Vec<Vec<u32>> {
     out
 }
 
-fn flatten_panel(garment: &Mesh, metres: &[DVec3], faces: &[u32], name: String, options: &PatternOptions) -> Result<Panel> {
+/// One panel of `faces`, flattened; named once all panels are known (`make_pattern`).
+fn flatten_panel(garment: &Mesh, metres: &[DVec3], faces: &[u32], options: &PatternOptions) -> Result<Panel> {
     // panel vertices: the chart's wedges
     let mut local: HashMap<u32, u32> = HashMap::new();
     let mut wedges: Vec<u32> = Vec::new();
@@ -322,7 +315,7 @@ fn flatten_panel(garment: &Mesh, metres: &[DVec3], faces: &[u32], name: String, 
         .iter()
         .map(|t| {
             let [a, b, c] = t.map(|v| metres[vertices[v as usize] as usize]);
-            in_plane(a, b, c)
+            crate::mesh::triangle_in_plane([a, b, c])
         })
         .collect();
     let area_3d: f64 = rest.iter().map(|r| 0.5 * cross2(r[1], r[2]).abs()).sum();
@@ -342,7 +335,7 @@ fn flatten_panel(garment: &Mesh, metres: &[DVec3], faces: &[u32], name: String, 
     untangle_flips(&mut flat, &triangles, &rest);
     let rims = rims(&triangles);
     let figures = panel_figures(&flat, &triangles, &rest);
-    Ok(Panel { name, faces: faces.to_vec(), vertices, flat, triangles, rims, cut: Vec::new(), grain: [DVec2::ZERO; 2], figures })
+    Ok(Panel { name: String::new(), faces: faces.to_vec(), vertices, flat, triangles, rims, cut: Vec::new(), grain: [DVec2::ZERO; 2], figures })
 }
 
 /// Cotangent weight of the angle at corner `k` of a rest triangle, clamped at 0 (obtuse angles make
@@ -430,13 +423,7 @@ fn untangle_flips(flat: &mut [DVec2], triangles: &[[u32; 3]], rest: &[[DVec2; 3]
     }
     let pinned = flat[0];
     let corners: Vec<[Corner; 3]> = triangles.iter().map(|t| t.map(|v| if v == 0 { Corner::Rim(pinned) } else { Corner::Free(v as usize - 1) })).collect();
-    let shapes: Vec<Shape> = rest
-        .iter()
-        .map(|r| {
-            let reference = DMat2::from_cols(r[1] - r[0], r[2] - r[0]);
-            Shape { inverse: reference.inverse(), weight: 0.5 * reference.determinant().abs() }
-        })
-        .collect();
+    let shapes: Vec<Shape> = rest.iter().map(|r| Shape::of(DMat2::from_cols(r[1] - r[0], r[2] - r[0]))).collect();
     let problem = Problem { corners: &corners, shapes: &shapes };
     let mut x: Vec<DVec2> = flat[1..].to_vec();
     problem.untangle(&mut x, 4000);
@@ -513,7 +500,7 @@ fn rims(triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
 }
 
 /// The seams between panels and the openings (rim chains that sew to nothing).
-fn seams(garment: &Mesh, panels: &[Panel]) -> (Vec<Seam>, Vec<(usize, Vec<u32>, f64)>) {
+fn seams(panels: &[Panel]) -> (Vec<Seam>, Vec<(usize, Vec<u32>, f64)>) {
     // each rim edge by its garment vertices: which panel edges it is
     let mut by_edge: HashMap<(u32, u32), Vec<(usize, u32, u32)>> = HashMap::new();
     for (p, panel) in panels.iter().enumerate() {
@@ -525,7 +512,6 @@ fn seams(garment: &Mesh, panels: &[Panel]) -> (Vec<Seam>, Vec<(usize, Vec<u32>, 
             }
         }
     }
-    let _ = garment;
     // walk each rim: runs of consecutive edges that sew to the same other panel (or to nothing)
     let mut seams: Vec<Seam> = Vec::new();
     let mut openings = Vec::new();

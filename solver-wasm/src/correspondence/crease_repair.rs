@@ -296,7 +296,8 @@ impl Chart {
     /// The target point at chart point `q`; `None` outside the chart.
     fn lift(&self, surface: &Surface, q: DVec2) -> Option<DVec3> {
         let target = surface.target;
-        let mut best: Option<(f64, usize)> = None;
+        // the face holding `q`, else (round-off on the rim) the face nearest to holding it
+        let mut best: Option<(f64, u32, [f64; 3])> = None;
         for &f in &self.faces {
             let [a, b, c] = self.corners(surface, f);
             let area = (b - a).perp_dot(c - a);
@@ -305,20 +306,15 @@ impl Chart {
             }
             let l = [(c - b).perp_dot(q - b) / area, (a - c).perp_dot(q - c) / area, (b - a).perp_dot(q - a) / area];
             let worst = l.iter().copied().fold(f64::INFINITY, f64::min);
-            if worst >= 0.0 {
-                let t = target.triangles[f as usize].map(|v| target.positions[v as usize]);
-                return Some(t[0] * l[0] + t[1] * l[1] + t[2] * l[2]);
-            }
-            // round-off on the rim: the face nearest to holding it
-            if worst > -1e-9 && best.is_none_or(|(w, _)| worst > w) {
-                best = Some((worst, f as usize));
+            if worst > -1e-9 && best.is_none_or(|(w, _, _)| worst > w) {
+                best = Some((worst, f, l));
+                if worst >= 0.0 {
+                    break;
+                }
             }
         }
-        let (_, f) = best?;
-        let [a, b, c] = self.corners(surface, f as u32);
-        let area = (b - a).perp_dot(c - a);
-        let l = [(c - b).perp_dot(q - b) / area, (a - c).perp_dot(q - c) / area, (b - a).perp_dot(q - a) / area];
-        let t = target.triangles[f].map(|v| target.positions[v as usize]);
+        let (_, f, l) = best?;
+        let t = target.triangles[f as usize].map(|v| target.positions[v as usize]);
         Some(t[0] * l[0] + t[1] * l[1] + t[2] * l[2])
     }
 }
@@ -508,13 +504,7 @@ fn repair_patch(
         return Outcome::NotUntangled;
     }
     let scale = (enclosed / rest_area).sqrt();
-    let shapes: Vec<Shape> = patch
-        .iter()
-        .map(|&f| {
-            let reference = rest_triangle(rest, triangles[f]) * scale;
-            Shape { inverse: reference.inverse(), weight: reference.determinant().abs() * 0.5 }
-        })
-        .collect();
+    let shapes: Vec<Shape> = patch.iter().map(|&f| Shape::of(rest_triangle(rest, triangles[f]) * scale)).collect();
     let problem = Problem { corners: &corners, shapes: &shapes };
     // Where the rim admits no map without folds (or the iterations ran out), the map reached has fewer
     // folds than the start as a rule: it is lifted and judged like an untangled one.
@@ -566,13 +556,9 @@ fn rim_crosses(patch: &[usize], triangles: &[[u32; 3]], flat_at: &dyn Fn(u32) ->
 }
 
 /// A triangle's rest shape in a frame of its own plane: columns are its edges from corner 0.
-fn rest_triangle(rest: &[DVec3], [a, b, c]: [u32; 3]) -> DMat2 {
-    let (a, b, c) = (rest[a as usize], rest[b as usize], rest[c as usize]);
-    let e1 = b - a;
-    let e2 = c - a;
-    let x = e1.normalize_or_zero();
-    let y = (e2 - x * e2.dot(x)).normalize_or_zero();
-    DMat2::from_cols(DVec2::new(e1.length(), 0.0), DVec2::new(e2.dot(x), e2.dot(y)))
+fn rest_triangle(rest: &[DVec3], t: [u32; 3]) -> DMat2 {
+    let [_, b, c] = crate::mesh::triangle_in_plane(t.map(|v| rest[v as usize]));
+    DMat2::from_cols(b, c)
 }
 
 /// A triangle corner of an untangling problem: an unknown, or a point that stays.
@@ -600,6 +586,13 @@ pub(crate) struct Shape {
     pub(crate) inverse: DMat2,
     /// Its area.
     pub(crate) weight: f64,
+}
+
+impl Shape {
+    /// The shape of the triangle whose edges from corner 0 are `reference`'s columns.
+    pub(crate) fn of(reference: DMat2) -> Shape {
+        Shape { inverse: reference.inverse(), weight: 0.5 * reference.determinant().abs() }
+    }
 }
 
 fn chi(d: f64, eps: f64) -> f64 {
@@ -806,13 +799,7 @@ mod tests {
         let mut x: Vec<DVec2> = free.iter().map(|&v| centre * 2.0 - rest[v as usize].truncate() + DVec2::new(0.3, -0.2)).collect();
         let slot = |v: u32| free.binary_search(&v).ok();
         let corners: Vec<[Corner; 3]> = triangles.iter().map(|t| t.map(|v| slot(v).map_or(Corner::Rim(rest[v as usize].truncate()), Corner::Free))).collect();
-        let shapes: Vec<Shape> = triangles
-            .iter()
-            .map(|&t| {
-                let r = rest_triangle(&rest, t);
-                Shape { inverse: r.inverse(), weight: r.determinant().abs() * 0.5 }
-            })
-            .collect();
+        let shapes: Vec<Shape> = triangles.iter().map(|&t| Shape::of(rest_triangle(&rest, t))).collect();
         let problem = Problem { corners: &corners, shapes: &shapes };
         assert!(problem.min_det(&x) < 0.0, "the start is folded");
         assert!(problem.untangle(&mut x, 5000));
@@ -828,13 +815,7 @@ mod tests {
     fn gradient_matches_differences() {
         let rest = vec![DVec3::ZERO, DVec3::X, DVec3::new(0.3, 0.9, 0.0), DVec3::new(1.2, 1.1, 0.0)];
         let corners = vec![[Corner::Rim(DVec2::ZERO), Corner::Free(0), Corner::Free(1)], [Corner::Free(0), Corner::Rim(DVec2::new(1.3, 1.0)), Corner::Free(1)]];
-        let shapes: Vec<Shape> = [[0u32, 1, 2], [1, 3, 2]]
-            .iter()
-            .map(|&t| {
-                let r = rest_triangle(&rest, t);
-                Shape { inverse: r.inverse(), weight: r.determinant().abs() * 0.5 }
-            })
-            .collect();
+        let shapes: Vec<Shape> = [[0u32, 1, 2], [1, 3, 2]].iter().map(|&t| Shape::of(rest_triangle(&rest, t))).collect();
         let problem = Problem { corners: &corners, shapes: &shapes };
         let x = vec![DVec2::new(0.9, 0.2), DVec2::new(0.2, -0.4)];
         for eps in [1e-3, 0.3] {
