@@ -3,8 +3,9 @@
 //
 //   garment-transfer inspect FILE [--json]    a mesh's figures (welded vertices, triangles, parts, openings...)
 //   garment-transfer transfer JOB.json --out OUT.glb [--report REPORT.json] [--with-body] [--deformed-body BODY.glb]
-//   garment-transfer batch JOB... --out-dir DIR [--with-body] [--threads N]   many jobs on worker threads
-//   garment-transfer help                     this text
+//   garment-transfer batch JOB... --out-dir DIR [...]   many jobs on long-lived worker threads (bin/batch.mjs)
+//   garment-transfer pattern OUT.glb --svg PATTERN.svg [...]   sewing pattern panels
+//   garment-transfer --version | help [VERB] | VERB --help
 //
 // Exit status: 0 on success; 1 with one line on standard error for bad input; 2 for bad usage; 3 when
 // the solver itself failed (a solve that did not converge, a NaN, an internal error: the core's
@@ -15,27 +16,53 @@ import path from 'node:path';
 import os from 'node:os';
 import { createRequire } from 'node:module';
 import { fileURLToPath } from 'node:url';
-import { Worker, isMainThread, parentPort, workerData } from 'node:worker_threads';
+import { isMainThread, parentPort, threadId, workerData } from 'node:worker_threads';
+import { outputsComplete, parseShard, parseTimeout, planBatch, runLanes, shardOf, stageOf } from './batch.mjs';
 
 const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..');
+const USAGES = {
+  inspect: `garment-transfer inspect FILE... [--json]
+  print a mesh's figures (.obj, .glb, .gltf): welded vertices, triangles, components, boundary loops,
+  non-manifold edges, closed or not, UVs, bounding box; --json prints them as JSON`,
+  transfer: `garment-transfer transfer JOB.json --out OUT.glb [--report REPORT.json] [--with-body] [--deformed-body BODY.glb]
+  run one job: the transferred garments as one .glb, the report (JSON), optionally the source body
+  deformed into the target's shape; --with-body appends the target body to OUT.glb. One of --out,
+  --report, --deformed-body may be '-' (standard output); progress goes to standard error`,
+  batch: `garment-transfer batch JOB.json... --out-dir DIR [--threads N] [--with-body] [--resume]
+                       [--timeout SECONDS] [--progress text|json] [--summary FILE|-] [--shard I/N] [--no-reuse]
+  run many jobs on N long-lived worker threads (default: the cores, at most the body pairs). Jobs
+  that share a body pair (source and target files, markers, options.correspondence and backend) run
+  one after another on one worker, so each pair's correspondence is computed once.
+  outputs: DIR/<stem>.glb and DIR/<stem>.report.json, <stem> the job file's name without .job.json;
+    where several jobs share a stem, <stem>-<8 hex digits of the SHA-256 of the job file's absolute path>
+  --resume            skip a job whose .glb and report are already complete (whole and parseable)
+  --timeout SECONDS   stop a job that runs longer (its worker is replaced), report it failed, go on
+  --progress json     one JSON line per stage and per finished job on standard output:
+                      {"event":"stage"|"job","job","stage","done","total",...}; text (default) on standard error
+  --summary FILE|-    a JSON summary: each job's status, outputs, seconds, whether its correspondence
+                      was reused; totals; correspondences computed ('-': one line on standard output)
+  --shard I/N         run only shard I of N (0 <= I < N): the same split on every machine, body-pair
+                      groups kept whole, for a job array (Slurm --array, a Kubernetes indexed Job)
+  --no-reuse          a fresh worker for every job (the old way; the correspondence is never reused)`,
+  pattern: `garment-transfer pattern OUT.glb --svg PATTERN.svg [--pdf PATTERN.pdf] [--paper a4|letter] [--job JOB.json]
+                         [--units M] [--allowance M] [--cut-depth N] [--report FIGURES.json]
+  the garment of OUT.glb (written without --with-body) as sewing pattern panels on one SVG sheet,
+  and tiled on pages in a PDF; M: metres per model unit (or the job's options.units), the seam
+  allowance in metres (default 0.01); N: cut a panel that flattens badly in two, up to N times
+  (default 0). One of --svg, --pdf, --report may be '-' (standard output)`,
+};
 const USAGE = `usage:
-  garment-transfer inspect FILE [--json]   print a mesh's figures (.obj, .glb, .gltf)
-  garment-transfer transfer JOB.json --out OUT.glb [--report REPORT.json] [--with-body] [--deformed-body BODY.glb]
-  garment-transfer batch JOB.json... --out-dir DIR [--with-body] [--threads N]
-  garment-transfer pattern OUT.glb --svg PATTERN.svg [--pdf PATTERN.pdf] [--paper a4|letter] [--job JOB.json]
-                           [--units M] [--allowance M] [--cut-depth N] [--report FIGURES.json]
-                                           the garment of OUT.glb (written without --with-body) as sewing
-                                           pattern panels on one SVG sheet, and tiled on pages in a PDF;
-                                           M: metres per model unit (or the job's options.units), the
-                                           seam allowance in metres (default 0.01); N: cut a panel that
-                                           flattens badly in two, up to N times (default 0)
-  garment-transfer help`;
+${Object.values(USAGES).map((u) => `  ${u.split('\n')[0]}`).join('\n')}
+  garment-transfer --version
+  garment-transfer help [VERB]             VERB --help says more`;
 
 class UsageError extends Error {}
 
+const solverEntry = () => path.join(ROOT, 'solver-wasm', 'pkg-node', 'garment_solver.js');
+
 /** Loads the Node build of the solver, or says how to make it. */
 function loadSolver() {
-  const entry = path.join(ROOT, 'solver-wasm', 'pkg-node', 'garment_solver.js');
+  const entry = solverEntry();
   if (!fs.existsSync(entry)) {
     throw new Error(`the solver is not built yet (${path.relative(process.cwd(), entry)} is missing): run \`npm run setup -- --all\``);
   }
@@ -104,6 +131,7 @@ function formatFigures(f, file) {
 }
 
 function inspect(args) {
+  if (wantsHelp(args)) return help('inspect');
   const json = args.includes('--json');
   const files = args.filter((a) => a !== '--json');
   const unknown = files.find((a) => a.startsWith('--'));
@@ -123,7 +151,9 @@ function inspect(args) {
 
 /** `pattern OUT.glb --svg PATTERN.svg`: the transferred garment as sewing pattern panels (issue 22). */
 function pattern(args) {
+  if (wantsHelp(args)) return help('pattern');
   const { positional, options } = parseOptions(args, ['--svg', '--pdf', '--paper', '--job', '--units', '--allowance', '--cut-depth', '--report'], []);
+  oneStandardOutput(options, ['svg', 'pdf', 'report']);
   const paper = options.paper ?? 'a4';
   if (!['a4', 'letter'].includes(paper)) throw new UsageError(`pattern: --paper is '${paper}'; give a4 or letter`);
   if (positional.length !== 1) throw new UsageError('pattern: name one transferred garment file (OUT.glb)');
@@ -168,7 +198,7 @@ function parseOptions(args, valued, switches) {
   for (let i = 0; i < args.length; i++) {
     const a = args[i];
     if (valued.includes(a)) {
-      if (i + 1 >= args.length || args[i + 1].startsWith('--')) throw new UsageError(`${a} needs a file name`);
+      if (i + 1 >= args.length || args[i + 1].startsWith('--')) throw new UsageError(`${a} needs a value`);
       options[a.slice(2)] = args[++i];
     } else if (switches.includes(a)) options[a.slice(2)] = true;
     else if (a.startsWith('--')) throw new UsageError(`unknown option ${a}`);
@@ -177,9 +207,43 @@ function parseOptions(args, valued, switches) {
   return { positional, options };
 }
 
-/** Writes through a temporary file and a rename, so nothing half-written is left at `file`. */
+/** `--help` or `-h` among a verb's arguments. */
+const wantsHelp = (args) => args.includes('--help') || args.includes('-h');
+
+function help(verb) {
+  if (verb === undefined) {
+    let limits = '';
+    try {
+      limits = `\nlimits: ${meshLimits().text} (checked before a file is read)`;
+    } catch {
+      // the solver is not built: the usage alone
+    }
+    console.log(USAGE + limits);
+  } else if (USAGES[verb]) console.log(`usage: ${USAGES[verb]}`);
+  else throw new UsageError(`help: no command '${verb}' (${Object.keys(USAGES).join(', ')})`);
+}
+
+/** At most one of the named outputs may be `-`: standard output holds one file. */
+function oneStandardOutput(options, names) {
+  const dashes = names.filter((n) => options[n] === '-');
+  if (dashes.length > 1) throw new UsageError(`only one output may be '-' (standard output); ${dashes.map((n) => `--${n}`).join(' and ')} both are`);
+}
+
+/** The version of the package this file came with (package.json beside bin/). */
+function version() {
+  return JSON.parse(fs.readFileSync(path.join(ROOT, 'package.json'), 'utf8')).version;
+}
+
+/**
+ * Writes through a temporary file and a rename, so nothing half-written is left at `file`; `-` is
+ * standard output. The temporary name holds the process and the thread (batch lanes share a pid).
+ */
 function writeAtomically(file, bytes) {
-  const temporary = `${file}.partial-${process.pid}`;
+  if (file === '-') {
+    process.stdout.write(bytes);
+    return;
+  }
+  const temporary = `${file}.partial-${process.pid}-${threadId}`;
   try {
     fs.writeFileSync(temporary, bytes);
     fs.renameSync(temporary, file);
@@ -205,7 +269,18 @@ function checkJobFileSizes(text, folder) {
   }
 }
 
-/** Runs one job file; writes `out`, and `report` / `deformedBody` when named. */
+let sharedTransferer = null;
+/** This thread's `Transferer`: it keeps the last body pair's correspondence for the next job. */
+function transferer() {
+  const { Transferer } = loadSolver();
+  sharedTransferer ??= new Transferer();
+  return sharedTransferer;
+}
+
+/**
+ * Runs one job file; writes `out`, then `report` and `deformedBody` when named. Returns `{cached}`:
+ * whether this thread's Transferer reused the correspondence of the job before.
+ */
 function runJob(jobFile, { out, report, deformedBody, withBody, progress }) {
   let text;
   try {
@@ -218,24 +293,28 @@ function runJob(jobFile, { out, report, deformedBody, withBody, progress }) {
     if (/^[a-z]+:/i.test(uri)) return undefined; // URLs are for the browser
     try {
       return new Uint8Array(fs.readFileSync(path.resolve(folder, uri)));
-    } catch {
-      return undefined;
+    } catch (error) {
+      if (error.code === 'ENOENT') return undefined; // said as missing
+      throw new Error(error.code ?? error.message); // said as "could not be read (EACCES)"
     }
   };
   checkJobFileSizes(text, folder);
-  const { transfer_job } = loadSolver();
-  const output = transfer_job(text, path.basename(jobFile), resolve, progress, Boolean(withBody));
+  const output = transferer().transfer(text, path.basename(jobFile), resolve, progress, Boolean(withBody));
   try {
+    const reportText = output.report();
     writeAtomically(out, output.glb());
-    if (report) writeAtomically(report, output.report());
+    if (report) writeAtomically(report, reportText);
     if (deformedBody) writeAtomically(deformedBody, output.deformed_body_glb());
+    return { cached: JSON.parse(reportText).correspondence?.cached === true };
   } finally {
     output.free();
   }
 }
 
 function transfer(args) {
+  if (wantsHelp(args)) return help('transfer');
   const { positional, options } = parseOptions(args, ['--out', '--report', '--deformed-body'], ['--with-body']);
+  oneStandardOutput(options, ['out', 'report', 'deformed-body']);
   if (positional.length !== 1) throw new UsageError('transfer: name one job file');
   if (!options.out) throw new UsageError('transfer: --out OUT.glb is required');
   const started = Date.now();
@@ -248,50 +327,120 @@ function transfer(args) {
   });
 }
 
-/** `batch`: each job on a worker thread (one wasm instance each), at most `--threads` at once. */
+/** `batch`: the jobs grouped by body pair on long-lived worker lanes (bin/batch.mjs). */
 async function batch(args) {
-  const { positional, options } = parseOptions(args, ['--out-dir', '--threads'], ['--with-body']);
+  if (wantsHelp(args)) return help('batch');
+  const { positional, options } = parseOptions(args, ['--out-dir', '--threads', '--timeout', '--progress', '--summary', '--shard'], ['--with-body', '--resume', '--no-reuse']);
   if (positional.length === 0) throw new UsageError('batch: name at least one job file');
   if (!options['out-dir']) throw new UsageError('batch: --out-dir DIR is required');
-  const threads = options.threads ? Number(options.threads) : Math.max(1, Math.min(positional.length, os.availableParallelism?.() ?? os.cpus().length));
-  if (!Number.isInteger(threads) || threads < 1) throw new UsageError('batch: --threads needs a positive whole number');
-  fs.mkdirSync(options['out-dir'], { recursive: true });
-  const queue = positional.map((jobFile) => {
-    const stem = path.basename(jobFile).replace(/\.job\.json$|\.json$/, '');
-    return { jobFile, out: path.join(options['out-dir'], `${stem}.glb`), report: path.join(options['out-dir'], `${stem}.report.json`), withBody: Boolean(options['with-body']) };
+  if (options['out-dir'] === '-') throw new UsageError("batch: --out-dir is a folder; '-' (standard output) is for one file");
+  const progressMode = options.progress ?? 'text';
+  if (!['text', 'json'].includes(progressMode)) throw new UsageError(`batch: --progress is '${progressMode}'; give text or json`);
+  if (progressMode === 'json' && options.summary === '-') throw new UsageError("batch: --progress json and --summary - both write standard output; give the summary a file");
+  let shard, timeoutS;
+  try {
+    shard = parseShard(options.shard);
+    timeoutS = parseTimeout(options.timeout);
+  } catch (error) {
+    throw new UsageError(`batch: ${error.message}`);
+  }
+  const threadsGiven = options.threads !== undefined;
+  const threads = threadsGiven ? Number(options.threads) : (os.availableParallelism?.() ?? os.cpus().length);
+  if (!Number.isInteger(threads) || threads < 1) throw new UsageError(`batch: --threads is '${options.threads}'; give a whole number >= 1`);
+  if (!fs.existsSync(solverEntry())) loadSolver(); // says how to build it, before any worker starts
+  const reuse = !options['no-reuse'];
+  const withBody = Boolean(options['with-body']);
+  const outDir = options['out-dir'];
+  fs.mkdirSync(outDir, { recursive: true });
+
+  const allGroups = planBatch(positional, outDir);
+  let groups = shard ? shardOf(allGroups, shard) : allGroups;
+  for (const job of groups.flatMap((g) => g.jobs)) job.withBody = withBody;
+  const started = performance.now();
+  const jobs = groups.flatMap((g) => g.jobs);
+  const skipped = new Set(options.resume ? jobs.filter(outputsComplete) : []);
+  groups = groups.map((g) => ({ ...g, jobs: g.jobs.filter((j) => !skipped.has(j)) })).filter((g) => g.jobs.length);
+  // without reuse a job's group buys nothing, and every job may take any lane (the old way)
+  const lanesOf = reuse ? groups : groups.flatMap((g) => g.jobs.map((job, k) => ({ index: g.index + k / g.jobs.length, jobs: [job] })));
+
+  const total = jobs.length;
+  let done = skipped.size;
+  const seconds = () => Number(((performance.now() - started) / 1000).toFixed(3));
+  const emit = (record) => {
+    if (progressMode === 'json') process.stdout.write(`${JSON.stringify({ ...record, done, total, t: seconds() })}\n`);
+  };
+  for (const job of skipped) {
+    emit({ event: 'job', job: job.jobFile, status: 'skipped', out: job.out, report: job.report });
+    if (progressMode === 'text') console.error(`skipped (complete): ${job.jobFile} -> ${job.out}`);
+  }
+  const results = await runLanes(lanesOf, {
+    lanes: threads,
+    script: fileURLToPath(import.meta.url),
+    workerOptions: { workerData: { lane: true } },
+    timeoutS,
+    reuse,
+    onEvent: ({ type, job, line, result }) => {
+      if (type === 'progress') emit({ event: 'stage', job: job.jobFile, ...stageOf(line), message: line });
+      else if (type === 'result') {
+        done++;
+        emit({ event: 'job', job: job.jobFile, status: result.status, out: job.out, report: job.report, seconds: Number(result.seconds.toFixed(3)), correspondence_cached: result.cached ?? null, ...(result.error ? { error: result.error } : {}) });
+        if (result.status === 'ok') {
+          if (progressMode === 'text') console.error(`done: ${job.jobFile} -> ${job.out} (${result.seconds.toFixed(1)} s${result.cached ? ', correspondence reused' : ''})`);
+        } else console.error(`garment-transfer: ${result.error}`);
+      }
+    },
   });
-  let failed = 0;
-  const runOne = (job) =>
-    new Promise((resolve) => {
-      const worker = new Worker(fileURLToPath(import.meta.url), { workerData: job });
-      let settled = false;
-      const finish = (error) => {
-        if (settled) return;
-        settled = true;
-        if (error) {
-          failed++;
-          console.error(`garment-transfer: ${error}`);
-        } else console.error(`done: ${job.jobFile} -> ${job.out}`);
-        resolve();
-      };
-      worker.on('message', (m) => finish(m.error));
-      worker.on('error', (e) => finish(`${job.jobFile}: ${e.message}`));
-      worker.on('exit', (code) => finish(code === 0 ? null : `${job.jobFile}: the worker stopped (exit ${code})`));
-    });
-  const lanes = Array.from({ length: Math.min(threads, queue.length) }, async () => {
-    while (queue.length) await runOne(queue.shift());
+
+  const byJob = new Map(results.map((r) => [r.job, r.result]));
+  const groupOf = new Map(allGroups.flatMap((g) => g.jobs.map((j) => [j.jobFile, g.index])));
+  const rows = jobs.map((job) => {
+    const result = skipped.has(job) ? { status: 'skipped' } : byJob.get(job);
+    return {
+      job: job.jobFile,
+      body_pair: groupOf.get(job.jobFile),
+      status: result.status,
+      out: job.out,
+      report: job.report,
+      seconds: result.seconds === undefined ? null : Number(result.seconds.toFixed(3)),
+      correspondence_cached: result.cached ?? null,
+      ...(result.error ? { error: result.error } : {}),
+    };
   });
-  await Promise.all(lanes);
-  if (failed) throw new Error(`${failed} of ${positional.length} jobs failed`);
+  const count = (status) => rows.filter((r) => r.status === status).length;
+  const summary = {
+    version: 1,
+    shard: shard ? `${shard.index}/${shard.count}` : null,
+    reuse,
+    lanes: Math.max(1, Math.min(threads, lanesOf.length)),
+    body_pairs: new Set(rows.map((r) => r.body_pair)).size,
+    correspondences_computed: rows.filter((r) => r.status === 'ok' && r.correspondence_cached === false).length,
+    totals: { jobs: rows.length, ok: count('ok'), failed: count('failed'), timed_out: count('timeout'), skipped: count('skipped'), seconds: seconds() },
+    jobs: rows,
+  };
+  if (options.summary) writeAtomically(options.summary, options.summary === '-' ? `${JSON.stringify(summary)}\n` : `${JSON.stringify(summary, null, 2)}\n`);
+  const failed = summary.totals.failed + summary.totals.timed_out;
+  if (failed) throw new Error(`${failed} of ${rows.length} jobs failed`);
 }
 
-if (!isMainThread && workerData?.jobFile) {
+// A batch lane: loads the solver once, then runs the jobs it is sent on this thread's Transferer.
+if (!isMainThread && workerData?.lane) {
   try {
-    runJob(workerData.jobFile, { ...workerData, progress: undefined });
-    parentPort.postMessage({});
+    transferer();
+    parentPort.postMessage({ type: 'ready' });
   } catch (error) {
-    parentPort.postMessage({ error: error.message });
+    parentPort.postMessage({ type: 'failed', error: error.message });
   }
+  parentPort.on('message', (job) => {
+    try {
+      const progress = (line) => parentPort.postMessage({ type: 'progress', line });
+      const { cached } = runJob(job.jobFile, { out: job.out, report: job.report, withBody: job.withBody, progress });
+      parentPort.postMessage({ type: 'result', cached });
+    } catch (error) {
+      // the job's path where the message does not name the job (a solver failure names no file)
+      const message = error.message.includes(path.basename(job.jobFile)) ? error.message : `${job.jobFile}: ${error.message}`;
+      parentPort.postMessage({ type: 'result', error: message, kind: error?.kind });
+    }
+  });
 }
 
 export async function main(argv) {
@@ -310,18 +459,15 @@ export async function main(argv) {
       case 'pattern':
         pattern(rest);
         return 0;
+      case '--version':
+        if (rest.length) throw new UsageError(`--version takes no arguments (got ${rest[0]})`);
+        console.log(version());
+        return 0;
       case 'help':
       case '--help':
-      case '-h': {
-        let limits = '';
-        try {
-          limits = `\nlimits: ${meshLimits().text} (checked before a file is read)`;
-        } catch {
-          // the solver is not built: the usage alone
-        }
-        console.log(USAGE + limits);
+      case '-h':
+        help(rest[0]);
         return 0;
-      }
       default:
         throw new UsageError(command ? `unknown command '${command}'` : 'name a command');
     }
