@@ -56,7 +56,7 @@ export function runLarge(target, made) {
     stages.push({ stage, ms: now - since, peak_mib: s.peak_bytes / MiB, held_mib: s.live_bytes / MiB, linear_mib: s.linear_memory_bytes / MiB });
     since = now;
   };
-  const out = solver.transfer_job(JSON.stringify(job), 'large.job.json', resolve, (line) => {
+  const out = new solver.Transferer().transfer(JSON.stringify(job), 'large.job.json', resolve, (line) => {
     if (line.startsWith('warning')) return;
     close();
     stage = line;

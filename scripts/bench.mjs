@@ -132,10 +132,11 @@ if (only !== 'native') {
   const folder = path.dirname(presetFile);
   const resolve = (uri) => { try { return new Uint8Array(fs.readFileSync(path.resolve(folder, uri))); } catch { return undefined; } };
   const reports = [];
+  const transferer = new solver.Transferer();
   for (let r = 0; r < runs; r++) {
     // every run solves the correspondence: the cache would answer the repeats in 1 ms
-    solver.forget_cached_correspondence();
-    const out = solver.transfer_job(fs.readFileSync(presetFile, 'utf8'), 'shirt-human-to-cow.job.json', resolve, undefined, false);
+    transferer.forget_correspondence();
+    const out = transferer.transfer(fs.readFileSync(presetFile, 'utf8'), 'shirt-human-to-cow.job.json', resolve, undefined, false);
     reports.push(JSON.parse(out.report()));
     out.free();
   }

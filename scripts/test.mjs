@@ -93,7 +93,7 @@ const SUITES = [
   },
   {
     id: 'g', name: 'clippy', title: 'Rust lints (cargo clippy -D warnings)',
-    plan: needs(['solver-wasm/Cargo.toml'], { cmd: 'cargo', args: ['clippy', ...NATIVE_PROFILE, '--all-targets', '--features', 'bench,debug-faults', '--', '-D', 'warnings'], cwd: 'solver-wasm' }),
+    plan: needs(['solver-wasm/Cargo.toml'], { cmd: 'cargo', args: ['clippy', ...NATIVE_PROFILE, '--all-targets', '--features', 'gpu,bench,debug-faults', '--', '-D', 'warnings'], cwd: 'solver-wasm' }),
   },
   {
     id: 'a', name: 'rust', title: 'native Rust tests',

@@ -6,7 +6,6 @@
 use std::path::Path;
 use std::time::Instant;
 
-use garment_solver::correspondence::forget_cached_correspondence;
 use garment_solver::import::read_mesh;
 use garment_solver::job::Job;
 use garment_solver::mesh::Mesh;
@@ -36,7 +35,6 @@ fn main() {
     let now_ms = || start.elapsed().as_secs_f64() * 1e3;
     let reports: Vec<serde_json::Value> = (0..runs)
         .map(|_| {
-            forget_cached_correspondence();
             let result = run_transfer(&job, &source, &target, &garments, &now_ms, &mut |_| {}).unwrap_or_else(|e| fail(&e.to_string()));
             let r = result.report;
             json!({

@@ -1,12 +1,11 @@
-//! Development runner: a job file natively (what `garment-transfer transfer` does in wasm), printing
-//! the report's correspondence and garment figures and writing the deformed body and the garments
-//! as OBJ into OUT_DIR (for looking at while tuning).
+//! Development runner: a job file natively through the same pipeline as `garment-transfer transfer`
+//! (`pipeline::run_job_file`), printing the report's correspondence and garment figures and writing
+//! the result `.glb`, the deformed body and the garments as OBJ into OUT_DIR (for looking at while
+//! tuning).
 //!
 //!     cargo run --release --example run_job -- public/presets/shirt-human-to-cow.job.json /tmp/out
-use garment_solver::import::read_mesh;
-use garment_solver::job::Job;
-use garment_solver::mesh::Mesh;
-use garment_solver::transfer::run_transfer;
+use garment_solver::pipeline::{run_job_file, JobMeshes};
+use garment_solver::transfer::TransferSession;
 use glam::DVec3;
 use std::path::Path;
 
@@ -30,21 +29,24 @@ fn main() {
     let job_path = Path::new(&args[1]);
     let out = Path::new(&args[2]);
     std::fs::create_dir_all(out).expect("out dir");
-    let folder = job_path.parent().unwrap_or(Path::new("."));
+    let folder = job_path.parent().unwrap_or(Path::new(".")).to_path_buf();
     let text = std::fs::read_to_string(job_path).expect("job");
-    let job = Job::parse(&text, &args[1]).unwrap_or_else(|e| panic!("{e}"));
-    let load = |uri: &str| -> Mesh {
-        let path = folder.join(uri);
-        let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        let side = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-        read_mesh(uri, &bytes, &|name: &str| std::fs::read(side.join(name)).ok()).unwrap_or_else(|e| panic!("{e}"))
+    // the files a job names, relative to it (pipeline::Fetch): missing, or unreadable with why
+    let fetch = |uri: &str| -> Result<Option<Vec<u8>>, String> {
+        match std::fs::read(folder.join(uri)) {
+            Ok(bytes) => Ok(Some(bytes)),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+            Err(e) => Err(e.to_string()),
+        }
     };
-    let (source, target) = (load(&job.source_body.uri), load(&job.target_body.uri));
-    let garments: Vec<Mesh> = job.garments.iter().map(|g| load(&g.uri)).collect();
     let clock = std::time::Instant::now();
     let now = || clock.elapsed().as_secs_f64() * 1e3;
-    let result = run_transfer(&job, &source, &target, &garments, &now, &mut |line| eprintln!("{line}")).unwrap_or_else(|e| panic!("{e}"));
-    let report = &result.report;
+    let mut session = TransferSession::new();
+    let output = run_job_file(&mut session, &text, &args[1], &fetch, false, &now, &mut |line| eprintln!("{line}")).unwrap_or_else(|e| panic!("{e}"));
+    let (job, result) = (&output.job, &output.result);
+    let JobMeshes { source, target, garments } = &output.meshes;
+    std::fs::write(out.join("result.glb"), &output.glb).expect("glb");
+    let report = &output.report;
     println!("timings {}", report["timings_ms"]);
     println!("correspondence {}", report["correspondence"]);
     for m in report["metrics"].as_array().into_iter().flatten() {
@@ -74,10 +76,10 @@ fn main() {
     }
     // issue 16: per garment triangle, the cosine against the body under it on the source and on the
     // result (SPEC section 5's `garment_turned`), for looking at where a garment turns over
-    let (source_bvh, target_bvh) = (garment_solver::bvh::Bvh::new(&source), garment_solver::bvh::Bvh::new(&target));
+    let (source_bvh, target_bvh) = (garment_solver::bvh::Bvh::new(source), garment_solver::bvh::Bvh::new(target));
     for (g, p) in garments.iter().zip(&result.garments) {
-        let before = garment_solver::garment_metrics::body_cosines(&g.positions, &g.triangles, &source, &source_bvh);
-        let after = garment_solver::garment_metrics::body_cosines(p, &g.triangles, &target, &target_bvh);
+        let before = garment_solver::garment_metrics::body_cosines(&g.positions, &g.triangles, source, &source_bvh);
+        let after = garment_solver::garment_metrics::body_cosines(p, &g.triangles, target, &target_bvh);
         let cosines = serde_json::json!({ "source": before, "result": after });
         std::fs::write(out.join(format!("{}.cosines.json", g.name)), cosines.to_string()).expect("cosines");
     }

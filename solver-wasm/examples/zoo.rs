@@ -1,4 +1,4 @@
-//! Writes the procedural quadruped zoo (issue 16, tests/support/zoo.rs) to a folder: `<case>.obj` and
+//! Writes the procedural quadruped zoo (issue 16, tests/it/support/zoo.rs) to a folder: `<case>.obj` and
 //! `<case>.job.json` per case. Each job is the preset shirt-human-to-cow with the target body, the
 //! marker targets and the loop targets of the case; its source body and garment are the repo's, named
 //! by absolute path, so the jobs run from anywhere:
@@ -10,7 +10,7 @@
 //! `--perturb F` moves each marker target by up to F of the diagonal (seeded by `--seed`, default 1),
 //! snapped back onto the surface.
 
-#[path = "../tests/support/zoo.rs"]
+#[path = "../tests/it/support/zoo.rs"]
 mod zoo;
 
 use std::path::{Path, PathBuf};

@@ -41,6 +41,7 @@ use crate::mesh::{triangle_area, vertex_normals, Mesh};
 use crate::pcg::{PcgOptions, SpdSolver};
 use crate::preconditioner::{CholeskyLayout, Preconditioner, SparseCholesky};
 use crate::similarity::{fit_similarity, Similarity};
+use crate::solve_context::SolveContext;
 use crate::sparse::{linear_combination, normal_matrix, normal_rhs, FixedSplit, Triplets};
 use crate::topology::Topology;
 use crease_repair::{repair_creases, CreaseRepair, CreaseRepairOptions};
@@ -49,7 +50,7 @@ use fold_relaxation::{foldedness, relax_folds, smoothstep, untangle, FoldRelaxat
 /// Relative residual of the schedule's solves (PCG preconditioned by the step's Cholesky factor).
 /// The matches are yes-or-no decisions on the solution (a normal within `match_normal_cosine`, the
 /// closest accepted face). Solved in the target's own frame, 1e-8 let moving, turning and scaling the
-/// target tip a few of them (tests/transfer_invariance.rs: the shirt on the cow moved by 3.7e-3 D), so
+/// target tip a few of them (tests/it/transfer_invariance.rs: the shirt on the cow moved by 3.7e-3 D), so
 /// the tolerance was 1e-12; in the work frame, which is the same for every frame of the target (see
 /// `correspondence`), 1e-8 passes too (1.8e-7 D). 1e-10 is kept for the figures: on the presets 1e-8
 /// left the fox 8 of its 751 triangles under the shirt flipped in wasm (1.07%) where 1e-10 leaves 7
@@ -235,37 +236,51 @@ pub struct Phases {
     pub evaluation: f64,
 }
 
-thread_local! {
-    /// The last correspondence computed on this thread, with the key of what it was computed from.
-    static LAST: std::cell::RefCell<Option<(u64, Correspondence)>> = const { std::cell::RefCell::new(None) };
+/// The last correspondence computed, with the key of what it was computed from: a second garment on
+/// the same pair (another job of a wardrobe in `batch`, the trousers after the shirt in the app)
+/// skips the solve. Owned by what runs transfers one after another (`transfer::TransferSession`: the
+/// app's transfer worker, a batch worker), one entry: the deformed body and its flags, a few hundred
+/// kilobytes.
+#[derive(Default)]
+pub struct CorrespondenceCache {
+    last: Option<(u64, Correspondence)>,
 }
 
-/// `correspondence`, remembered per (source body, target body, markers, options): a second garment
-/// on the same pair (another job of a wardrobe in `batch`, the trousers after the shirt in the app)
-/// skips the solve. One entry per thread (a Worker, a batch thread): the deformed body and its flags,
-/// a few hundred kilobytes. Returns the correspondence and whether it came from the cache.
-///
-/// # Errors
-/// As `correspondence`.
-pub fn cached_correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options: &CorrespondenceOptions, now_ms: &dyn Fn() -> f64) -> Result<(Correspondence, bool)> {
-    let key = correspondence_key(source, target, markers, options);
-    if let Some(hit) = LAST.with(|last| last.borrow().as_ref().filter(|(k, _)| *k == key).map(|(_, c)| c.clone())) {
-        return Ok((hit, true));
+impl CorrespondenceCache {
+    /// `correspondence`, or the remembered one when the source body, target body, markers, options
+    /// and the context's backend are those it was computed from. Returns whether it came from here.
+    ///
+    /// # Errors
+    /// As `correspondence`.
+    pub fn get_or_compute(
+        &mut self,
+        source: &Mesh,
+        target: &Mesh,
+        markers: &[Marker],
+        options: &CorrespondenceOptions,
+        context: &SolveContext,
+        now_ms: &dyn Fn() -> f64,
+    ) -> Result<(Correspondence, bool)> {
+        let key = correspondence_key(source, target, markers, options, context);
+        if let Some((_, hit)) = self.last.as_ref().filter(|(k, _)| *k == key) {
+            return Ok((hit.clone(), true));
+        }
+        let fresh = correspondence(source, target, markers, options, context, now_ms)?;
+        self.last = Some((key, fresh.clone()));
+        Ok((fresh, false))
     }
-    let fresh = correspondence(source, target, markers, options, now_ms)?;
-    LAST.with(|last| *last.borrow_mut() = Some((key, fresh.clone())));
-    Ok((fresh, false))
-}
 
-/// Empties this thread's correspondence cache (the benchmark times the solve itself; a user never needs
-/// this: the cache key covers everything the result depends on).
-pub fn forget_cached_correspondence() {
-    LAST.with(|last| *last.borrow_mut() = None);
+    /// Forgets the remembered correspondence (the benchmark times the solve itself; a user never
+    /// needs this: the key covers everything the result depends on).
+    pub fn clear(&mut self) {
+        self.last = None;
+    }
 }
 
 /// A hash of everything the correspondence depends on (bit patterns of the positions, the
-/// triangles, the markers and the options).
-fn correspondence_key(source: &Mesh, target: &Mesh, markers: &[Marker], options: &CorrespondenceOptions) -> u64 {
+/// triangles, the markers and the options) and where its solves run (the GPU's answer differs from
+/// the CPU's within the solves' tolerance).
+fn correspondence_key(source: &Mesh, target: &Mesh, markers: &[Marker], options: &CorrespondenceOptions, context: &SolveContext) -> u64 {
     use std::hash::{Hash, Hasher};
     let mut h = std::collections::hash_map::DefaultHasher::new();
     for mesh in [source, target] {
@@ -280,6 +295,7 @@ fn correspondence_key(source: &Mesh, target: &Mesh, markers: &[Marker], options:
         m.target.to_array().map(f64::to_bits).hash(&mut h);
     }
     serde_json::to_string(options).unwrap_or_default().hash(&mut h);
+    (context.decision().backend.as_str(), context.routes()).hash(&mut h);
     h.finish()
 }
 
@@ -293,7 +309,14 @@ pub fn snap_to_vertex(source: &Mesh, bvh: &Bvh, position: DVec3) -> Option<u32> 
 /// # Errors
 /// `Error::Input` for fewer than 3 markers, two markers on one source vertex, markers on one line, or
 /// a source triangle of zero area; solver errors as `SpdSolver`.
-pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options: &CorrespondenceOptions, now_ms: &dyn Fn() -> f64) -> Result<Correspondence> {
+pub fn correspondence(
+    source: &Mesh,
+    target: &Mesh,
+    markers: &[Marker],
+    options: &CorrespondenceOptions,
+    context: &SolveContext,
+    now_ms: &dyn Fn() -> f64,
+) -> Result<Correspondence> {
     check_markers(source, markers)?;
     let mut phases = Phases::default();
     let mut mark = now_ms();
@@ -346,7 +369,7 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
     let mut system = System::new(&base, &fixed)?;
     let mut steps = Vec::new();
     lap(&mut phases.setup);
-    let (iterations, relative_residual) = system.solve(&Triplets::new(unknowns, unknowns), &base_rhs, &fixed_values, &mut x, true, &mut phases, &mut lap)?;
+    let (iterations, relative_residual) = system.solve(&Triplets::new(unknowns, unknowns), &base_rhs, &fixed_values, &mut x, true, context, &mut phases, &mut lap)?;
     let mut state = area_check(&x[..n], source, &rest_areas);
     steps.push(StepReport { closest_point_weight: 0.0, collapsed_share: state.collapsed_share, accepted: true, pcg_iterations: iterations, relative_residual });
 
@@ -358,7 +381,7 @@ pub fn correspondence(source: &Mesh, target: &Mesh, markers: &[Marker], options:
             let (extra, extra_rhs) = closest_point_terms(&x[..n], &mut hints, source, &work_target, &target_bvh, &target_normals, &target_vertex_normals, weight, options);
             let rhs: Vec<Vec<f64>> = (0..3).map(|r| base_rhs[r].iter().zip(&extra_rhs[r]).map(|(a, b)| a + b).collect()).collect();
             lap(&mut phases.matches);
-            let (iterations, relative_residual) = system.solve(&extra, &rhs, &fixed_values, &mut x, round == 0, &mut phases, &mut lap)?;
+            let (iterations, relative_residual) = system.solve(&extra, &rhs, &fixed_values, &mut x, round == 0, context, &mut phases, &mut lap)?;
             let next = area_check(&x[..n], source, &rest_areas);
             let accepted = next.collapsed_share <= options.max_collapsed_share.max(state.collapsed_share);
             steps.push(StepReport { closest_point_weight: weight, collapsed_share: next.collapsed_share, accepted, pcg_iterations: iterations, relative_residual });
@@ -512,6 +535,7 @@ impl System {
         fixed_values: &[Vec<f64>; 3],
         x: &mut [DVec3],
         refactor: bool,
+        context: &SolveContext,
         phases: &mut Phases,
         lap: &mut dyn FnMut(&mut f64),
     ) -> Result<(usize, f64)> {
@@ -538,7 +562,7 @@ impl System {
             None => {
                 let options = PcgOptions { tolerance: SOLVE_TOLERANCE, ..Default::default() };
                 let factor = |m: &CsrMatrix<f64>| Ok(Preconditioner::Cholesky(SparseCholesky::with_layout(m, FACTOR_LAYOUT)?));
-                self.solver = Some(SpdSolver::with_preconditioner(matrix, &factor)?.named("correspondence").with_options(options));
+                self.solver = Some(context.adopt(SpdSolver::with_preconditioner(matrix, &factor)?.named("correspondence").with_options(options)));
             }
         }
         lap(&mut phases.factorizations);

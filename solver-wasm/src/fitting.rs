@@ -42,6 +42,8 @@
 //! garment's boundary); otherwise its nearest layer gives the clearance. Inner garments are oriented
 //! outward (flipped if most of their normals face the body).
 
+use std::rc::Rc;
+
 use glam::DVec3;
 use nalgebra_sparse::CsrMatrix;
 use serde::{Deserialize, Serialize};
@@ -49,9 +51,10 @@ use serde::{Deserialize, Serialize};
 use crate::bvh::Bvh;
 use crate::error::{Error, Result};
 use crate::mesh::{vertex_normals, Mesh, SurfacePoint};
-use crate::pcg::{PcgOptions, SpdSolver};
+use crate::pcg::{PcgOptions, SolveRoute, SpdSolver};
 use crate::preconditioner::PreconditionerKind;
 use crate::shape_transfer::surface_normal;
+use crate::solve_context::SolveContext;
 use crate::sparse::Triplets;
 use crate::topology::Topology;
 
@@ -80,7 +83,7 @@ pub struct FittingOptions {
     pub push_out_weight: f64,
     /// Extra local/global sweeps per round of the drape (see the module notes), each one more local
     /// step and one more solve with the round's factor (no factorization). 0 keeps the rounds' own
-    /// sweep only. Default 2, chosen on the 35 zoo characters (tests/support/zoo.rs, shirt): 0, 2
+    /// sweep only. Default 2, chosen on the 35 zoo characters (tests/it/support/zoo.rs, shirt): 0, 2
     /// and 6 left 2, 15 and 13 of them with `garment_turned` <= 1% (median 1.51%, 1.18%, 1.24%) and
     /// 23, 28 and 29 with every hem within 1.5.
     pub drape_sweeps: usize,
@@ -361,6 +364,8 @@ pub struct Fitting {
     /// Per vertex, the value indices of its 3 x 3 diagonal block (row-major).
     blocks: Vec<[usize; 9]>,
     solver: Option<SpdSolver>,
+    /// Where the solver's solves go first (`routed`); none: the CPU PCG.
+    route: Option<Rc<dyn SolveRoute>>,
 }
 
 impl Fitting {
@@ -455,7 +460,14 @@ impl Fitting {
             base,
             blocks,
             solver: None,
+            route: None,
         })
+    }
+
+    /// Solves through `context`'s route (the GPU, where the job's backend chose it).
+    pub fn routed(mut self, context: &SolveContext) -> Self {
+        self.route = context.route();
+        self
     }
 
     /// The side of the body each garment triangle faces on the source: `cosines` (#Fg) between each
@@ -594,7 +606,13 @@ impl Fitting {
                     solver.refactor(matrix)?;
                     solver
                 }
-                None => SpdSolver::new(matrix, PreconditionerKind::Cholesky)?.named("fitting").with_options(PcgOptions { tolerance: 1e-10, max_iterations: 2_000 }),
+                None => {
+                    let solver = SpdSolver::new(matrix, PreconditionerKind::Cholesky)?.named("fitting").with_options(PcgOptions { tolerance: 1e-10, max_iterations: 2_000 });
+                    match &self.route {
+                        Some(route) => solver.routed(route.clone()),
+                        None => solver,
+                    }
+                }
             };
             // Local/global sweeps of the drape with this round's factor: the edge targets are the
             // triangles' shapes turned to fit the current garment (and to face the side of the body

@@ -6,7 +6,7 @@
 //! strip of faces it crosses and pulling it taut, re-routed around vertices until locally shortest).
 //! The tape measure (`girth`) reads the plane section through the points as a tailor's tape would.
 //!
-//! # Measured (tests/geodesic.rs, release build, native; the same cases pass under wasm-pack --node)
+//! # Measured (tests/it/geodesic.rs, release build, native; the same cases pass under wasm-pack --node)
 //! - Jittered cylinders with random diagonals, 32 x 12, 64 x 24 and 128 x 48 quads, a 4-point loop at
 //!   one height: geodesic -0.185 %, -0.048 %, -0.011 % from 2 pi r (the inscribed polygon's chord
 //!   error, pi^2 / 6n^2); the edge-graph (Dijkstra) loop through the same points +2.9 %, +3.4 %,
@@ -265,15 +265,4 @@ impl LoopPath {
 pub fn geodesic_loop(mesh: &Mesh, topology: &Topology, loop_name: &str, points: &[SurfacePoint]) -> Result<SurfaceLoop> {
     let solver = GeodesicSolver::new(mesh, topology);
     Ok(LoopPath::new(&solver, loop_name, points)?.to_surface_loop())
-}
-
-/// Measures a loop the chosen way (`LoopMeasure::Geodesic` or `Tape`).
-///
-/// # Errors
-/// As `geodesic_loop` or `girth::tape_loop`.
-pub fn measure_loop(mesh: &Mesh, topology: &Topology, loop_name: &str, points: &[SurfacePoint], measure: LoopMeasure) -> Result<SurfaceLoop> {
-    match measure {
-        LoopMeasure::Geodesic => geodesic_loop(mesh, topology, loop_name, points),
-        LoopMeasure::Tape => crate::girth::tape_loop(mesh, topology, loop_name, points),
-    }
 }

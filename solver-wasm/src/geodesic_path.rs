@@ -21,7 +21,7 @@
 //!
 //! # Alternatives considered
 //! - The edge-graph path itself overestimates by 2-6 % on regular meshes and 18 % on a low-poly body,
-//!   differently at each resolution (`tests/geodesic.rs` prints it beside the geodesic), so the ratio
+//!   differently at each resolution (`tests/it/geodesic.rs` prints it beside the geodesic), so the ratio
 //!   of two loops drawn on meshes of different resolution would be off by several percent.
 //! - One start or two: a bumpy body has several local geodesics between two far points (round either
 //!   side of a bump); on 2,000 random pairs over makehuman_base, starting from `a` and from `b` gave

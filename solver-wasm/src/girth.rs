@@ -206,3 +206,14 @@ fn symmetric_eigen(mut a: [[f64; 3]; 3]) -> ([f64; 3], [[f64; 3]; 3]) {
     let vectors = [0, 1, 2].map(|k| [v[0][k], v[1][k], v[2][k]]);
     ([a[0][0], a[1][1], a[2][2]], vectors)
 }
+
+/// Measures a loop the chosen way (`LoopMeasure::Geodesic` or `Tape`).
+///
+/// # Errors
+/// As `geodesic::geodesic_loop` or `tape_loop`.
+pub fn measure_loop(mesh: &Mesh, topology: &Topology, loop_name: &str, points: &[SurfacePoint], measure: LoopMeasure) -> Result<SurfaceLoop> {
+    match measure {
+        LoopMeasure::Geodesic => crate::geodesic::geodesic_loop(mesh, topology, loop_name, points),
+        LoopMeasure::Tape => tape_loop(mesh, topology, loop_name, points),
+    }
+}

@@ -11,7 +11,9 @@ use crate::correspondence::CorrespondenceOptions;
 use crate::error::{Error, Result};
 use crate::geodesic::LoopMeasure;
 use crate::scale_field::ScaleEnergy;
+pub use crate::solve_context::SolverBackend;
 use crate::texture::TextureOptions;
+pub use crate::texture::WeightDab;
 
 /// A mesh reference: a path relative to the job file, a URL, or a data URI.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -51,16 +53,6 @@ pub struct LoopPair {
     pub measure: LoopMeasure,
 }
 
-/// A texture-weight brush dab in garment space.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct WeightDab {
-    pub garment: usize,
-    pub center: [f64; 3],
-    pub radius: f64,
-    pub weight: f64,
-}
-
 /// Solver options; each has a documented default.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
@@ -75,90 +67,11 @@ pub struct JobOptions {
     pub texture: TextureOptions,
     /// Where the big linear solves run: `auto` (default: the GPU where an adapter exists and the
     /// system is above the measured crossover, else the CPU), `cpu`, or `gpu` (the GPU wherever one
-    /// is usable; the CPU, with the reason in the report, where not). See `gpu::backend`.
+    /// is usable; the CPU, with the reason in the report, where not). See `solve_context`.
     pub backend: SolverBackend,
     /// Metres per model unit (0.01 for a model in centimetres), for what is made in real units: the
     /// sewing pattern (`pattern`). None: not given (the pattern then asks for it).
     pub units: Option<f64>,
-}
-
-/// The `backend` job option.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum SolverBackend {
-    #[default]
-    Auto,
-    Cpu,
-    Gpu,
-}
-
-/// Where a job's solves ran and why (the report's `solver.backend` and `solver.why`).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct BackendDecision {
-    /// `cpu-pcg` or `gpu-pcg`.
-    pub backend: String,
-    pub requested: SolverBackend,
-    pub why: String,
-    /// The GPU adapter found, if any.
-    pub adapter: Option<String>,
-}
-
-impl SolverBackend {
-    /// Decides the backend for a job whose largest system has `largest_unknowns` unknowns; while the
-    /// guard lives, a GPU choice routes the stages' solves to the GPU. Builds without the `gpu`
-    /// feature (the default and the wasm builds) always run the CPU and say why.
-    pub fn decide(self, largest_unknowns: usize) -> (BackendDecision, BackendGuard) {
-        #[cfg(all(feature = "gpu", not(target_arch = "wasm32")))]
-        {
-            use crate::gpu::backend::{decide, RouteGuard, HARDWARE_CROSSOVER_UNKNOWNS};
-            let (decision, context) = decide(self, largest_unknowns, &crate::gpu::GpuOptions::default());
-            let min = if self == SolverBackend::Gpu { 0 } else { HARDWARE_CROSSOVER_UNKNOWNS };
-            (decision, BackendGuard { route: context.map(|c| RouteGuard::install(c, min)) })
-        }
-        #[cfg(not(all(feature = "gpu", not(target_arch = "wasm32"))))]
-        {
-            let _ = largest_unknowns;
-            let why = match self {
-                SolverBackend::Cpu => "the job asks for the CPU (options.backend = cpu)",
-                SolverBackend::Auto => "auto: this build has no GPU path (the browser and Node packages run the pipeline synchronously in wasm, where WebGPU cannot be waited on; native builds need the gpu feature)",
-                SolverBackend::Gpu => "the job asks for the GPU, but this build has no GPU path (the browser and Node packages run the pipeline synchronously in wasm, where WebGPU cannot be waited on; native builds need the gpu feature); the CPU ran",
-            };
-            (BackendDecision { backend: "cpu-pcg".into(), requested: self, why: why.into(), adapter: None }, BackendGuard {})
-        }
-    }
-}
-
-/// Keeps a job's GPU route installed (gpu feature, native); a no-op otherwise.
-pub struct BackendGuard {
-    #[cfg(all(feature = "gpu", not(target_arch = "wasm32")))]
-    route: Option<crate::gpu::backend::RouteGuard>,
-}
-
-impl BackendGuard {
-    /// The report's `solver` fields `backend`, `why`, `requested`, `adapter` and `solves` (each
-    /// routed solve and where it ran). A GPU choice under which no solve ran on the GPU reports
-    /// `cpu-pcg` with the reasons.
-    pub fn finish(self, decision: &BackendDecision) -> serde_json::Value {
-        #[cfg(all(feature = "gpu", not(target_arch = "wasm32")))]
-        let solves = self.route.as_ref().map(|r| r.take_log()).unwrap_or_default();
-        #[cfg(not(all(feature = "gpu", not(target_arch = "wasm32"))))]
-        let solves: Vec<serde_json::Value> = Vec::new();
-        #[cfg_attr(not(all(feature = "gpu", not(target_arch = "wasm32"))), allow(unused_mut))]
-        let (mut backend, mut why) = (decision.backend.clone(), decision.why.clone());
-        #[cfg(all(feature = "gpu", not(target_arch = "wasm32")))]
-        if backend == "gpu-pcg" && !solves.iter().any(|s| s.ran_on == "gpu") {
-            backend = "cpu-pcg".into();
-            let notes: Vec<String> = solves.iter().filter_map(|s| s.note.clone().map(|n| format!("{}: {n}", s.system))).collect();
-            why = format!("{why}; but no solve ran on the GPU ({})", if notes.is_empty() { "no routed solve".into() } else { notes.join("; ") });
-        }
-        serde_json::json!({
-            "backend": backend,
-            "why": why,
-            "requested": decision.requested,
-            "adapter": decision.adapter,
-            "solves": solves,
-        })
-    }
 }
 
 /// A whole job.

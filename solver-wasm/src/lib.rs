@@ -9,6 +9,8 @@
 //!   loops (geodesic and tape measure) for the scale stage.
 //! - `inspect`: a mesh's figures, as `garment-transfer inspect` prints them.
 //! - `sparse`, `pcg`, `preconditioner`: triplet assembly, preconditioned conjugate gradient.
+//! - `solve_context`: where a transfer's big solves run (the backend choice, the GPU route, the log of
+//!   each routed solve), passed down to the stages; no solver state lives in a thread-local.
 //! - `laplacian`, `deformation_gradient`: the operators the stages assemble.
 //! - `texture`, `texture_metrics`, `procedural_texture`: the texture stage (eq. 4), its SPEC figures,
 //!   the built-in textures.
@@ -16,7 +18,7 @@
 //!   skin weights (closest point, then inpainting where it is unreliable); `skin_fit`, the weights
 //!   refined against the body's own clips; `rigging`, the stage and
 //!   its figures at sampled frames.
-//! - `api`: the only file with `#[wasm_bindgen]` (compiled for wasm32 only).
+//! - `api/`: the only module with `#[wasm_bindgen]` (compiled for wasm32 only), a file per class.
 //! - `bench_systems`, `bench_stages`, `texture_bench`: `npm run bench`'s measurements, only with the
 //!   `bench` feature (off in the shipped wasm packages); the `debug-faults` feature adds the test-only
 //!   fault hook `api::debug_panic`.
@@ -57,12 +59,14 @@ pub mod laplacian;
 pub mod obj;
 pub mod pattern;
 pub mod pcg;
+pub mod pipeline;
 pub mod preconditioner;
 pub mod procedural_texture;
 pub mod scale_field;
 pub mod scale_stage;
 pub mod shape_transfer;
 pub mod similarity;
+pub mod solve_context;
 pub mod sparse;
 pub mod texture;
 #[cfg(feature = "bench")]

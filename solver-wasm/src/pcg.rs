@@ -5,6 +5,8 @@
 //! residual drifts from the true one after thousands of iterations, so when it reports convergence the
 //! true residual is computed, and if it is still above tolerance the recurrence restarts from it.
 
+use std::rc::Rc;
+
 use nalgebra_sparse::CsrMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -256,6 +258,12 @@ fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
     }
 }
 
+/// Somewhere other than this PCG to solve a system (a solve context's GPU route, `solve_context`).
+pub trait SolveRoute: std::fmt::Debug {
+    /// Solves one system per column of `rhs`, or returns `None` to have the CPU PCG solve it.
+    fn solve(&self, solver: &SpdSolver, rhs: &[&[f64]], warm_start: Option<&[&[f64]]>) -> Option<Result<Vec<Solution>>>;
+}
+
 /// A symmetric positive definite system with its preconditioner built once, solved for many
 /// right-hand sides (x, y, z columns; successive iterations of a stage).
 #[derive(Debug, Clone)]
@@ -264,6 +272,8 @@ pub struct SpdSolver {
     preconditioner: Preconditioner,
     options: PcgOptions,
     name: String,
+    /// Where solves go first (`routed`); none: this PCG.
+    route: Option<Rc<dyn SolveRoute>>,
 }
 
 impl SpdSolver {
@@ -289,7 +299,13 @@ impl SpdSolver {
         }
         check_finite(&matrix, &name)?;
         let preconditioner = build(&matrix)?;
-        Ok(Self { matrix, preconditioner, options: PcgOptions::default(), name })
+        Ok(Self { matrix, preconditioner, options: PcgOptions::default(), name, route: None })
+    }
+
+    /// Sends every later solve to `route` first (the solve context's; `SolveContext::adopt`).
+    pub fn routed(mut self, route: Rc<dyn SolveRoute>) -> Self {
+        self.route = Some(route);
+        self
     }
 
     /// Sets the options used by every later solve.
@@ -334,10 +350,8 @@ impl SpdSolver {
     /// # Errors
     /// As `pcg`.
     pub fn solve(&self, rhs: &[f64], warm_start: Option<&[f64]>) -> Result<Solution> {
-        // the gpu feature's route (gpu::backend), when a job installed one; None: the CPU solves
-        #[cfg(all(feature = "gpu", not(target_arch = "wasm32")))]
-        if let Some(solved) = crate::gpu::backend::routed_solve(self, &[rhs], warm_start.map(|w| vec![w]).as_deref()) {
-            return solved.and_then(|s| s.into_iter().next().ok_or_else(|| Error::internal("GPU solve returned no solution")));
+        if let Some(solved) = self.route.as_ref().and_then(|route| route.solve(self, &[rhs], warm_start.map(|w| vec![w]).as_deref())) {
+            return solved.and_then(|s| s.into_iter().next().ok_or_else(|| Error::internal(format!("{}: the solve route returned no solution", self.name))));
         }
         pcg(&self.matrix, &self.preconditioner, rhs, warm_start, &self.options, &self.name)
     }
@@ -350,8 +364,7 @@ impl SpdSolver {
     pub fn solve_many(&self, rhs: &[Vec<f64>], warm_start: Option<&[Vec<f64>]>) -> Result<Vec<Solution>> {
         let rhs: Vec<&[f64]> = rhs.iter().map(Vec::as_slice).collect();
         let warm: Option<Vec<&[f64]>> = warm_start.map(|w| w.iter().map(Vec::as_slice).collect());
-        #[cfg(all(feature = "gpu", not(target_arch = "wasm32")))]
-        if let Some(solved) = crate::gpu::backend::routed_solve(self, &rhs, warm.as_deref()) {
+        if let Some(solved) = self.route.as_ref().and_then(|route| route.solve(self, &rhs, warm.as_deref())) {
             return solved;
         }
         pcg_many(&self.matrix, &self.preconditioner, &rhs, warm.as_deref(), &self.options, &self.name)

@@ -32,6 +32,7 @@ use crate::error::{Error, Result};
 use crate::laplacian::{umbrella_operator, uniform_laplacian};
 use crate::pcg::SpdSolver;
 use crate::preconditioner::PreconditionerKind;
+use crate::solve_context::SolveContext;
 use crate::sparse::{add_diagonal, normal_matrix};
 
 /// Which energy spreads the ratios.
@@ -116,6 +117,12 @@ impl ScaleFieldSolver {
         }
         let solver = SpdSolver::new(first, PreconditionerKind::Cholesky)?.named("scale field");
         Ok(Self { energy, base, mean_degree: mean_degree.max(1.0), diagonal_slots, solver })
+    }
+
+    /// Solves through `context`'s route (the GPU, where the job's backend chose it).
+    pub fn routed(mut self, context: &SolveContext) -> Self {
+        self.solver = context.adopt(self.solver);
+        self
     }
 
     /// The energy this solver uses.

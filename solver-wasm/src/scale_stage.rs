@@ -5,7 +5,8 @@ use serde::Serialize;
 
 use crate::bvh::Bvh;
 use crate::error::{Error, Result};
-use crate::geodesic::{measure_loop, snap_points, LoopMeasure};
+use crate::geodesic::{snap_points, LoopMeasure};
+use crate::girth::measure_loop;
 use crate::job::{point, LoopPair};
 use crate::mesh::Mesh;
 use crate::scale_field::{default_ratio, LoopConstraint, ScaleEnergy, ScaleField, ScaleFieldSolver};

@@ -41,6 +41,7 @@ use crate::error::{Error, Result};
 use crate::mesh::{triangle_area, vertex_normals, Mesh, SurfacePoint};
 use crate::pcg::{PcgOptions, SpdSolver};
 use crate::preconditioner::PreconditionerKind;
+use crate::solve_context::SolveContext;
 use crate::sparse::{add_diagonal, diagonal, mul_vector, normal_matrix, transpose_mul_vector};
 
 /// Where a garment triangle reads its target gradient on the source body.
@@ -318,6 +319,12 @@ impl ShapeTransfer {
             out
         });
         Ok(Self { options: options.clone(), vertex_count, kept, rest, operator, rest_gradients, anchor_weight, solver })
+    }
+
+    /// Solves through `context`'s route (the GPU, where the job's backend chose it).
+    pub fn routed(mut self, context: &SolveContext) -> Self {
+        self.solver = context.adopt(self.solver);
+        self
     }
 
     /// Moves the garment with the body deformation `deformed_body` (#Vb: the source body's vertices in

@@ -5,7 +5,7 @@
 use glam::{DVec2, DVec3};
 use serde_json::{json, Value};
 
-use crate::correspondence::{cached_correspondence, Correspondence, Marker};
+use crate::correspondence::{Correspondence, CorrespondenceCache, Marker};
 use crate::error::{Error, Result};
 use crate::fitting::{garment_clearances, CollisionSurface, Fitting};
 use crate::garment_metrics::{body_cosines, garment_metrics, MetricsInput};
@@ -13,6 +13,7 @@ use crate::job::{point, Job};
 use crate::mesh::Mesh;
 use crate::scale_stage::{scale_solver, scale_stage, PreparedBody, ScaleStage};
 use crate::shape_transfer::{BodyBinding, ShapeTransfer, ShapeTransferOptions};
+use crate::solve_context::SolveContext;
 use crate::texture::{vertex_weights, TextureSolver};
 use crate::texture_metrics::{texture_figures, TextureInput};
 
@@ -59,11 +60,71 @@ pub struct GarmentMeasure {
     pub source_layers: Option<CollisionSurface>,
 }
 
-/// Runs `job` on loaded meshes. `now_ms` is a monotonic clock; `progress` receives one line per stage.
+/// Runs one job alone on loaded meshes, in the solve context its `backend` option asks for
+/// (`job_context`), remembering nothing for a next job. `now_ms` is a monotonic clock; `progress`
+/// receives one line per stage.
 ///
 /// # Errors
-/// `Error::Input` naming the marker, loop or garment at fault; solver errors naming the stage.
+/// As `TransferSession::run`.
 pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], now_ms: &dyn Fn() -> f64, progress: &mut dyn FnMut(&str)) -> Result<TransferResult> {
+    TransferSession::new().run(job, source, target, garments, &job_context(job, source), now_ms, progress)
+}
+
+/// The solve context that `job`'s `backend` option asks for, sized by its largest system: the
+/// correspondence's (#V + #F of the source body).
+pub fn job_context(job: &Job, source: &Mesh) -> SolveContext {
+    SolveContext::for_job(job.options.backend, source.vertex_count() + source.triangle_count())
+}
+
+/// Runs transfers one after another and keeps what the next one can reuse: the correspondence of
+/// the last body pair (the trousers after the shirt in the app, a wardrobe's jobs in a batch worker).
+/// Owned by its caller (the app's transfer worker, a batch worker): no state of the solver lives in
+/// a thread-local.
+#[derive(Default)]
+pub struct TransferSession {
+    correspondences: CorrespondenceCache,
+}
+
+impl TransferSession {
+    /// A session that remembers nothing yet.
+    pub fn new() -> TransferSession {
+        TransferSession::default()
+    }
+
+    /// Forgets the remembered correspondence (the benchmark times the solve itself).
+    pub fn forget_correspondence(&mut self) {
+        self.correspondences.clear();
+    }
+
+    /// Runs `job` on loaded meshes with its solves in `context`. `now_ms` is a monotonic clock;
+    /// `progress` receives one line per stage.
+    ///
+    /// # Errors
+    /// `Error::Input` naming the marker, loop or garment at fault; solver errors naming the stage.
+    pub fn run(
+        &mut self,
+        job: &Job,
+        source: &Mesh,
+        target: &Mesh,
+        garments: &[Mesh],
+        context: &SolveContext,
+        now_ms: &dyn Fn() -> f64,
+        progress: &mut dyn FnMut(&str),
+    ) -> Result<TransferResult> {
+        transfer_in(job, source, target, garments, context, &mut self.correspondences, now_ms, progress)
+    }
+}
+
+fn transfer_in(
+    job: &Job,
+    source: &Mesh,
+    target: &Mesh,
+    garments: &[Mesh],
+    context: &SolveContext,
+    correspondences: &mut CorrespondenceCache,
+    now_ms: &dyn Fn() -> f64,
+    progress: &mut dyn FnMut(&str),
+) -> Result<TransferResult> {
     let start = now_ms();
     let mut timings = serde_json::Map::new();
     let mut lap = {
@@ -75,8 +136,6 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
             last = now;
         }
     };
-    // the largest system is the correspondence's (#V + #F of the source body)
-    let (backend, backend_guard) = job.options.backend.decide(source.vertex_count() + source.triangle_count());
     let source_body = PreparedBody::new(source);
     let target_body = PreparedBody::new(target);
     timings.insert("load".into(), json!(0.0));
@@ -85,14 +144,14 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
         progress(&format!("warning: {warning}")); // robustness (issue 8): a loop out of order is reported, not refused
     }
     progress("scale: measuring loops");
-    let mut scale_field_solver = scale_solver(source, job.options.scale_energy)?;
+    let mut scale_field_solver = scale_solver(source, job.options.scale_energy)?.routed(context);
     let scale = scale_stage(&source_body, &target_body, &job.loops, &mut scale_field_solver)?;
     crate::sparse::check_finite_vector(&scale.field.values, "scale field: source body vertex")?; // robustness (issue 8)
     lap("scale", &mut timings);
 
     progress("correspondence: deforming the source body into the target's shape");
     let markers = snap_markers(job, &source_body, &target_body)?;
-    let (body, correspondence_cached) = cached_correspondence(source, target, &markers, &job.options.correspondence, now_ms)?;
+    let (body, correspondence_cached) = correspondences.get_or_compute(source, target, &markers, &job.options.correspondence, context, now_ms)?;
     crate::error::check_finite_points("correspondence", &format!("{} vertex", source.name), &body.positions)?; // robustness (issue 8): NaN where it first appears
     lap("correspondence", &mut timings);
 
@@ -112,7 +171,7 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
         for p in &binding.vertex_points {
             under_garments[p.face as usize] = true;
         }
-        let transfer = ShapeTransfer::new(&garment.positions, &garment.triangles, &ShapeTransferOptions::default())?;
+        let transfer = ShapeTransfer::new(&garment.positions, &garment.triangles, &ShapeTransferOptions::default())?.routed(context);
         let transferred = transfer.transfer(&binding, &body.positions)?;
         crate::error::check_finite_points("shape transfer", &format!("{} vertex", garment.name), &transferred.positions)?; // robustness (issue 8)
         lap("shape_transfer", &mut timings);
@@ -125,7 +184,7 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
         let inner: Vec<(&[DVec3], &[[u32; 3]])> = fitted.iter().zip(garments).map(|(p, g)| (p.as_slice(), g.triangles.as_slice())).collect();
         let surface = CollisionSurface::with_layers((&target.positions, &target.triangles), &inner)?;
         let source_cosines = body_cosines(&garment.positions, &garment.triangles, source, &source_body.bvh);
-        let mut fitting = Fitting::new(&garment.positions, &garment.triangles, &job.options.fitting)?.with_source_facing(&source_cosines)?;
+        let mut fitting = Fitting::new(&garment.positions, &garment.triangles, &job.options.fitting)?.with_source_facing(&source_cosines)?.routed(context);
         let result = fitting.fit(&transferred.positions, &clearances, &surface)?;
         crate::error::check_finite_points("fitting", &format!("{} vertex", garment.name), &result.positions)?; // robustness (issue 8)
         lap("fitting", &mut timings);
@@ -165,7 +224,7 @@ pub fn run_transfer(job: &Job, source: &Mesh, target: &Mesh, garments: &[Mesh], 
         measures.push(measure);
     }
 
-    let solver = backend_guard.finish(&backend);
+    let solver = context.report();
     let mut report = report(&scale, &body, &under_garments, timings, now_ms() - start, [iterations, residuals], metrics, solver);
     report["correspondence"]["cached"] = json!(correspondence_cached);
     progress("done");
@@ -383,7 +442,7 @@ fn report(
         timings.entry(stage.to_owned()).or_insert(json!(0.0));
     }
     timings.insert("total".into(), json!(total_ms));
-    // solver: backend, why, requested, adapter, solves (BackendGuard::finish) and the counts
+    // solver: backend, why, requested, adapter, solves (SolveContext::report) and the counts
     solver["iterations"] = iterations;
     residuals["correspondence"] = json!(body.steps.iter().map(|s| s.relative_residual).fold(0.0, f64::max));
     solver["residuals"] = residuals;

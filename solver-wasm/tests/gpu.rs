@@ -205,9 +205,15 @@ async fn no_adapter_is_an_error() {
 
 #[cfg(not(target_arch = "wasm32"))]
 mod native {
-    use garment_solver::gpu::backend::decide;
     use garment_solver::gpu::GpuOptions;
     use garment_solver::job::{Job, SolverBackend};
+    use garment_solver::solve_context::SolveContext;
+
+    /// The context's decision, and whether it routes solves to the GPU.
+    fn decide(requested: SolverBackend, largest_unknowns: usize, options: &GpuOptions) -> (garment_solver::solve_context::BackendDecision, Option<()>) {
+        let context = SolveContext::with_gpu_options(requested, largest_unknowns, options);
+        (context.decision().clone(), context.routes().then_some(()))
+    }
 
     #[test]
     fn pcg_on_the_demo_systems() {
@@ -257,34 +263,46 @@ mod native {
 
     #[test]
     fn a_job_asking_for_the_gpu_runs_its_solves_there_and_says_so() {
+        // Two sessions on one thread, one per backend, run in turn (issue 19: the route and the
+        // correspondence cache are the session's and the context's, not the thread's): each report
+        // says where its own solves ran, and each session's second run is its own cache hit.
         use garment_solver::import::read_mesh;
-        use garment_solver::transfer::run_transfer;
+        use garment_solver::transfer::{job_context, TransferSession};
         const PRESET: &str = include_str!("../../public/presets/shirt-human-to-cow.job.json");
         const COW: &[u8] = include_bytes!("../../public/assets/quadrupeds/spot/spot.obj");
         let body = read_mesh("makehuman_base.obj", super::BODY, &|_| None).expect("body");
         let cow = read_mesh("spot.obj", COW, &|_| None).expect("cow");
         let shirt = read_mesh("shirt.obj", super::SHIRT, &|_| None).expect("shirt");
-        let mut results = Vec::new();
-        for backend in [SolverBackend::Cpu, SolverBackend::Gpu] {
+        let job_for = |backend| {
             let mut job = Job::parse(PRESET, "shirt-human-to-cow.job.json").expect("preset");
             job.options.backend = backend;
-            let result = run_transfer(&job, &body, &cow, std::slice::from_ref(&shirt), &|| 0.0, &mut |_| {}).expect("transfer");
-            let solver = &result.report["solver"];
-            println!("{backend:?}: backend {}, why: {}", solver["backend"], solver["why"]);
-            results.push(result);
-        }
-        let (cpu, gpu) = (&results[0].report["solver"], &results[1].report["solver"]);
+            job
+        };
+        let (cpu_job, gpu_job) = (job_for(SolverBackend::Cpu), job_for(SolverBackend::Gpu));
+        let (cpu_context, gpu_context) = (job_context(&cpu_job, &body), job_context(&gpu_job, &body));
+        let (mut cpu_session, mut gpu_session) = (TransferSession::new(), TransferSession::new());
+        let run = |session: &mut TransferSession, job: &Job, context: &SolveContext| {
+            session.run(job, &body, &cow, std::slice::from_ref(&shirt), context, &|| 0.0, &mut |_| {}).expect("transfer")
+        };
+        let cpu_first = run(&mut cpu_session, &cpu_job, &cpu_context);
+        let gpu_first = run(&mut gpu_session, &gpu_job, &gpu_context);
+        let cpu_again = run(&mut cpu_session, &cpu_job, &cpu_context);
+        let (cpu, gpu) = (&cpu_first.report["solver"], &gpu_first.report["solver"]);
+        println!("cpu: backend {}, why: {}\ngpu: backend {}, why: {}", cpu["backend"], cpu["why"], gpu["backend"], gpu["why"]);
         assert_eq!(cpu["backend"], "cpu-pcg");
         assert!(cpu["solves"].as_array().is_some_and(Vec::is_empty), "{cpu}");
         assert_eq!(gpu["backend"], "gpu-pcg", "{gpu}");
+        assert_eq!(gpu_first.report["correspondence"]["cached"], false, "the GPU session computed its own correspondence");
+        assert_eq!(cpu_again.report["correspondence"]["cached"], true, "the CPU session's cache outlived the GPU session's run");
+        assert_eq!(cpu_again.report["solver"]["backend"], "cpu-pcg");
         let solves = gpu["solves"].as_array().expect("solves");
         let on_gpu: Vec<&str> = solves.iter().filter(|s| s["ran_on"] == "gpu").filter_map(|s| s["system"].as_str()).collect();
         println!("{} routed solves, {} on the GPU: {:?}", solves.len(), on_gpu.len(), on_gpu.iter().take(8).collect::<Vec<_>>());
         // every SpdSolver solve of the job (scale field, shape transfer, fitting, ...) ran on the GPU
-        assert!(on_gpu.iter().any(|s| s.contains("scale field")) && on_gpu.len() == solves.len(), "{solves:?}");
+        assert!(on_gpu.iter().any(|s| s.contains("scale field")) && on_gpu.iter().any(|s| s.contains("correspondence")) && on_gpu.len() == solves.len(), "{solves:?}");
         // the same garment within the solves' tolerance, amplified a little by the stages' nonlinear steps
         let diagonal = cow.diagonal();
-        let worst = results[0].garments[0].iter().zip(&results[1].garments[0]).map(|(a, b)| a.distance(*b)).fold(0.0, f64::max);
+        let worst = cpu_first.garments[0].iter().zip(&gpu_first.garments[0]).map(|(a, b)| a.distance(*b)).fold(0.0, f64::max);
         println!("largest CPU/GPU garment vertex difference: {:.2e} of the target's diagonal", worst / diagonal);
         assert!(worst <= 1e-4 * diagonal, "the GPU run moved a vertex {worst} from the CPU run's");
     }

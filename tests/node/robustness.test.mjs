@@ -131,17 +131,16 @@ test("the core's errors carry their kind: bad input is 'input' (the app and the 
 });
 
 test('a resolver that throws is reported as what it threw, not as a missing file', () => {
-  const { transfer_job } = solver();
   const job = { ...PRESET, source_body: { uri: 'body.obj' } };
   let thrown;
   try {
-    transfer_job(JSON.stringify(job), 'thrower.job.json', (uri) => {
+    new (solver().Transferer)().transfer(JSON.stringify(job), 'thrower.job.json', (uri) => {
       throw new Error(`no access to ${uri}`);
     }, undefined, false);
   } catch (error) {
     thrown = error;
   }
   assert.ok(thrown instanceof Error);
-  assert.match(thrown.message, /thrower\.job\.json: the source body file 'body\.obj' could not be read \(reading 'body\.obj' failed: no access to body\.obj\)/);
+  assert.match(thrown.message, /thrower\.job\.json: the source body file 'body\.obj' could not be read \(no access to body\.obj\)/);
   assert.equal(thrown.kind, 'input');
 });

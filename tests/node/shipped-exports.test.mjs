@@ -14,7 +14,7 @@ import { ROOT } from './helpers.mjs';
 /** The exports of the features `debug-faults` (the hook) and `bench` (api.rs). */
 const NOT_SHIPPED = ['debug_panic', 'run_solver_benchmark', 'run_scale_benchmark', 'run_texture_benchmark'];
 /** Product exports every surface of every package has: a list that lost them would prove nothing. */
-const PRODUCT = ['transfer_job', 'mesh_limits'];
+const PRODUCT = ['mesh_limits', 'memory_stats'];
 
 /** The names the package `dir` (under solver-wasm/, wasm-pack target `target`) offers, per surface. */
 async function exportedNames(dir, target) {

@@ -22,7 +22,7 @@ function runPreset(job) {
       return undefined;
     }
   };
-  return solver().transfer_job(JSON.stringify(job), 'shirt-human-to-cow.job.json', resolve, undefined, false);
+  return new (solver().Transferer)().transfer(JSON.stringify(job), 'shirt-human-to-cow.job.json', resolve, undefined, false);
 }
 
 /** TEXCOORD_0 of the first primitive of the first mesh of a .glb, as a Float32Array. */

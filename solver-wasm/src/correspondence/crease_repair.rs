@@ -30,7 +30,7 @@
 //! makes a patch count more flipped triangles.
 //!
 //! ## What it did on the zoo (20 Dec 2026; off by default)
-//! Measured on the 35 zoo cases of `tests/zoo_transfer.rs` (shirt, native `examples/run_job`, this
+//! Measured on the 35 zoo cases of `tests/it/zoo_transfer.rs` (shirt, native `examples/run_job`, this
 //! 2-core container), default options against `crease_repair_rings: [2, 4]`:
 //! - `flipped_under_garments` within 1%: 4 of 35 both ways; worst 5.33% -> 5.19% (horse grazing), better
 //!   on 9 cases (dog crouching 2.40 -> 1.86%, cat crouching 2.13 -> 1.86%), worse on 1 (dachshund

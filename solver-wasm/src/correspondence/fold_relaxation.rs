@@ -19,7 +19,7 @@
 //! few places (where it is, its ring's mean, its star's kernel point, halfway to these, and in and out
 //! along the target's normal) and moves only where the triangles around it come out less folded by
 //! the report's own measure, by a margin far above round-off, so it cannot make anything worse and
-//! the frame of the target cannot tip its decisions (tests/transfer_invariance.rs: 1.8e-7 D).
+//! the frame of the target cannot tip its decisions (tests/it/transfer_invariance.rs: 1.8e-7 D).
 //!
 //! Measured on the presets (13 Dec 2026, native `examples/run_job`), share of body triangles flipped,
 //! whole body / under the garments:

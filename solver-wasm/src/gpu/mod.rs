@@ -175,7 +175,7 @@ impl GpuContext {
     /// Fails early when a buffer of `bytes` exceeds what the device binds.
     pub(crate) fn check_size(&self, bytes: u64, what: &str) -> GpuResult<()> {
         let limits = self.device.limits();
-        let max = (limits.max_storage_buffer_binding_size as u64).min(limits.max_buffer_size);
+        let max = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
         if bytes > max {
             return Err(GpuError::OutOfMemory(format!("{what} needs a {:.0} MiB buffer; the device binds at most {:.0} MiB", bytes as f64 / 1048576.0, max as f64 / 1048576.0)));
         }

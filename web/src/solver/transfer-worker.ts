@@ -1,12 +1,14 @@
-// The transfer worker: runs one job through the solver's `transfer_job` and posts its progress lines.
-// It holds no state the app needs, so Cancel simply terminates it (the session worker, with the
-// loaded meshes, is another worker and carries on). `transfer_job` asks for files synchronously, so
-// every file the job names is fetched first (meshes, then the side files each one names).
+// The transfer worker: runs jobs through the solver's `Transferer` and posts their progress lines.
+// It holds no state the app cannot rebuild, so Cancel simply terminates it (the session worker, with
+// the loaded meshes, is another worker and carries on). The `Transferer` keeps the correspondence of
+// the last body pair, so a second garment on the same pair skips it while this worker lives.
+// `transfer` asks for files synchronously, so every file the job names is fetched first (meshes, then
+// the side files each one names).
 //
 // After a transfer the worker keeps the first garment's `TextureEditor` (the only state it holds):
 // a brush stroke re-solves the UVs there, warm-started, without running the transfer again. A
 // cancelled (terminated) worker loses it, and the app then runs the whole transfer instead.
-import { type TextureEditor, memory_stats, transfer_job } from '../../../solver-wasm/pkg/garment_solver.js';
+import { type TextureEditor, Transferer, memory_stats } from '../../../solver-wasm/pkg/garment_solver.js';
 import { extensionOf } from './dependencies';
 import { withoutNode } from './glb';
 import type { HeapFigures, TextureEditReply, TextureEditRequest, TransferReply, TransferRequest, TransferWarmUp } from './protocol';
@@ -19,6 +21,7 @@ interface TransferScope {
 
 const scope = self as unknown as TransferScope;
 let editor: TextureEditor | null = null;
+let transferer: Transferer | null = null;
 
 scope.onmessage = (event) => {
   const message = event.data;
@@ -54,7 +57,7 @@ async function run(request: TransferRequest): Promise<void> {
     const files = await jobFiles(request);
     const output = callCore(
       () =>
-        transfer_job(
+        (transferer ??= new Transferer()).transfer(
           request.jobText,
           request.jobName,
           (uri: string) => files.get(uri),
@@ -98,7 +101,7 @@ function heapFigures(): HeapFigures | undefined {
   }
 }
 
-/** Every file the job names, by the path `transfer_job` will ask for. */
+/** Every file the job names, by the path `Transferer.transfer` will ask for. */
 async function jobFiles(request: TransferRequest): Promise<Map<string, Uint8Array>> {
   let job: { source_body?: { uri?: unknown }; target_body?: { uri?: unknown }; garments?: { uri?: unknown }[] };
   try {

@@ -13,8 +13,8 @@ use garment_solver::shape_transfer::{BodyBinding, BodyGradients, ShapeTransfer, 
 use glam::{DMat3, DQuat, DVec3};
 use wasm_bindgen_test::wasm_bindgen_test;
 
-const SHIRT: &[u8] = include_bytes!("../../public/assets/garments/shirt.obj");
-const BODY: &[u8] = include_bytes!("../../public/assets/human/makehuman_base.obj");
+const SHIRT: &[u8] = include_bytes!("../../../public/assets/garments/shirt.obj");
+const BODY: &[u8] = include_bytes!("../../../public/assets/human/makehuman_base.obj");
 
 fn load() -> (Mesh, Mesh) {
     let body = read_mesh("makehuman_base.obj", BODY, &|_| None).expect("body");

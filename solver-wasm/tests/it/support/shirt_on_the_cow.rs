@@ -7,10 +7,10 @@ use garment_solver::job::Job;
 use garment_solver::mesh::Mesh;
 use glam::DVec3;
 
-const SHIRT: &[u8] = include_bytes!("../../../public/assets/garments/shirt.obj");
-const BODY: &[u8] = include_bytes!("../../../public/assets/human/makehuman_base.obj");
-const COW: &[u8] = include_bytes!("../../../public/assets/quadrupeds/spot/spot.obj");
-const PRESET: &str = include_str!("../../../public/presets/shirt-human-to-cow.job.json");
+const SHIRT: &[u8] = include_bytes!("../../../../public/assets/garments/shirt.obj");
+const BODY: &[u8] = include_bytes!("../../../../public/assets/human/makehuman_base.obj");
+const COW: &[u8] = include_bytes!("../../../../public/assets/quadrupeds/spot/spot.obj");
+const PRESET: &str = include_str!("../../../../public/presets/shirt-human-to-cow.job.json");
 
 /// The preset's job, the source shirt and the shirt's positions on the cow.
 pub fn shirt_on_the_cow() -> (Job, Mesh, Vec<DVec3>) {

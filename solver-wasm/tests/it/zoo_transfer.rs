@@ -12,8 +12,7 @@
 //! file asserts the worst measured today plus a margin, so that a change that makes any case worse
 //! fails here. Native only (plain `#[test]`): about a hundred transfers.
 
-#[path = "support/zoo.rs"]
-mod zoo;
+use crate::support::zoo;
 
 use garment_solver::bvh::Bvh;
 use garment_solver::import::read_mesh;
@@ -23,10 +22,10 @@ use garment_solver::transfer::run_transfer;
 use glam::DVec3;
 use serde_json::Value;
 
-const BODY: &[u8] = include_bytes!("../../public/assets/human/makehuman_base.obj");
-const SHIRT: &[u8] = include_bytes!("../../public/assets/garments/shirt.obj");
-const PANTS: &[u8] = include_bytes!("../../public/assets/garments/pants.obj");
-const COW_JOB: &str = include_str!("../../public/presets/shirt-human-to-cow.job.json");
+const BODY: &[u8] = include_bytes!("../../../public/assets/human/makehuman_base.obj");
+const SHIRT: &[u8] = include_bytes!("../../../public/assets/garments/shirt.obj");
+const PANTS: &[u8] = include_bytes!("../../../public/assets/garments/pants.obj");
+const COW_JOB: &str = include_str!("../../../public/presets/shirt-human-to-cow.job.json");
 
 /// The regression gates (worst case measured on this build, rounded up; see the module notes) and
 /// the issue's own bounds.

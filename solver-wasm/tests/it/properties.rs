@@ -4,8 +4,7 @@
 //! non-finite value or an internal error. Kept small (a few hundred vertices) so the whole file runs
 //! in about a second natively (`cargo test --release --test properties`).
 
-#[path = "support/meshes.rs"]
-mod meshes;
+use crate::support::meshes;
 
 use garment_solver::error::Error;
 use garment_solver::import::read_mesh;

@@ -7,8 +7,7 @@
 //!     cargo test --release --test zoo_generator
 #![cfg(not(target_arch = "wasm32"))]
 
-#[path = "support/zoo.rs"]
-mod zoo;
+use crate::support::zoo;
 
 use std::collections::HashMap;
 use std::path::Path;

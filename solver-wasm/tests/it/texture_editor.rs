@@ -10,8 +10,7 @@ use garment_solver::texture_metrics::{texture_figures, TextureInput};
 use glam::DVec3;
 use wasm_bindgen_test::wasm_bindgen_test;
 
-#[path = "support/shirt_on_the_cow.rs"]
-mod shirt_on_the_cow;
+use crate::support::shirt_on_the_cow;
 use shirt_on_the_cow::shirt_on_the_cow;
 
 /// `count` dabs of weight 8 along a stroke over the shirt: from the left sleeve over the shoulders

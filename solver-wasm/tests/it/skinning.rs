@@ -14,11 +14,11 @@ use garment_solver::transfer::run_transfer;
 use glam::DVec3;
 use wasm_bindgen_test::wasm_bindgen_test;
 
-const FOX: &[u8] = include_bytes!("../../public/assets/quadrupeds/fox/Fox.glb");
-const BODY: &[u8] = include_bytes!("../../public/assets/human/makehuman_base.obj");
-const SHIRT: &[u8] = include_bytes!("../../public/assets/garments/shirt.obj");
-const PRESET: &str = include_str!("../../public/presets/shirt-human-to-fox.job.json");
-const COW: &[u8] = include_bytes!("../../public/assets/quadrupeds/spot/spot.obj");
+const FOX: &[u8] = include_bytes!("../../../public/assets/quadrupeds/fox/Fox.glb");
+const BODY: &[u8] = include_bytes!("../../../public/assets/human/makehuman_base.obj");
+const SHIRT: &[u8] = include_bytes!("../../../public/assets/garments/shirt.obj");
+const PRESET: &str = include_str!("../../../public/presets/shirt-human-to-fox.job.json");
+const COW: &[u8] = include_bytes!("../../../public/assets/quadrupeds/spot/spot.obj");
 
 fn fox() -> (Mesh, BodyRig) {
     let mesh = read_mesh("Fox.glb", FOX, &|_| None).unwrap_or_else(|e| panic!("{e}"));

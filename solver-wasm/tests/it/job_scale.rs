@@ -6,9 +6,9 @@ use garment_solver::scale_field::ScaleEnergy;
 use garment_solver::scale_stage::{scale_solver, scale_stage, PreparedBody};
 use wasm_bindgen_test::wasm_bindgen_test;
 
-const PRESET: &str = include_str!("../../public/presets/shirt-human-to-cow.job.json");
-const BODY: &[u8] = include_bytes!("../../public/assets/human/makehuman_base.obj");
-const COW: &[u8] = include_bytes!("../../public/assets/quadrupeds/spot/spot.obj");
+const PRESET: &str = include_str!("../../../public/presets/shirt-human-to-cow.job.json");
+const BODY: &[u8] = include_bytes!("../../../public/assets/human/makehuman_base.obj");
+const COW: &[u8] = include_bytes!("../../../public/assets/quadrupeds/spot/spot.obj");
 
 fn parse_error(text: &str) -> String {
     match Job::parse(text, "bad.job.json") {

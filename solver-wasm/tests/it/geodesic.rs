@@ -4,16 +4,17 @@
 use std::f64::consts::PI;
 
 use garment_solver::bvh::Bvh;
-use garment_solver::geodesic::{geodesic_loop, measure_loop, snap_points, LoopMeasure, LoopPath, SurfaceLoop};
+use garment_solver::geodesic::{geodesic_loop, snap_points, LoopMeasure, LoopPath, SurfaceLoop};
 use garment_solver::geodesic_path::GeodesicSolver;
+use garment_solver::girth::measure_loop;
 use garment_solver::import::read_mesh;
 use garment_solver::mesh::{Mesh, SurfacePoint};
 use garment_solver::topology::Topology;
 use glam::{DVec2, DVec3};
 use wasm_bindgen_test::wasm_bindgen_test;
 
-const BODY: &[u8] = include_bytes!("../../public/assets/human/makehuman_base.obj");
-const PROXY: &[u8] = include_bytes!("../../public/assets/human/makehuman_proxy1591.obj");
+const BODY: &[u8] = include_bytes!("../../../public/assets/human/makehuman_base.obj");
+const PROXY: &[u8] = include_bytes!("../../../public/assets/human/makehuman_proxy1591.obj");
 
 /// xorshift64*: a fixed, dependency-free sequence in [0, 1).
 struct Random(u64);

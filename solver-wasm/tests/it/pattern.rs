@@ -8,8 +8,7 @@
 //! The distortion figures are gated at the worst measured, rounded up, so that a change that makes a
 //! panel worse fails here.
 
-#[path = "support/shirt_on_the_cow.rs"]
-mod shirt_on_the_cow;
+use crate::support::shirt_on_the_cow;
 
 use garment_solver::pattern::{figures, make_pattern, pdf, svg, Paper, PatternOptions};
 use glam::DVec2;

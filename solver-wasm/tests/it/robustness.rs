@@ -20,21 +20,20 @@ use garment_solver::transfer::run_transfer;
 use glam::DVec3;
 use wasm_bindgen_test::wasm_bindgen_test;
 
-#[path = "support/meshes.rs"]
-mod meshes;
+use crate::support::meshes;
 use meshes::sphere_obj;
 
-const FOX: &[u8] = include_bytes!("../../public/assets/quadrupeds/fox/Fox.glb");
-const SHIRT: &[u8] = include_bytes!("../../public/assets/garments/shirt.obj");
+const FOX: &[u8] = include_bytes!("../../../public/assets/quadrupeds/fox/Fox.glb");
+const SHIRT: &[u8] = include_bytes!("../../../public/assets/garments/shirt.obj");
 const PRESETS: [(&str, &str); 5] = [
-    ("shirt-human-to-cow", include_str!("../../public/presets/shirt-human-to-cow.job.json")),
-    ("shirt-human-to-fox", include_str!("../../public/presets/shirt-human-to-fox.job.json")),
-    ("pants-human-to-cow", include_str!("../../public/presets/pants-human-to-cow.job.json")),
-    ("shirt-and-pants-human-to-cow", include_str!("../../public/presets/shirt-and-pants-human-to-cow.job.json")),
-    ("shirt-and-pants-human-to-female", include_str!("../../public/presets/shirt-and-pants-human-to-female.job.json")),
+    ("shirt-human-to-cow", include_str!("../../../public/presets/shirt-human-to-cow.job.json")),
+    ("shirt-human-to-fox", include_str!("../../../public/presets/shirt-human-to-fox.job.json")),
+    ("pants-human-to-cow", include_str!("../../../public/presets/pants-human-to-cow.job.json")),
+    ("shirt-and-pants-human-to-cow", include_str!("../../../public/presets/shirt-and-pants-human-to-cow.job.json")),
+    ("shirt-and-pants-human-to-female", include_str!("../../../public/presets/shirt-and-pants-human-to-female.job.json")),
 ];
-const TETRA_GLB: &[u8] = include_bytes!("../fuzz/seeds/gltf/tetra.glb");
-const TETRA_GLTF: &str = include_str!("../fuzz/seeds/gltf/tetra-data-uri.gltf");
+const TETRA_GLB: &[u8] = include_bytes!("../../fuzz/seeds/gltf/tetra.glb");
+const TETRA_GLTF: &str = include_str!("../../fuzz/seeds/gltf/tetra-data-uri.gltf");
 
 /// Prints a case's message for the docs table.
 fn note(case: &str, message: &str) {
@@ -135,7 +134,7 @@ fn bad_gltf_json_names_the_place() {
 
 #[wasm_bindgen_test(unsupported = test)]
 fn missing_side_files_are_named() {
-    let external = include_str!("../fuzz/seeds/gltf/tetra-external.gltf");
+    let external = include_str!("../../fuzz/seeds/gltf/tetra-external.gltf");
     let message = refused("missing .bin buffer", "tetra.gltf", external.as_bytes());
     assert!(message.contains("tetra.bin") && message.contains("missing"), "{message}");
     let short = |name: &str| (name == "tetra.bin").then(|| vec![0u8; 10]);
@@ -216,7 +215,7 @@ fn primitive_modes_other_than_triangles() {
     let message = refused("glTF with only POINTS", "points.gltf", gltf_with("\"mode\":4", "\"mode\":0").as_bytes());
     assert!(message.contains("Points"), "{message}");
     // Strips and fans are unrolled into triangles.
-    let strip = loaded("glTF TRIANGLE_STRIP", "strip.gltf", include_bytes!("../fuzz/seeds/gltf/tetra-strip.gltf"));
+    let strip = loaded("glTF TRIANGLE_STRIP", "strip.gltf", include_bytes!("../../fuzz/seeds/gltf/tetra-strip.gltf"));
     assert_eq!(strip.triangle_count(), 10);
     let fan = loaded("glTF TRIANGLE_FAN", "fan.gltf", gltf_with("\"mode\":4", "\"mode\":6").as_bytes());
     assert_eq!(fan.triangle_count(), 10);
@@ -591,7 +590,7 @@ fn non_finite_values_are_caught_with_stage_and_element() {
 // ---- the fuzzers' inputs, replayed ------------------------------------------------------------
 
 #[cfg(not(target_arch = "wasm32"))]
-include!("../fuzz/bodies.rs");
+include!("../../fuzz/bodies.rs");
 
 /// Every file under `fuzz/{seeds,corpus,regressions}/<target>`.
 #[cfg(not(target_arch = "wasm32"))]

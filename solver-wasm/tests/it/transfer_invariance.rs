@@ -9,10 +9,10 @@ use garment_solver::transfer::run_transfer;
 use glam::{DMat3, DVec3};
 use wasm_bindgen_test::wasm_bindgen_test;
 
-const PRESET: &str = include_str!("../../public/presets/shirt-human-to-cow.job.json");
-const BODY: &[u8] = include_bytes!("../../public/assets/human/makehuman_base.obj");
-const SHIRT: &[u8] = include_bytes!("../../public/assets/garments/shirt.obj");
-const COW: &[u8] = include_bytes!("../../public/assets/quadrupeds/spot/spot.obj");
+const PRESET: &str = include_str!("../../../public/presets/shirt-human-to-cow.job.json");
+const BODY: &[u8] = include_bytes!("../../../public/assets/human/makehuman_base.obj");
+const SHIRT: &[u8] = include_bytes!("../../../public/assets/garments/shirt.obj");
+const COW: &[u8] = include_bytes!("../../../public/assets/quadrupeds/spot/spot.obj");
 
 fn load(name: &str, bytes: &[u8]) -> Mesh {
     read_mesh(name, bytes, &|_| None).unwrap_or_else(|e| panic!("{e}"))

@@ -6,7 +6,7 @@ use garment_solver::scale_field::{default_ratio, LoopConstraint, ScaleEnergy, Sc
 use glam::DVec3;
 use wasm_bindgen_test::wasm_bindgen_test;
 
-const BODY: &[u8] = include_bytes!("../../public/assets/human/makehuman_base.obj");
+const BODY: &[u8] = include_bytes!("../../../public/assets/human/makehuman_base.obj");
 
 /// A closed-side (open-ended) cylinder of radius 1 along +Y: `rings` rings of `segments` vertices.
 fn cylinder(rings: usize, segments: usize, height: f64) -> (Vec<DVec3>, Vec<[u32; 3]>) {

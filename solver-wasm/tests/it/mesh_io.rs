@@ -10,11 +10,11 @@ use garment_solver::topology::Topology;
 use glam::DVec3;
 use wasm_bindgen_test::wasm_bindgen_test;
 
-const BODY: &[u8] = include_bytes!("../../public/assets/human/makehuman_base.obj");
-const SHIRT: &[u8] = include_bytes!("../../public/assets/garments/shirt.obj");
-const FOX: &[u8] = include_bytes!("../../public/assets/quadrupeds/fox/Fox.glb");
-const COW: &[u8] = include_bytes!("../../public/assets/quadrupeds/spot/spot.obj");
-const PROXY: &[u8] = include_bytes!("../../public/assets/human/makehuman_proxy1591.obj");
+const BODY: &[u8] = include_bytes!("../../../public/assets/human/makehuman_base.obj");
+const SHIRT: &[u8] = include_bytes!("../../../public/assets/garments/shirt.obj");
+const FOX: &[u8] = include_bytes!("../../../public/assets/quadrupeds/fox/Fox.glb");
+const COW: &[u8] = include_bytes!("../../../public/assets/quadrupeds/spot/spot.obj");
+const PROXY: &[u8] = include_bytes!("../../../public/assets/human/makehuman_proxy1591.obj");
 
 fn load(name: &str, bytes: &[u8]) -> Mesh {
     match read_mesh(name, bytes, &|_| None) {

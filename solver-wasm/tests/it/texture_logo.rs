@@ -10,8 +10,7 @@ use garment_solver::texture_metrics::{texture_figures, TextureInput};
 use glam::{DMat3, DVec2, DVec3};
 use wasm_bindgen_test::wasm_bindgen_test;
 
-#[path = "support/shirt_on_the_cow.rs"]
-mod shirt_on_the_cow;
+use crate::support::shirt_on_the_cow;
 use shirt_on_the_cow::shirt_on_the_cow;
 
 /// The chest dab of `tests/texture.rs`: on the front-most vertex near the sternum.

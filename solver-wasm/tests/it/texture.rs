@@ -11,10 +11,10 @@ use garment_solver::texture_metrics::{texture_figures, TextureInput};
 use glam::{DVec2, DVec3};
 use wasm_bindgen_test::wasm_bindgen_test;
 
-const SHIRT: &[u8] = include_bytes!("../../public/assets/garments/shirt.obj");
-const BODY: &[u8] = include_bytes!("../../public/assets/human/makehuman_base.obj");
-const COW: &[u8] = include_bytes!("../../public/assets/quadrupeds/spot/spot.obj");
-const PRESET: &str = include_str!("../../public/presets/shirt-human-to-cow.job.json");
+const SHIRT: &[u8] = include_bytes!("../../../public/assets/garments/shirt.obj");
+const BODY: &[u8] = include_bytes!("../../../public/assets/human/makehuman_base.obj");
+const COW: &[u8] = include_bytes!("../../../public/assets/quadrupeds/spot/spot.obj");
+const PRESET: &str = include_str!("../../../public/presets/shirt-human-to-cow.job.json");
 
 fn shirt() -> Mesh {
     read_mesh("shirt.obj", SHIRT, &|_| None).expect("shirt")
