@@ -37,8 +37,8 @@ const USAGES = {
     where several jobs share a stem, <stem>-<8 hex digits of the SHA-256 of the job file's absolute path>
   --resume            skip a job whose .glb and report are already complete (whole and parseable)
   --timeout SECONDS   stop a job that runs longer (its worker is replaced), report it failed, go on
-  --progress json     one JSON line per stage and per finished job on standard output:
-                      {"event":"stage"|"job","job","stage","done","total",...}; text (default) on standard error
+  --progress json     JSON lines on standard output: a job starting, each of its stages, its end:
+                      {"event":"job"|"stage","job","status"|"stage","done","total",...}; text (default) on standard error
   --summary FILE|-    a JSON summary: each job's status, outputs, seconds, whether its correspondence
                       was reused; totals; correspondences computed ('-': one line on standard output)
   --shard I/N         run only shard I of N (0 <= I < N): the same split on every machine, body-pair
@@ -352,6 +352,9 @@ async function batch(args) {
   const withBody = Boolean(options['with-body']);
   const outDir = options['out-dir'];
   fs.mkdirSync(outDir, { recursive: true });
+  if (options.summary && options.summary !== '-' && !fs.existsSync(path.dirname(path.resolve(options.summary)))) {
+    throw new Error(`${options.summary}: cannot write the summary (no folder ${path.dirname(options.summary)})`);
+  }
 
   const allGroups = planBatch(positional, outDir);
   let groups = shard ? shardOf(allGroups, shard) : allGroups;
@@ -380,7 +383,8 @@ async function batch(args) {
     timeoutS,
     reuse,
     onEvent: ({ type, job, line, result }) => {
-      if (type === 'progress') emit({ event: 'stage', job: job.jobFile, ...stageOf(line), message: line });
+      if (type === 'start') emit({ event: 'job', job: job.jobFile, status: 'running' });
+      else if (type === 'progress') emit({ event: 'stage', job: job.jobFile, ...stageOf(line), message: line });
       else if (type === 'result') {
         done++;
         emit({ event: 'job', job: job.jobFile, status: result.status, out: job.out, report: job.report, seconds: Number(result.seconds.toFixed(3)), correspondence_cached: result.cached ?? null, ...(result.error ? { error: result.error } : {}) });
@@ -473,7 +477,10 @@ export async function main(argv) {
     }
   } catch (error) {
     if (error instanceof UsageError) {
-      console.error(`garment-transfer: ${error.message}\n${USAGE}`);
+      // a verb's mistake names the verb and shows the verb's usage
+      const verb = Object.hasOwn(USAGES, command) ? command : undefined;
+      const message = verb && !error.message.startsWith(`${verb}:`) ? `${verb}: ${error.message}` : error.message;
+      console.error(`garment-transfer: ${message}\n${verb ? `usage: ${USAGES[verb]}` : USAGE}`);
       return 2;
     }
     console.error(`garment-transfer: ${error.message}`);

@@ -53,7 +53,9 @@ test('two body pairs, four jobs: two correspondences, unique outputs, JSON progr
   const stages = lines.filter((l) => l.event === 'stage');
   assert.ok(stages.some((l) => l.stage === 'correspondence') && stages.some((l) => l.stage === 'fitting'), 'stage lines');
   for (const l of lines) assert.ok(jobs.includes(l.job) && Number.isInteger(l.done) && l.total === 4, JSON.stringify(l));
-  assert.deepEqual(lines.filter((l) => l.event === 'job').map((l) => [l.status, l.done]).sort(), [['ok', 1], ['ok', 2], ['ok', 3], ['ok', 4]]);
+  const ends = lines.filter((l) => l.event === 'job' && l.status !== 'running');
+  assert.deepEqual(ends.map((l) => [l.status, l.done]).sort(), [['ok', 1], ['ok', 2], ['ok', 3], ['ok', 4]]);
+  assert.equal(lines.filter((l) => l.status === 'running').length, 4, 'a line as each job starts');
 
   const summary = readSummary(summaryFile);
   assert.equal(summary.correspondences_computed, 2);
