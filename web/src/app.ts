@@ -2,6 +2,7 @@
 // solver's meshes, the tools' drawings and the transfer's result in step with it. Loading a side asks
 // the solver worker for each mesh, builds its view, and frames the camera on the result; a change of
 // the job's meshes reloads only the side it touches.
+import { inBackground } from './background';
 import { DoubleSide, type Texture, Vector3 } from 'three';
 import type { Command } from './job/commands';
 import { JobHistory } from './job/history';
@@ -472,10 +473,10 @@ export class App implements ToolHost {
     this.lastResultWithBody = null;
     this.animation?.clear(); // rigging (issue 9)
     if (this.resultView) this.parts.viewports.target.remove(this.resultView);
-    if (this.resultSolverId !== null) void this.solver.freeMesh(this.resultSolverId).catch(() => {});
+    if (this.resultSolverId !== null) inBackground(this.solver.freeMesh(this.resultSolverId), 'freeing a mesh in the solver');
     for (const layer of this.resultLayers) {
       this.parts.viewports.target.remove(layer.view);
-      void this.solver.freeMesh(layer.solverId).catch(() => {});
+      inBackground(this.solver.freeMesh(layer.solverId), 'freeing a mesh in the solver');
     }
     this.resultLayers = [];
     this.resultView = null;
@@ -667,7 +668,7 @@ export class App implements ToolHost {
       solved = await this.textureEdits.solve(dabs);
     } catch (error) {
       // The editor is gone, or its solve failed (it can, after many warm re-solves: see
-      // /work/notes/app-to-texture.md): no more live solves for this result, and the stroke's
+      // docs/texture/README.md): no more live solves for this result, and the stroke's
       // result comes from a whole transfer, which starts from scratch.
       live.liveMs = Infinity;
       if (!final) return;
@@ -975,7 +976,7 @@ export class App implements ToolHost {
   }
 
   private clearSide(side: SideId): void {
-    for (const asset of this.state.sides[side].assets) void this.solver.freeMesh(asset.solverId).catch(() => {});
+    for (const asset of this.state.sides[side].assets) inBackground(this.solver.freeMesh(asset.solverId), 'freeing a mesh in the solver');
     for (const [slot] of this.measured) if (slot.startsWith(`${side}:`)) this.measured.delete(slot);
     if (side === 'target') this.clearResult();
     this.parts.viewports[side].clear();
@@ -994,7 +995,7 @@ export class App implements ToolHost {
     if (failure || !this.state.isCurrent(side, generation)) {
       for (const { loaded: mesh, view: meshView } of loaded) {
         meshView.dispose();
-        void this.solver.freeMesh(mesh.id).catch(() => {});
+        inBackground(this.solver.freeMesh(mesh.id), 'freeing a mesh in the solver');
       }
       if (failure && this.state.failLoad(side, generation, String(failure.reason))) {
         this.parts.errors.show(failure.reason);
@@ -1033,7 +1034,7 @@ export class App implements ToolHost {
       return { loaded, view: viewOf(loaded, asset, texture) };
     } catch (error) {
       texture?.dispose();
-      void this.solver.freeMesh(loaded.id).catch(() => {});
+      inBackground(this.solver.freeMesh(loaded.id), 'freeing a mesh in the solver');
       throw error;
     }
   }

@@ -2,6 +2,7 @@
 // (`#job=...`), else the preset named in the URL (`?preset=fox`), else the autosaved session, else
 // the default preset. `document.body.dataset.ready` becomes "true" once both sides are loaded and
 // drawn ("error" if one failed); `dataset.transfer` follows the transfer: the e2e tests wait on both.
+import { inBackground } from './background';
 import { App, type SideDom, type ToolId } from './app';
 import { saveFile, saveJob, savedFiles, savedJob } from './autosave';
 import { assignDrop, type Slot } from './files';
@@ -223,7 +224,7 @@ async function takeFiles(dropped: File[], droppedOn: 'source' | 'target' | null)
   plan.sideFiles = plan.sideFiles.filter((name) => bytesOf.has(name));
   for (const name of plan.sideFiles) {
     app.files.set(name, bytesOf.get(name) as Uint8Array);
-    void saveFile(name, bytesOf.get(name) as Uint8Array).catch(() => {});
+    inBackground(saveFile(name, bytesOf.get(name) as Uint8Array), `storing ${name} for the autosave`);
   }
   for (const name of plan.jobs) {
     let job: Job;
@@ -243,7 +244,7 @@ async function takeFiles(dropped: File[], droppedOn: 'source' | 'target' | null)
   if (asked.length > 0) {
     for (const name of asked) {
       app.files.set(name, bytesOf.get(name) as Uint8Array);
-      void saveFile(name, bytesOf.get(name) as Uint8Array).catch(() => {});
+      inBackground(saveFile(name, bytesOf.get(name) as Uint8Array), `storing ${name} for the autosave`);
     }
     plan.meshes = plan.meshes.filter((mesh) => !asked.includes(mesh.name));
     const started = performance.now();
@@ -263,14 +264,14 @@ async function takeFiles(dropped: File[], droppedOn: 'source' | 'target' | null)
     // job keeps what it had.
     try {
       const loaded = await solver.loadMesh(name, bytes.slice(), app.files.othersThan(name));
-      void solver.freeMesh(loaded.id).catch(() => {});
+      inBackground(solver.freeMesh(loaded.id), 'freeing a mesh in the solver');
     } catch (error) {
       errors.show(error);
       refused.push(name);
       continue;
     }
     app.files.set(name, bytes);
-    void saveFile(name, bytes).catch(() => {});
+    inBackground(saveFile(name, bytes), `storing ${name} for the autosave`);
     if (slot === 'garments') garments.push({ uri: name, texture: 'checker' });
     else commands.push(meshCommand(slot, name));
   }
@@ -463,7 +464,7 @@ textureFile.addEventListener('change', () => {
       return;
     }
     app.files.set(file.name, bytes);
-    void saveFile(file.name, bytes).catch(() => {});
+    inBackground(saveFile(file.name, bytes), `storing ${file.name} for the autosave`);
     setGarmentTexture(file.name);
   });
 });
