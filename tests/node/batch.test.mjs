@@ -143,9 +143,9 @@ test('--timeout stops a job past it; its lane gets a fresh worker and the other 
   ];
   const dir = path.join(work, 'timeout-out');
   const started = Date.now();
-  const run = cli('batch', slowFile, ...fast, '--out-dir', dir, '--threads', '1', '--timeout', '4', '--summary', '-');
+  const run = cli('batch', slowFile, ...fast, '--out-dir', dir, '--threads', '1', '--timeout', '6', '--summary', '-');
   assert.equal(run.status, 1, run.stderr);
-  assert.match(run.stderr, /slow\.job\.json: stopped after the --timeout of 4 s/);
+  assert.match(run.stderr, /slow\.job\.json: stopped after the --timeout of 6 s/);
   assert.ok(Date.now() - started < 25_000, `the batch did not wait for the slow job (${Date.now() - started} ms)`);
   const summary = JSON.parse(run.stdout);
   assert.deepEqual(summary.jobs.map((j) => [path.basename(path.dirname(j.job)), j.status]), [['a', 'timeout'], ['b', 'ok'], ['c', 'ok']]);
