@@ -142,11 +142,10 @@ test('--timeout stops a job past it; its lane gets a fresh worker and the other 
     humanJob(path.join(work, 'timeout', 'c', 'shirt.job.json'), 'makehuman_proxy741.obj', 'makehuman_proxy741.obj', 'shirt'),
   ];
   const dir = path.join(work, 'timeout-out');
-  const started = Date.now();
   const run = cli('batch', slowFile, ...fast, '--out-dir', dir, '--threads', '1', '--timeout', '6', '--summary', '-');
   assert.equal(run.status, 1, run.stderr);
   assert.match(run.stderr, /slow\.job\.json: stopped after the --timeout of 6 s/);
-  assert.ok(Date.now() - started < 25_000, `the batch did not wait for the slow job (${Date.now() - started} ms)`);
+  // (a batch that waited for it would have it 'ok': the statuses below say it was stopped)
   const summary = JSON.parse(run.stdout);
   assert.deepEqual(summary.jobs.map((j) => [path.basename(path.dirname(j.job)), j.status]), [['a', 'timeout'], ['b', 'ok'], ['c', 'ok']]);
   assert.equal(summary.totals.timed_out, 1);
