@@ -24,6 +24,9 @@ pub struct GarmentMetrics {
     pub penetration_rate: f64,
     /// `max(0, -min sd) / D`.
     pub max_penetration: f64,
+    /// The garment vertices (its welded vertex order) that `penetration_rate` counts, so that a view
+    /// shows the same ones (the app's penetration view).
+    pub penetrating_vertices: Vec<u32>,
     /// Median of `|dist(y_i) - s_i eps_i| / D`.
     pub clearance_error: f64,
     /// Per boundary loop, planarity of the result over that of the source (1 = as flat).
@@ -79,6 +82,7 @@ pub fn garment_metrics(input: &MetricsInput, target_body: &Mesh, bvh: &Bvh) -> R
     let signed = signed_distances(input.result, target_body, bvh)?;
     let threshold = -0.001 * diagonal;
     let penetration_rate = if n == 0 { 0.0 } else { signed.iter().filter(|d| **d < threshold).count() as f64 / n as f64 };
+    let penetrating_vertices: Vec<u32> = (0..n as u32).filter(|&v| signed[v as usize] < threshold).collect();
     let deepest = signed.iter().copied().fold(f64::INFINITY, f64::min);
     let max_penetration = if n == 0 { 0.0 } else { (-deepest).max(0.0) / diagonal };
     let mut clearance: Vec<f64> = (0..n).map(|i| (signed[i].abs() - input.scale[i] * input.source_distances[i].abs()).abs() / diagonal).collect();
@@ -112,7 +116,8 @@ pub fn garment_metrics(input: &MetricsInput, target_body: &Mesh, bvh: &Bvh) -> R
     let turned = turned_triangles(input.source_cosines, input.result, input.triangles, (target_body, bvh));
     let garment_turned = if turned.is_empty() { 0.0 } else { turned.iter().filter(|&&t| t).count() as f64 / turned.len() as f64 };
 
-    let metrics = GarmentMetrics { penetration_rate, max_penetration, clearance_error, hem_planarity, edge_stretch, edge_stretch_median, garment_turned, diagonal };
+    let metrics =
+        GarmentMetrics { penetration_rate, max_penetration, penetrating_vertices, clearance_error, hem_planarity, edge_stretch, edge_stretch_median, garment_turned, diagonal };
     let mut figures = vec![penetration_rate, max_penetration, clearance_error, edge_stretch, edge_stretch_median, garment_turned, diagonal];
     figures.extend(&metrics.hem_planarity);
     if let Some(bad) = figures.iter().find(|f| !f.is_finite()) {

@@ -85,7 +85,9 @@ pub fn run_job_file(
     let meshes = load_job_meshes(&job, job_name, fetch)?;
     let load_ms = now_ms() - load_start;
     let JobMeshes { source, target, garments } = &meshes;
+    let context_start = now_ms();
     let context = job_context(&job, source);
+    let context_ms = now_ms() - context_start;
     let mut result = session.run(&job, source, target, garments, &context, now_ms, progress)?;
     // rigging (issue 9): a skinned target rigs the garments to its skeleton
     let (rigged, rigging_report) = rig_transfer(&job, target, garments, &result, fetch, progress);
@@ -114,7 +116,8 @@ pub fn run_job_file(
     let deformed_body_glb = write_glb(&[deformed])?;
     let mut report = result.report.clone();
     report["rigging"] = rigging_report;
-    crate::transfer::add_load_time(&mut report, load_ms);
+    crate::transfer::add_time(&mut report, "load", load_ms);
+    crate::transfer::add_time(&mut report, "backend", context_ms);
     Ok(JobOutput { job, meshes, result, glb, deformed_body_glb, report })
 }
 

@@ -136,9 +136,12 @@ fn transfer_in(
             last = now;
         }
     };
+    timings.insert("load".into(), json!(0.0));
+    // `prepare`: the bodies' BVHs and topology, which every stage uses (issue 19: they were booked
+    // to the scale stage)
     let source_body = PreparedBody::new(source);
     let target_body = PreparedBody::new(target);
-    timings.insert("load".into(), json!(0.0));
+    lap("prepare", &mut timings);
 
     for warning in job.loop_warnings() {
         progress(&format!("warning: {warning}")); // robustness (issue 8): a loop out of order is reported, not refused
@@ -416,12 +419,13 @@ fn check_garment_on_body(garment: &Mesh, body: &PreparedBody) -> Result<()> {
     Ok(())
 }
 
-/// Adds `load_ms` (reading the job and its files, done before `run_transfer`) to the report's
-/// `timings_ms.load` and `total`.
-pub fn add_load_time(report: &mut Value, load_ms: f64) {
-    for key in ["load", "total"] {
+/// Adds `ms` to the report's `timings_ms[stage]` and to its `total`: the time spent outside
+/// `run_transfer` on this job (`load`: parsing the job and reading its meshes; `backend`: deciding
+/// where the solves run, opening a GPU device where one is asked for).
+pub fn add_time(report: &mut Value, stage: &str, ms: f64) {
+    for key in [stage, "total"] {
         let slot = &mut report["timings_ms"][key];
-        *slot = json!(slot.as_f64().unwrap_or(0.0) + load_ms);
+        *slot = json!(slot.as_f64().unwrap_or(0.0) + ms);
     }
 }
 

@@ -21,8 +21,9 @@
 //! the report's own measure, by a margin far above round-off, so it cannot make anything worse and
 //! the frame of the target cannot tip its decisions (tests/it/transfer_invariance.rs: 1.8e-7 D).
 //!
-//! Measured on the presets (13 Dec 2026, native `examples/run_job`), share of body triangles flipped,
-//! whole body / under the garments:
+//! Measured on the presets when the pass was written (13 Dec 2026, native `examples/run_job`), share
+//! of body triangles flipped, whole body / under the garments (the markers and the schedule have
+//! changed since: the current figures are the README's "How intact the deformed body comes out"):
 //! | | before | relaxation 30 sweeps + untangling on the surface only | final (15 sweeps, off-surface offers) |
 //! |---|---|---|---|
 //! | cow, shirt | 17.6% / 1.7% | 13.3% / 1.3% | 8.2% / 0.67% |

@@ -407,3 +407,31 @@ fn web_time() -> impl Fn() -> f64 {
         || 0.0
     }
 }
+
+#[wasm_bindgen_test(unsupported = test)]
+fn the_penetrating_vertices_are_the_ones_the_penetration_rate_counts() {
+    // The shirt as it is, on the body grown by 10% about its centre: much of it ends inside.
+    let (body, shirt) = load();
+    let centre = body.positions.iter().sum::<DVec3>() / body.vertex_count() as f64;
+    let grown = Mesh { positions: body.positions.iter().map(|&p| centre + 1.1 * (p - centre)).collect(), ..body.clone() };
+    let bvh = Bvh::new(&body);
+    let n = shirt.vertex_count();
+    let input = MetricsInput {
+        result: &shirt.positions,
+        source: &shirt.positions,
+        triangles: &shirt.triangles,
+        scale: &vec![1.0; n],
+        source_distances: &vec![0.0; n],
+        source_cosines: &body_cosines(&shirt.positions, &shirt.triangles, &body, &bvh),
+    };
+    let metrics = garment_metrics(&input, &grown, &Bvh::new(&grown)).expect("metrics");
+    let listed = &metrics.penetrating_vertices;
+    println!("{} of {n} shirt vertices inside the grown body, rate {}", listed.len(), metrics.penetration_rate);
+    assert!(listed.len() > n / 10, "the grown body should swallow much of the shirt: {}", listed.len());
+    assert_eq!(listed.len() as f64 / n as f64, metrics.penetration_rate);
+    assert!(listed.windows(2).all(|w| w[0] < w[1]) && listed.iter().all(|&v| (v as usize) < n));
+    // each listed vertex is inside the grown body: nearer its centre than the body's surface there
+    let surface = CollisionSurface::new(&grown.positions, &grown.triangles).expect("surface");
+    let signed = surface.signed_distances(&shirt.positions);
+    assert!(listed.iter().all(|&v| signed[v as usize] < 0.0), "a listed vertex is outside");
+}
