@@ -2,17 +2,20 @@
 // solver's meshes, the tools' drawings and the transfer's result in step with it. Loading a side asks
 // the solver worker for each mesh, builds its view, and frames the camera on the result; a change of
 // the job's meshes reloads only the side it touches.
+import { LoopLengths } from './app/loop-lengths';
+import { proceduralTexture, textureFor } from './app/textures';
+import { distortionColours, gatherPositions, gatherUvs, glbOrderOf, penetratingRenderVertices, penetrationColours, scaleFieldColours, withTextureFigures } from './app/result-math';
 import { inBackground } from './background';
 import { DoubleSide, type Texture, Vector3 } from 'three';
 import type { Command } from './job/commands';
 import { JobHistory } from './job/history';
 import { type Job, type JobSide, type Vec3, type WeightDab, jobProblem, serialiseJob } from './job/job';
 import { LocalFiles } from './files';
-import { type AssetRef, PRESETS, type SideContent, resolveUri, textureChoice } from './presets';
+import { PRESETS, type SideContent, resolveUri } from './presets';
 import type { SolverClient } from './solver/client';
-import { FetchError, SolverInternalError, transferFailure } from './solver/errors';
-import type { LoadedMesh, LoopMeasurement, RenderBuffers } from './solver/protocol';
-import { readAttribute, sceneMeshes, withOnlyMesh, withTexcoords } from './solver/glb';
+import { SolverInternalError, transferFailure } from './solver/errors';
+import type { LoadedMesh, RenderBuffers } from './solver/protocol';
+import { sceneMeshes, withOnlyMesh, withTexcoords } from './solver/glb';
 import { NoTextureEditor, type TextureSolve, TextureEdits } from './solver/texture-edits';
 import { TransferClient, type TransferResult, isCancelled } from './solver/transfer-client';
 import { type AppState, SIDES, type SideId } from './state';
@@ -26,12 +29,12 @@ import { renderFigures } from './ui/figures';
 import { type StageProgress, advanceStages, plannedStages } from './ui/progress';
 import { type Handle, type Highlight, type LoopDrawing, type MarkerDot, SideAnnotations, markerColor, markerKey } from './viewport/annotations';
 import { checkerTexture } from './viewport/checker';
-import { ANISOTROPY_CAP, anisotropyRamp, areaWeightedMean, heatColour, resultToSourceCorners, triangleAnisotropy } from './viewport/heat-map';
+import { resultToSourceCorners, triangleAnisotropy } from './viewport/heat-map';
 import { MeshView } from './viewport/mesh-view';
 import { AnimationPlayer } from './viewport/animation'; // rigging (issue 9)
 import { type SurfacePick, isOccluded, pickSurface, preparePicking, rayThrough, verticesInside } from './viewport/picking';
-import { isProcedural, logoPlacement, proceduralPixels } from './viewport/procedural';
-import { decodeTexture, pixelsTexture } from './viewport/texture';
+import { isProcedural } from './viewport/procedural';
+import { decodeTexture } from './viewport/texture';
 import { DEFAULT_VIEW_DIRECTION, type Viewport } from './viewport/viewport';
 
 export interface SideDom {
@@ -85,11 +88,6 @@ interface ShownResult {
 type SideAsset = SideContent['assets'][number];
 
 /** A loop side's measurement: the solver's answer for exactly these points, or why there is none. */
-interface MeasuredLoop {
-  key: string;
-  result: LoopMeasurement | null;
-  error: string | null;
-}
 
 /** What changed, for the panels to redraw: the job, the tool, the transfer, the measurements. */
 export type AppListener = () => void;
@@ -123,7 +121,8 @@ export class App implements ToolHost {
   private readonly annotations: Record<SideId, SideAnnotations>;
   private readonly loadedKey: Record<SideId, string | null> = { source: null, target: null };
   private readonly sideLoads: Record<SideId, Promise<void>> = { source: Promise.resolve(), target: Promise.resolve() };
-  private readonly measured = new Map<string, MeasuredLoop>();
+  /** The loops' lengths on each body, kept current (app/loop-lengths.ts). */
+  private readonly loopLengths: LoopLengths;
   private resultView: MeshView | null = null;
   /** A layered result's further garments (the first is `resultView`), each with its own texture. */
   private resultLayers: { view: MeshView; solverId: number }[] = [];
@@ -139,8 +138,6 @@ export class App implements ToolHost {
   private shown: ShownResult | null = null;
   /** The dabs a stroke in progress would leave (drawn as a tint), or null. */
   private brushPreview: WeightDab[] | null = null;
-  private live: { index: number; side: JobSide; at: number; position: Vec3 } | null = null;
-  private liveRequest: { busy: boolean; queued: Vec3 | null; primed: boolean } = { busy: false, queued: null, primed: false };
   private transferRun = 0;
   /** The checker the result is drawn with: compiled and uploaded in the target view ahead of time. */
   private resultChecker: Texture | null = null;
@@ -150,6 +147,15 @@ export class App implements ToolHost {
     this.solver = parts.solver;
     this.transferClient = parts.transfer ?? new TransferClient(this.textureEdits.createWorker);
     this.history = new JobHistory(job);
+    this.loopLengths = new LoopLengths({
+      job: () => this.job,
+      bodySolverId: (side) => this.bodyView(side)?.solverId,
+      solver: this.solver,
+      measured: (side) => {
+        this.drawSide(side);
+        this.emit();
+      },
+    });
     this.markerTool = new MarkerTool(this);
     this.loopTool = new LoopTool(this);
     this.brushTool = new BrushTool(this);
@@ -185,13 +191,17 @@ export class App implements ToolHost {
       // The result's views went with the target's: so does its download.
       this.clearResult();
       if (this.transferState === 'done') this.transferState = 'idle';
-      this.measured.clear();
+      this.loopLengths.clear();
       void this.loadMeshes();
     };
   }
 
   get job(): Job {
     return this.history.job;
+  }
+
+  private get textureSources() {
+    return { files: this.files, baseUri: this.parts.baseUri };
   }
 
   subscribe(listener: AppListener): () => void {
@@ -287,13 +297,9 @@ export class App implements ToolHost {
 
   /** The measured length of loop `index` on `side`, or why there is none. */
   loopMeasurement(index: number, side: JobSide): { length: number | null; error: string | null; pending: boolean } {
-    const loop = this.job.loops[index];
-    if (!loop || loop[side].length < 2) return { length: null, error: null, pending: false };
-    const entry = this.measured.get(`${side}:${index}`);
-    const key = this.measureKey(index, side, this.pointsOf(index, side));
-    if (!entry || entry.key !== key) return { length: null, error: null, pending: true };
-    return { length: entry.result?.length ?? null, error: entry.error, pending: false };
+    return this.loopLengths.measurement(index, side);
   }
+
 
   // ---- transfer -------------------------------------------------------------------------------
 
@@ -415,6 +421,10 @@ export class App implements ToolHost {
       anisotropy: {},
       scaleValues: Array.isArray(scale.values) ? (scale.values as number[]) : null,
     };
+    // The penetration view shows the vertices the report counts (SPEC's signed distance, on the
+    // garment as written); the view's own test only where the result does not map onto the source.
+    const counted = penetratingRenderVertices(result.report, corners, source?.renderToVertex ?? null);
+    if (counted) this.shown.inside = counted;
     this.liveTexture.liveSolves = 0;
     this.applyDisplay();
     await this.parts.viewports.target.addPrepared(view);
@@ -433,21 +443,15 @@ export class App implements ToolHost {
       return texture;
     }
     if (garment.texture === 'checker' && this.resultChecker) return index === 0 ? this.resultChecker : checkerTexture();
-    if (isProcedural(garment.texture)) return this.proceduralTexture(garment.texture, source, job, index);
+    if (isProcedural(garment.texture)) return proceduralTexture(garment.texture, source, job, index);
     try {
-      return await this.textureFor({ uri: garment.uri, texture: garment.texture }, loaded);
+      return await textureFor({ uri: garment.uri, texture: garment.texture }, loaded, this.job, this.textureSources);
     } catch (error) {
       this.parts.errors.show(error);
       return null;
     }
   }
 
-  private proceduralTexture(name: 'checker' | 'stripes' | 'logo', garment: RenderBuffers | null, job: Job, index = 0): Texture {
-    if (name === 'checker') return checkerTexture();
-    const dab = job.texture_weights.find((d) => d.garment === index);
-    const placement = name === 'logo' && garment && garment.uvs.length > 0 ? logoPlacement(garment, dab) : null;
-    return pixelsTexture(proceduralPixels(name, placement), name);
-  }
 
   /**
    * The result stops being the current job's (another demo, an opened job, a new body or garment):
@@ -540,26 +544,19 @@ export class App implements ToolHost {
       if (heat === 'distortion' && shown.source && shown.corners) {
         const key = before ? 'before' : 'after';
         const values = (shown.anisotropy[key] ??= triangleAnisotropy(shown.buffers, shown.source, shown.corners, before ? (shown.beforeUvs as Float32Array) : shown.afterUvs));
-        colours = new Float32Array(values.length * 3);
-        let worst = 1;
-        for (const [t, value] of values.entries()) {
-          colours.set(heatColour(anisotropyRamp(value)), 3 * t);
-          if (value < ANISOTROPY_CAP) worst = Math.max(worst, value);
-        }
-        const mean = areaWeightedMean(values, shown.buffers);
-        legend.push(`distortion (${key}): anisotropy ${mean.toFixed(3)} (area-weighted mean), max ${worst.toFixed(2)}; blue 1 … red ≥ 2`);
+        const map = distortionColours(values, shown.buffers, key);
+        colours = map.colours;
+        legend.push(map.legend);
       } else if (heat === 'penetration') {
         const body = this.bodyView('target');
         if (body) {
+          // The vertices the report counts (SPEC's signed distance, on the garment as written), where
+          // the result maps onto the source garment; the view's own test only where it does not.
           shown.inside ??= verticesInside(shown.buffers.positions, body.object, 0.001 * body.info.diagonal);
-          colours = new Float32Array(shown.inside.length * 3);
-          let count = 0;
-          for (const [k, flag] of shown.inside.entries()) {
-            colours.set(flag ? [0.9, 0.08, 0.08] : [0.3, 0.42, 0.6], 3 * k);
-            count += flag;
-          }
+          const map = penetrationColours(shown.inside);
+          colours = map.colours;
           per = 'vertex';
-          legend.push(`penetration: ${count} of ${shown.inside.length} garment render vertices inside the body (red)`);
+          legend.push(map.legend);
         }
       }
       shown.view.setHeatMap(colours, per);
@@ -571,13 +568,9 @@ export class App implements ToolHost {
     if (body) {
       const values = scaleField ? shown?.scaleValues : null;
       if (values && values.length > 0) {
-        let [low, high] = [Infinity, -Infinity];
-        for (const v of values) [low, high] = [Math.min(low, v), Math.max(high, v)];
-        const span = Math.log(high / low) || 1;
-        const colours = new Float32Array(body.renderToVertex.length * 3);
-        for (const [r, vertex] of body.renderToVertex.entries()) colours.set(heatColour(Math.log((values[vertex] ?? low) / low) / span), 3 * r);
-        body.setHeatMap(colours, 'vertex');
-        legend.push(`scale field on the source body: ${low.toPrecision(3)} (blue) … ${high.toPrecision(3)} (red)`);
+        const map = scaleFieldColours(values, body.renderToVertex);
+        body.setHeatMap(map.colours, 'vertex');
+        legend.push(map.legend);
       } else {
         body.setHeatMap(null, 'vertex');
         if (scaleField) legend.push('scale field: run Transfer first (the scale stage computes it)');
@@ -640,8 +633,8 @@ export class App implements ToolHost {
     if (garment?.texture === 'logo') {
       const sourceView = this.parts.viewports.source.contents.find((view) => view.role === 'garment');
       const buffers = this.sourceGarmentBuffers();
-      if (sourceView && buffers) sourceView.setTexture(this.proceduralTexture('logo', buffers, this.job));
-      if (this.shown) this.shown.view.setTexture(this.proceduralTexture('logo', buffers, this.job));
+      if (sourceView && buffers) sourceView.setTexture(proceduralTexture('logo', buffers, this.job));
+      if (this.shown) this.shown.view.setTexture(proceduralTexture('logo', buffers, this.job));
       this.parts.viewports.source.requestRender();
       this.parts.viewports.target.requestRender();
     }
@@ -748,15 +741,13 @@ export class App implements ToolHost {
   }
 
   previewLoopPoint(index: number, side: JobSide, at: number, position: Vec3): void {
-    const starting = !this.live || this.live.index !== index || this.live.side !== side || this.live.at !== at;
-    this.live = { index, side, at, position };
-    if (starting) this.liveRequest = { busy: false, queued: null, primed: false };
+    this.loopLengths.preview(index, side, at, position);
     this.drawSide(side);
-    this.sendLiveMeasure(position);
   }
 
+
   endPreview(): void {
-    this.live = null;
+    this.loopLengths.endPreview();
     this.redraw();
   }
 
@@ -774,7 +765,7 @@ export class App implements ToolHost {
     const printOnly = command?.type === 'garments.set' && command.from.length === command.to.length && command.from.every((g, k) => g.uri === command.to[k]?.uri);
     if (command !== null && meshesChange(command) && !printOnly) this.discardResult();
     if (command === null || meshesChange(command)) void this.loadMeshes();
-    if (command && (command.type === 'loop.point.move' || command.type === 'job.replace')) this.live = null;
+    if (command && (command.type === 'loop.point.move' || command.type === 'job.replace')) this.loopLengths.endPreview();
     const weightsChange = (c: Command): boolean => c.type === 'weights.set' || (c.type === 'batch' && c.commands.some(weightsChange));
     if (command && weightsChange(command)) this.onWeightsChange();
     // A new print for the garment: the result is made again with it (the export carries the texture).
@@ -783,7 +774,7 @@ export class App implements ToolHost {
     }
     if (this.markerTool.selected !== null && this.markerTool.selected >= this.job.markers.length) this.markerTool.selected = null;
     if (this.loopTool.active !== null && this.loopTool.active >= this.job.loops.length) this.loopTool.active = null;
-    this.measureLoops();
+    this.loopLengths.measureAll();
     this.redraw();
   }
 
@@ -802,100 +793,9 @@ export class App implements ToolHost {
     return rayThrough(viewport.camera, pointer.x, pointer.y, width, height);
   }
 
-  private pointsOf(index: number, side: JobSide): Vec3[] {
-    const loop = this.job.loops[index];
-    if (!loop) return [];
-    const points = loop[side];
-    const live = this.live;
-    if (live && live.index === index && live.side === side) {
-      return points.map((p, k) => (k === live.at ? live.position : p));
-    }
-    return points;
-  }
 
-  private measureKey(index: number, side: JobSide, points: Vec3[]): string {
-    const loop = this.job.loops[index];
-    const body = this.bodyView(side);
-    return JSON.stringify([body?.solverId ?? null, loop?.measure ?? 'geodesic', points]);
-  }
 
-  /** Asks the solver for every loop side whose points changed since it was last measured. */
-  private measureLoops(): void {
-    for (const [index, loop] of this.job.loops.entries()) {
-      for (const side of SIDES) {
-        const slot = `${side}:${index}`;
-        const points = loop[side];
-        const body = this.bodyView(side);
-        if (points.length < 2 || !body) continue;
-        const key = this.measureKey(index, side, points);
-        if (this.measured.get(slot)?.key === key) continue;
-        const request = { key, result: null, error: null } as MeasuredLoop;
-        this.measured.set(slot, request);
-        this.solver
-          .measureLoop(body.solverId, loop.name, points, loop.measure ?? 'geodesic')
-          .then(
-            (result) => {
-              request.result = result;
-            },
-            (error: unknown) => {
-              request.error = error instanceof Error ? error.message : String(error);
-            },
-          )
-          .finally(() => {
-            if (this.measured.get(slot) === request) {
-              this.drawSide(side);
-              this.emit();
-            }
-          });
-      }
-    }
-  }
 
-  /** One live re-measure in flight at a time; the latest position waits for it. */
-  private sendLiveMeasure(position: Vec3): void {
-    const live = this.live;
-    const body = live ? this.bodyView(live.side) : undefined;
-    const loop = live ? this.job.loops[live.index] : undefined;
-    if (!live || !body || !loop || loop[live.side].length < 2) return;
-    if (this.liveRequest.busy) {
-      this.liveRequest.queued = position;
-      return;
-    }
-    const state = this.liveRequest;
-    state.busy = true;
-    const measure = loop.measure ?? 'geodesic';
-    const points = this.pointsOf(live.index, live.side);
-    const slot = `${live.side}:${live.index}`;
-    const key = this.measureKey(live.index, live.side, points);
-    // Geodesic loops are edited in place (two segments re-solved); the first move primes the editor
-    // with the loop as it was. A tape measure is re-read whole.
-    const prime = measure === 'geodesic' && !state.primed ? this.solver.measureLoop(body.solverId, loop.name, loop[live.side], measure) : null;
-    state.primed = true;
-    const request =
-      measure === 'geodesic'
-        ? (prime ?? Promise.resolve()).then(() => this.solver.moveLoopPoint(body.solverId, live.at, position))
-        : this.solver.measureLoop(body.solverId, loop.name, points, measure);
-    // A reply that comes after the drag ended is dropped: the loop as committed is measured anew.
-    const current = () => this.liveRequest === state && this.live !== null;
-    request
-      .then(
-        (result) => {
-          if (current()) this.measured.set(slot, { key, result, error: null });
-        },
-        (error: unknown) => {
-          if (current()) this.measured.set(slot, { key, result: null, error: error instanceof Error ? error.message : String(error) });
-        },
-      )
-      .finally(() => {
-        if (this.liveRequest !== state) return;
-        state.busy = false;
-        this.drawSide(live.side);
-        this.emit();
-        const queued = state.queued;
-        state.queued = null;
-        if (queued) this.sendLiveMeasure(queued);
-      });
-  }
 
   private drawSide(side: SideId): void {
     const job = this.job;
@@ -907,9 +807,7 @@ export class App implements ToolHost {
       markers.push({ index: job.markers.length, position: this.markerTool.pending, color: '#ffffff', pending: true });
     }
     const loops: LoopDrawing[] = job.loops.map((_, index) => {
-      const points = this.pointsOf(index, side);
-      const entry = this.measured.get(`${side}:${index}`);
-      return { index, points, path: entry?.result?.path ?? null };
+      return { index, points: this.loopLengths.pointsOf(index, side), path: this.loopLengths.pathOf(index, side) };
     });
     const selected = this.tool === 'marker' ? this.markerTool.selected : null;
     const highlight = { ...this.highlight, loop: this.highlight.loop ?? (this.tool === 'loop' ? this.loopTool.active : null) };
@@ -977,7 +875,7 @@ export class App implements ToolHost {
 
   private clearSide(side: SideId): void {
     for (const asset of this.state.sides[side].assets) inBackground(this.solver.freeMesh(asset.solverId), 'freeing a mesh in the solver');
-    for (const [slot] of this.measured) if (slot.startsWith(`${side}:`)) this.measured.delete(slot);
+    this.loopLengths.forgetSide(side);
     if (side === 'target') this.clearResult();
     this.parts.viewports[side].clear();
     this.state.clear(side);
@@ -1019,7 +917,7 @@ export class App implements ToolHost {
       viewport.prewarm(MeshView.materialFor('garment', this.resultChecker));
     }
     this.state.finishLoad(side, generation);
-    this.measureLoops();
+    this.loopLengths.measureAll();
     this.drawSide(side);
   }
 
@@ -1030,7 +928,7 @@ export class App implements ToolHost {
       : await this.solver.loadMeshFromUrl(resolveUri(asset.ref.uri, this.parts.baseUri));
     let texture: Texture | null = null;
     try {
-      texture = await this.textureFor(asset.ref, loaded);
+      texture = await textureFor(asset.ref, loaded, this.job, this.textureSources);
       return { loaded, view: viewOf(loaded, asset, texture) };
     } catch (error) {
       texture?.dispose();
@@ -1039,32 +937,6 @@ export class App implements ToolHost {
     }
   }
 
-  private async textureFor(ref: AssetRef, loaded: LoadedMesh): Promise<Texture | null> {
-    const choice = textureChoice(ref, { hasEmbeddedTexture: loaded.texture !== null, hasUvs: loaded.info.has_uvs });
-    switch (choice.kind) {
-      case 'none':
-        return null;
-      case 'builtin': {
-        const garment = this.job.garments.findIndex((g) => g.uri === ref.uri);
-        const dab = this.job.texture_weights.find((d) => d.garment === garment);
-        return choice.name === 'logo' ? pixelsTexture(proceduralPixels('logo', logoPlacement(loaded.buffers, dab)), 'logo') : this.proceduralTexture(choice.name, null, this.job);
-      }
-      case 'embedded': {
-        const image = loaded.texture as NonNullable<LoadedMesh['texture']>;
-        return decodeTexture(new Blob([image.bytes as BlobPart], { type: image.mime }), loaded.info.name);
-      }
-      case 'file': {
-        const local = this.files.get(choice.uri);
-        if (local) return decodeTexture(new Blob([local as BlobPart]), choice.uri);
-        const url = resolveUri(choice.uri, this.parts.baseUri);
-        const response = await fetch(url).catch((error: unknown) => {
-          throw new FetchError(`${url}: ${String(error)}`, choice.uri);
-        });
-        if (!response.ok) throw new FetchError(`${url}: HTTP ${response.status}`, choice.uri);
-        return decodeTexture(await response.blob(), choice.uri);
-      }
-    }
-  }
 
   private reflectState(): void {
     for (const side of SIDES) {
@@ -1091,75 +963,14 @@ function viewOf(loaded: LoadedMesh, asset: SideAsset, texture: Texture | null): 
   }
 }
 
-/**
- * #R result render vertex -> vertex of the glb's first primitive. The session re-imports the glb, so
- * its render vertices are matched to the primitive's by position and UV (the identity when the import
- * kept the order, which is checked first). Null when some render vertex has no match.
- */
-function glbOrderOf(glb: Uint8Array, buffers: RenderBuffers): Uint32Array | null {
-  let positions: Float32Array;
-  let uvs: Float32Array;
-  try {
-    positions = readAttribute(glb, 'POSITION');
-    uvs = readAttribute(glb, 'TEXCOORD_0');
-  } catch {
-    return null;
-  }
-  const count = buffers.positions.length / 3;
-  const order = new Uint32Array(count);
-  const same = uvs.length === buffers.uvs.length && buffers.uvs.every((u, k) => Math.abs(u - (uvs[k] as number)) < 1e-6);
-  if (same) return order.map((_, k) => k);
-  const key = (p: Float32Array, t: Float32Array, k: number) =>
-    `${(p[3 * k] as number).toFixed(5)},${(p[3 * k + 1] as number).toFixed(5)},${(p[3 * k + 2] as number).toFixed(5)},${(t[2 * k] as number).toFixed(5)},${(t[2 * k + 1] as number).toFixed(5)}`;
-  const byKey = new Map<string, number>();
-  for (let k = 0; k < uvs.length / 2; k++) byKey.set(key(positions, uvs, k), k);
-  for (let k = 0; k < count; k++) {
-    const found = byKey.get(key(buffers.positions, buffers.uvs, k));
-    if (found === undefined) return null;
-    order[k] = found;
-  }
-  return order;
-}
 
-/** The report with the first garment's texture figures replaced by a texture editor's re-solve. */
-function withTextureFigures(report: Record<string, unknown>, figures: Record<string, unknown>): Record<string, unknown> {
-  const metrics = Array.isArray(report.metrics) ? [...(report.metrics as Record<string, unknown>[])] : [];
-  const first = metrics[0];
-  const after = figures.after as Record<string, unknown> | undefined;
-  if (!first || !after) return report;
-  metrics[0] = {
-    ...first,
-    texture_anisotropy: after.texture_anisotropy,
-    texture_anisotropy_weighted: after.texture_anisotropy_weighted,
-    texture_scale_spread: after.texture_scale_spread,
-    uv_flips: after.uv_flips,
-    texture_before: figures.before,
-    texture_after: after,
-  };
-  return { ...report, metrics };
-}
 
 /** Marker and loop picks are on the body: the source garments are see-through while they are placed. */
 function ghostsGarments(tool: ToolId): boolean {
   return tool === 'marker' || tool === 'loop';
 }
 
-/** #R x 2 UVs of a result, taken from the source's render vertices through `corners`. */
-function gatherUvs(sourceUvs: Float32Array, corners: Uint32Array): Float32Array {
-  const out = new Float32Array(corners.length * 2);
-  for (const [r, s] of corners.entries()) {
-    out[2 * r] = sourceUvs[2 * s] as number;
-    out[2 * r + 1] = sourceUvs[2 * s + 1] as number;
-  }
-  return out;
-}
 
-/** #R x 3 source positions of a result's render vertices, through `corners`. */
-function gatherPositions(sourcePositions: Float32Array, corners: Uint32Array): Float32Array {
-  const out = new Float32Array(corners.length * 3);
-  for (const [r, s] of corners.entries()) out.set(sourcePositions.subarray(3 * s, 3 * s + 3), 3 * r);
-  return out;
-}
 
 function contentKey(content: SideContent): string {
   return JSON.stringify([content.assets.map(({ role, ref }) => [role, ref.uri, ref.texture ?? null]), content.view ?? null]);

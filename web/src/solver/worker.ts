@@ -2,7 +2,7 @@
 // (protocol.ts). Render buffers go back as transferables, so nothing is copied twice.
 import { type LoopEditor, Session } from '../../../solver-wasm/pkg/garment_solver.js';
 import type { Envelope, LoadedMesh, LoopMeasurement, MeshInfo, NamedFile, Pattern, Reply, SurfacePoint, WireError } from './protocol';
-import { WorkerError, bytesOf, callCore as callCoreChecked, fetchSideFiles, initSolver, messageOf, toWire } from './worker-common';
+import { bytesOf, callCore as callCoreChecked, fetchSideFiles, initSolver, toWire } from './worker-common';
 
 interface WorkerScope {
   onmessage: ((event: MessageEvent<Envelope>) => void) | null;
