@@ -4,11 +4,11 @@
 #     --zip ADDON.zip --node NODE --cli bin/garment-transfer.mjs --preset JOB.json --work DIR [--png OUT.png]
 #
 # Installs the add-on from its zip (into DIR, not Blender's user folder), loads the preset's meshes
-# (OBJ, Y-up) into an empty scene with the source body and its garments moved aside (so that the
+# (OBJ, Y-up; a .glb target with its armature) into an empty scene with the source body and its garments moved aside (so that the
 # world transforms are exercised), makes the marker empties from the preset's markers, checks the
 # errors the panel gives for bad input, runs the Transfer operator, and checks that each imported
-# garment has the garment's triangle count, is parented to the target and that its bounding box lies
-# around the target body. With --png, renders the scene (Cycles, CPU) there. Exits 1 on a failure.
+# garment has the garment's triangle count, is parented to the target (bound to its armature when it
+# is skinned) and that its bounding box lies around the target body. With --png, renders the scene (Cycles, CPU) there. Exits 1 on a failure.
 
 import argparse
 import json
@@ -74,11 +74,23 @@ def file_to_world(p):
     return Vector((p[0], -p[2], p[1]))
 
 
+def load_gltf(uri, name):
+    """A .glb target (the fox: a skinned mesh under its armature); returns the mesh."""
+    garment_transfer.numpy_bool_alias()  # Debian's Blender 3.4 importer on numpy 1.24
+    before = set(bpy.data.objects)
+    bpy.ops.import_scene.gltf(filepath=os.path.join(base, uri))
+    (obj,) = [o for o in bpy.data.objects if o not in before and o.type == "MESH"]
+    obj.name = name
+    return obj
+
+
 stem = lambda uri: os.path.splitext(os.path.basename(uri))[0]
 picked = [int(i) for i in opts.garments.split(",")] if opts.garments else range(len(job["garments"]))
 source = load_obj(job["source_body"]["uri"], "source_body")
 garments = [load_obj(job["garments"][i]["uri"], stem(job["garments"][i]["uri"])) for i in picked]
-target = load_obj(job["target_body"]["uri"], "target_body")
+target_uri = job["target_body"]["uri"]
+target = (load_gltf if target_uri.endswith((".glb", ".gltf")) else load_obj)(target_uri, "target_body")
+armature = garment_transfer.armature_of(target)
 bpy.context.view_layer.update()
 
 # The source and its garments side by side with the target: moved along -X by 1.2 body widths.
@@ -170,7 +182,12 @@ for g in garments:
     if r is None:
         continue
     check(tris(r) == tris(g), f"{r.name}: {tris(r)} triangles, the garment has {tris(g)}")
-    check(r.parent == target, f"{r.name} is parented to {target.name}")
+    if armature is None:
+        check(r.parent == target, f"{r.name} is parented to {target.name}")
+    else:
+        bound = [m.object for m in r.modifiers if m.type == "ARMATURE"]
+        check(r.parent == armature and bound == [armature], f"{r.name} is bound to the target's armature {armature.name} (parent {r.parent.name if r.parent else None}, armature modifiers {[b.name if b else None for b in bound]})")
+        check(len(r.vertex_groups) > 0 and all(g.name in armature.data.bones for g in r.vertex_groups), f"{r.name}: its {len(r.vertex_groups)} vertex groups are bones of {armature.name}")
     rmin, rmax = world_box(r)
     inside = all(rmin[i] >= tmin[i] - 0.05 * diag and rmax[i] <= tmax[i] + 0.05 * diag for i in range(3))
     check(inside, f"{r.name}: box {tuple(round(v, 3) for v in rmin)}..{tuple(round(v, 3) for v in rmax)} around the target {tuple(round(v, 3) for v in tmin)}..{tuple(round(v, 3) for v in tmax)}")
