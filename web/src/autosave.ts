@@ -1,14 +1,47 @@
 // Autosave: the job in localStorage after every change, the dropped files in IndexedDB (they can be
 // megabytes), so a reload restores the session. Failures (private mode, quota) are reported once and
 // never stop the app.
+import type { HistorySteps } from './job/history';
 import { type Job, parseJob, serialiseJob } from './job/job';
 
 const JOB_KEY = 'garment-transfer:job';
+const HISTORY_KEY = 'garment-transfer:history';
+/**
+ * The saved undo history's size, at most, in characters: localStorage holds about 5 MB a site, and
+ * the job beside it must fit; the oldest steps are dropped first (a step replacing the whole job
+ * carries two jobs).
+ */
+const MAX_HISTORY_CHARS = 1_000_000;
 const DB_NAME = 'garment-transfer';
 const STORE = 'files';
 
 export function saveJob(job: Job): void {
   localStorage.setItem(JOB_KEY, serialiseJob(job));
+}
+
+/** Saves the undo history beside the job (bounded: the oldest steps go first). */
+export function saveHistory(steps: HistorySteps): void {
+  const done = [...steps.done];
+  let undone = [...steps.undone];
+  let text = JSON.stringify({ done, undone });
+  while (text.length > MAX_HISTORY_CHARS && (done.length > 0 || undone.length > 0)) {
+    if (done.length > 0) done.splice(0, Math.max(1, Math.ceil(done.length / 4)));
+    else undone = undone.slice(Math.ceil(undone.length / 4));
+    text = JSON.stringify({ done, undone });
+  }
+  localStorage.setItem(HISTORY_KEY, text);
+}
+
+/** The saved undo history, or null when there is none or it cannot be read. */
+export function savedHistory(): HistorySteps | null {
+  const text = localStorage.getItem(HISTORY_KEY);
+  if (!text) return null;
+  try {
+    const parsed = JSON.parse(text) as Partial<HistorySteps>;
+    return Array.isArray(parsed.done) && Array.isArray(parsed.undone) ? { done: parsed.done, undone: parsed.undone } : null;
+  } catch {
+    return null;
+  }
 }
 
 /** The saved job, or null when there is none or it cannot be read. */

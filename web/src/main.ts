@@ -4,7 +4,8 @@
 // drawn ("error" if one failed); `dataset.transfer` follows the transfer: the e2e tests wait on both.
 import { inBackground } from './background';
 import { App, type SideDom, type ToolId } from './app';
-import { saveFile, saveJob, savedFiles, savedJob } from './autosave';
+import { readZip, relativeNames } from './zip';
+import { saveFile, saveHistory, saveJob, savedFiles, savedHistory, savedJob } from './autosave';
 import { assignDrop, type Slot } from './files';
 import type { Command } from './job/commands';
 import { type GarmentRef, type Job, JobFormatError, emptyJob, parseJob, rebaseJob, serialiseJob } from './job/job';
@@ -155,7 +156,11 @@ async function start(): Promise<void> {
         // no IndexedDB (private mode): files dropped earlier are asked for again by the load errors
       }
       select.value = '';
+      // read before the job opens: opening starts a fresh history, which the autosave then writes
+      const steps = savedHistory();
       await show(saved, 'the saved session');
+      // the undo history too (issue 20), where it is this job's
+      if (steps && !app.history.adoptSteps(steps)) console.warn('garment-transfer: the saved undo history does not match the saved job; it starts empty');
       return;
     }
   }
@@ -177,6 +182,7 @@ app.history.subscribe((job, command) => {
   saveTimer = window.setTimeout(() => {
     try {
       saveJob(job);
+      saveHistory(app.history.steps());
     } catch (error) {
       errors.show(new Error(`The session could not be saved: ${String(error)}`));
     }
@@ -185,8 +191,37 @@ app.history.subscribe((job, command) => {
 
 // ---- files: open, drop, import ---------------------------------------------------------------
 
-async function takeFiles(dropped: File[], droppedOn: 'source' | 'target' | null): Promise<void> {
+/**
+ * The files in `dropped` with each .zip replaced by its files (issue 20), named relative to the
+ * shallowest folder in it that holds a mesh (`relativeNames`); a zip that cannot be read is said and
+ * left out, the other files still come.
+ */
+async function withArchivesOpened(dropped: File[]): Promise<File[]> {
+  const out: File[] = [];
+  for (const file of dropped) {
+    if (!/\.zip$/i.test(file.name) || oversizeMessage(file.name, file.size) !== null) {
+      out.push(file);
+      continue;
+    }
+    try {
+      const entries = await readZip(new Uint8Array(await file.arrayBuffer()), file.name);
+      const names = relativeNames(entries.map((entry) => entry.path));
+      if (entries.length === 0) errors.show(new Error(`${file.name}: the archive holds no file`));
+      for (const [k, entry] of entries.entries()) out.push(new File([entry.bytes as BlobPart], names[k] as string));
+    } catch (error) {
+      errors.show(error);
+    }
+  }
+  return out;
+}
+
+async function takeFiles(given: File[], droppedOn: 'source' | 'target' | null): Promise<void> {
   // A file over the size limit is refused on its size, before it is read (issue 8).
+  for (const file of given) {
+    const tooBig = oversizeMessage(file.name, file.size);
+    if (tooBig) errors.show(new Error(`Cannot load ${tooBig}`));
+  }
+  const dropped = await withArchivesOpened(given.filter((file) => oversizeMessage(file.name, file.size) === null));
   for (const file of dropped) {
     const tooBig = oversizeMessage(file.name, file.size);
     if (tooBig) errors.show(new Error(`Cannot load ${tooBig}`));
@@ -328,14 +363,47 @@ window.addEventListener('drop', (event) => {
   event.preventDefault();
   dragDepth = 0;
   dropOverlay.hidden = true;
+  // a dropped folder's entries must be taken while the event lasts; its files are read after
+  const entries = [...(event.dataTransfer?.items ?? [])].map((item) => item.webkitGetAsEntry?.() ?? null);
   const files = [...(event.dataTransfer?.files ?? [])];
   if (files.length === 0) return;
   const at = event.target instanceof Element ? event.target : null;
   const side = (at?.closest<HTMLElement>('[data-drop]')?.dataset.drop ?? at?.closest<HTMLElement>('.side')?.dataset.side ?? null) as
     | SideId
     | null;
-  void takeFiles(files, side);
+  if (!entries.some((entry) => entry?.isDirectory)) {
+    void takeFiles(files, side);
+    return;
+  }
+  void filesOfFolders(entries).then(
+    (found) => takeFiles(found, side),
+    (error: unknown) => errors.show(error),
+  );
 });
+
+/**
+ * The files under the dropped entries (folders walked), named relative to the shallowest folder that
+ * holds a mesh (`relativeNames`), as a zip's are.
+ */
+async function filesOfFolders(entries: (FileSystemEntry | null)[]): Promise<File[]> {
+  const found: { path: string; file: File }[] = [];
+  const walk = async (entry: FileSystemEntry): Promise<void> => {
+    if (entry.isFile) {
+      const file = await new Promise<File>((resolve, reject) => (entry as FileSystemFileEntry).file(resolve, reject));
+      found.push({ path: entry.fullPath.replace(/^\//, ''), file });
+      return;
+    }
+    const reader = (entry as FileSystemDirectoryEntry).createReader();
+    for (;;) {
+      const batch = await new Promise<FileSystemEntry[]>((resolve, reject) => reader.readEntries(resolve, reject));
+      if (batch.length === 0) break;
+      for (const child of batch) await walk(child);
+    }
+  };
+  for (const entry of entries) if (entry) await walk(entry);
+  const names = relativeNames(found.map((f) => f.path));
+  return found.map(({ file }, k) => new File([file], names[k] as string));
+}
 
 const openInput = element<HTMLInputElement>('#open-files');
 openInput.addEventListener('change', () => {
@@ -348,11 +416,15 @@ openInput.addEventListener('change', () => {
 
 const exportJob = element<HTMLAnchorElement>('#export-job');
 const exportResult = element<HTMLAnchorElement>('#export-result');
+const exportReport = element<HTMLAnchorElement>('#export-report');
+const exportBody = element<HTMLAnchorElement>('#export-body');
 const withBody = element<HTMLInputElement>('#export-with-body');
 withBody.addEventListener('change', () => refreshDownloads());
 let jobUrl = '';
 let resultUrl = '';
 let linkedResult: unknown = null;
+/** The report and deformed-body downloads, made for the result (and report) they were made of. */
+const sideDownloads = { report: '', body: '', reportOf: null as unknown, bodyOf: null as unknown };
 
 let linkedJob: Job | null = null;
 
@@ -364,6 +436,7 @@ function refreshDownloads(): void {
     exportJob.href = jobUrl;
   }
   const result = app.resultOnScreen;
+  refreshSideDownloads(result);
   const bytes = result ? (withBody.checked ? app.lastResultWithBody : result.glb) : null;
   if (bytes === linkedResult) return;
   linkedResult = bytes;
@@ -373,6 +446,30 @@ function refreshDownloads(): void {
   if (resultUrl) exportResult.href = resultUrl;
   else exportResult.removeAttribute('href');
   exportResult.setAttribute('aria-disabled', String(!bytes));
+}
+
+/** Report ↓ and Body ↓ (issue 20): the result on screen's report and deformed source body, or disabled. */
+function refreshSideDownloads(result: typeof app.resultOnScreen): void {
+  const link = (anchor: HTMLAnchorElement, url: string) => {
+    if (url) anchor.href = url;
+    else anchor.removeAttribute('href');
+    anchor.setAttribute('aria-disabled', String(!url));
+  };
+  // a brush stroke's re-solve replaces the report (its texture figures), not the body
+  const report = result?.report ?? null;
+  if (report !== sideDownloads.reportOf) {
+    if (sideDownloads.report) URL.revokeObjectURL(sideDownloads.report);
+    sideDownloads.report = report ? URL.createObjectURL(new Blob([JSON.stringify(report, null, 2)], { type: 'application/json' })) : '';
+    sideDownloads.reportOf = report;
+    link(exportReport, sideDownloads.report);
+  }
+  const body = result && result.deformedBodyGlb.length > 0 ? result.deformedBodyGlb : null;
+  if (body !== sideDownloads.bodyOf) {
+    if (sideDownloads.body) URL.revokeObjectURL(sideDownloads.body);
+    sideDownloads.body = body ? URL.createObjectURL(new Blob([body as BlobPart], { type: 'model/gltf-binary' })) : '';
+    sideDownloads.bodyOf = body;
+    link(exportBody, sideDownloads.body);
+  }
 }
 
 mountPatternView(element('#pattern-open'), element('#pattern-view'), app, solver);

@@ -1,9 +1,21 @@
 // The job and its undo/redo history. `execute` applies a command and records it; undo applies its
 // inverse. Listeners hear every change, with the command that made it (null for a load).
 import { type Command, applyCommand, describeCommand, inverse } from './commands';
-import type { Job } from './job';
+import { type Job, serialiseJob } from './job';
 
 export type HistoryListener = (job: Job, command: Command | null) => void;
+
+/**
+ * Undo steps kept, at most (the oldest go first). Issue 23 measured 12 marker pairs and one loop at
+ * about 75 actions: 200 holds a character and a half of placement, and the autosave stays small.
+ */
+export const MAX_UNDO_STEPS = 200;
+
+/** The undo and redo stacks, oldest first, as the autosave keeps them. */
+export interface HistorySteps {
+  done: Command[];
+  undone: Command[];
+}
 
 export class JobHistory {
   private current: Job;
@@ -47,8 +59,37 @@ export class JobHistory {
   execute(command: Command): void {
     this.current = applyCommand(this.current, command);
     this.done.push(command);
+    if (this.done.length > MAX_UNDO_STEPS) this.done.splice(0, this.done.length - MAX_UNDO_STEPS);
     this.undone.length = 0;
     this.emit(command);
+  }
+
+  /** The stacks as they are (copies), for the autosave. */
+  steps(): HistorySteps {
+    return { done: [...this.done], undone: [...this.undone] };
+  }
+
+  /**
+   * Takes `steps` (saved with the current job) as the history: only when they are that job's, that is
+   * when undoing every step and redoing them all gives the job back, and redoing the undone ones
+   * applies. Returns whether they were taken; on false the history is as it was.
+   */
+  adoptSteps(steps: HistorySteps): boolean {
+    const done = steps.done.slice(-MAX_UNDO_STEPS);
+    const undone = steps.undone.slice(-MAX_UNDO_STEPS);
+    try {
+      let job = this.current;
+      for (const command of [...done].reverse()) job = applyCommand(job, inverse(command));
+      for (const command of done) job = applyCommand(job, command);
+      if (serialiseJob(job) !== serialiseJob(this.current)) return false;
+      for (const command of [...undone].reverse()) job = applyCommand(job, command);
+    } catch {
+      return false;
+    }
+    this.done.splice(0, this.done.length, ...done);
+    this.undone.splice(0, this.undone.length, ...undone);
+    this.emit(null);
+    return true;
   }
 
   undo(): boolean {

@@ -71,9 +71,9 @@ async function run(request: TransferRequest): Promise<void> {
     // without the node, so both downloads share one export.
     const glbWithBody = output.glb();
     const glb = callCore(() => withoutNode(glbWithBody, 'target_body'), 'internal');
-    // The app shows no deformed body (the command line's --deformed-body writes it): exporting it cost
-    // the worker time and the main thread a ~1 MB message and its garbage at the end of every run.
-    const deformedBodyGlb = new Uint8Array(0);
+    // The source body in the target's shape, for the Body ↓ download (issue 20): the pipeline exports it
+    // anyway; it crosses as a transferred buffer, not a copy.
+    const deformedBodyGlb = output.deformed_body_glb();
     const report = output.report();
     editor?.free();
     editor = null;
