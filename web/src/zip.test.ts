@@ -67,8 +67,7 @@ describe('readZip', () => {
   it('says what is wrong with a file that is not a zip, or a damaged one', async () => {
     await expect(readZip(new TextEncoder().encode('not a zip at all, just text'), 'notes.zip')).rejects.toThrow(/notes\.zip: not a zip archive/);
     const damaged = zipOf([{ path: 'a.obj', text: 'v 0 0 0', deflate: true }]);
-    damaged[30 + 'a.obj'.length] ^= 0xff; // the deflate stream's first byte
-    damaged[31 + 'a.obj'.length] ^= 0xff;
+    for (const at of [30 + 'a.obj'.length, 31 + 'a.obj'.length]) damaged[at] = (damaged[at] as number) ^ 0xff; // the deflate stream's first bytes
     await expect(readZip(damaged, 'bad.zip')).rejects.toThrow(ZipError);
   });
 });
