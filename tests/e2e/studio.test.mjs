@@ -1,6 +1,6 @@
 // End to end, what a studio artist expects of the app (issue 20): the report and the deformed body
 // download beside the result, a zipped .gltf with its buffer in a sub-folder opens as one drop, and
-// the undo history survives a reload with the autosave.
+// the undo history survives a reload with the autosave, and stored files no job names are pruned.
 import assert from 'node:assert/strict';
 import { readFileSync } from 'node:fs';
 import { join } from 'node:path';
@@ -102,7 +102,7 @@ describe('the app in a studio (issue 20)', { timeout: 900_000 }, () => {
     await page.close();
   });
 
-  test('a .zip of a .gltf whose buffer is in a sub-folder opens as one drop; a broken zip is named', async () => {
+  test('a .zip of a .gltf whose buffer is in a sub-folder opens as one drop; a broken zip is named; stored files no job names are pruned', async () => {
     const { page, ready, errors } = await openApp(server.browser.context, `${server.vite.url}?preset=cow`);
     assert.equal(ready, 'true', errors);
     const gltf = JSON.parse(readFileSync(join(repoDir, 'solver-wasm/fuzz/seeds/gltf/tetra-data-uri.gltf'), 'utf8'));
@@ -118,6 +118,27 @@ describe('the app in a studio (issue 20)', { timeout: 900_000 }, () => {
     await page.waitForFunction(() => document.querySelector('#errors').innerText.includes('broken.zip'), null, { timeout: 10_000 });
     assert.match(await page.locator('#errors').innerText(), /broken\.zip: not a zip archive/);
     assert.equal((await jobOf(page)).target_body.uri, 'model.gltf', 'a broken zip changes nothing');
+
+    // the autosave stored the gltf and its buffer; once the job no longer names them, they are pruned
+    const stored = () =>
+      page.evaluate(
+        () =>
+          new Promise((resolve, reject) => {
+            const open = indexedDB.open('garment-transfer', 1);
+            open.onerror = () => reject(open.error);
+            open.onsuccess = () => {
+              const keys = open.result.transaction('files').objectStore('files').getAllKeys();
+              keys.onsuccess = () => resolve(keys.result.map(String).sort());
+              keys.onerror = () => reject(keys.error);
+            };
+          }),
+      );
+    for (let k = 0; k < 50 && !(await stored()).includes('buffers/tetra.bin'); k++) await page.waitForTimeout(100);
+    assert.deepEqual(await stored(), ['buffers/tetra.bin', 'model.gltf']);
+    await page.selectOption('#preset-select', 'cow');
+    await waitReady(page);
+    for (let k = 0; k < 50 && (await stored()).length > 0; k++) await page.waitForTimeout(100);
+    assert.deepEqual(await stored(), [], 'the files no job names are pruned');
     await page.evaluate(() => localStorage.clear());
     await page.close();
   });

@@ -75,6 +75,30 @@ export async function saveFile(name: string, bytes: Uint8Array): Promise<void> {
   db.close();
 }
 
+/** Deletes every saved file whose name `keep` does not hold; returns the names deleted. */
+export async function pruneFiles(keep: ReadonlySet<string>): Promise<string[]> {
+  const db = await openDb();
+  const deleted: string[] = [];
+  await new Promise<void>((resolve, reject) => {
+    const tx = db.transaction(STORE, 'readwrite');
+    const request = tx.objectStore(STORE).openKeyCursor();
+    request.onsuccess = () => {
+      const cursor = request.result;
+      if (!cursor) return;
+      const name = String(cursor.key);
+      if (!keep.has(name)) {
+        tx.objectStore(STORE).delete(cursor.key);
+        deleted.push(name);
+      }
+      cursor.continue();
+    };
+    tx.oncomplete = () => resolve();
+    tx.onerror = () => reject(tx.error ?? new Error('IndexedDB prune failed'));
+  });
+  db.close();
+  return deleted;
+}
+
 /** Every saved file, by name. */
 export async function savedFiles(): Promise<Map<string, Uint8Array>> {
   const db = await openDb();

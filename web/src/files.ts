@@ -1,7 +1,7 @@
 // Files the user dropped or picked: kept in the page (never uploaded), by name, so the job can name
 // them (a dropped mesh's URI is its file name) and a .gltf or .obj finds its side files by name.
 // `assignDrop` decides which slot each dropped mesh goes to.
-import { extensionOf } from './solver/dependencies';
+import { extensionOf, referencedFiles } from './solver/dependencies';
 
 export const MESH_EXTENSIONS = ['obj', 'glb', 'gltf'] as const;
 export const SIDE_FILE_EXTENSIONS = ['bin', 'mtl', 'png', 'jpg', 'jpeg', 'webp', 'ktx2'] as const;
@@ -81,4 +81,25 @@ export class LocalFiles {
     for (const [name, bytes] of this.files) out[name] = bytes.slice();
     return out;
   }
+}
+
+/**
+ * The stored files a job still needs (issue 20: the autosave prunes the rest): the `named` files
+ * (the job's meshes and textures that are dropped files) and, transitively, what each of them names
+ * (a .gltf's buffers and images, an .obj's .mtl, an .mtl's map), each relative to the folder of the
+ * file that names it. `bytesOf(name)` gives a stored file's bytes, or undefined.
+ */
+export function filesNeeded(named: readonly string[], bytesOf: (name: string) => Uint8Array | undefined): Set<string> {
+  const needed = new Set<string>();
+  const queue = [...named];
+  while (queue.length > 0) {
+    const name = queue.pop() as string;
+    if (needed.has(name)) continue;
+    const bytes = bytesOf(name);
+    if (!bytes) continue;
+    needed.add(name);
+    const folder = name.includes('/') ? name.slice(0, name.lastIndexOf('/') + 1) : '';
+    for (const reference of referencedFiles(name, bytes)) queue.push(folder + reference);
+  }
+  return needed;
 }

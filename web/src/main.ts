@@ -5,8 +5,8 @@
 import { inBackground } from './background';
 import { App, type SideDom, type ToolId } from './app';
 import { readZip, relativeNames } from './zip';
-import { saveFile, saveHistory, saveJob, savedFiles, savedHistory, savedJob } from './autosave';
-import { assignDrop, type Slot } from './files';
+import { pruneFiles, saveFile, saveHistory, saveJob, savedFiles, savedHistory, savedJob } from './autosave';
+import { assignDrop, filesNeeded, type Slot } from './files';
 import type { Command } from './job/commands';
 import { type GarmentRef, type Job, JobFormatError, emptyJob, parseJob, rebaseJob, serialiseJob } from './job/job';
 import { BUILTIN_TEXTURES, PRESETS, type Preset, presetById, resolveUri } from './presets';
@@ -169,6 +169,25 @@ async function start(): Promise<void> {
 
 // ---- autosave, and the URL once the job is edited ---------------------------------------------
 
+/**
+ * Files stored for the autosave in this page that no job has named yet (a texture dropped ahead of
+ * its mesh): kept until one does. Every other stored file the job does not need is pruned at the
+ * next save (issue 20).
+ */
+const pendingFiles = new Set<string>();
+
+function storeFile(name: string, bytes: Uint8Array): void {
+  pendingFiles.add(name);
+  inBackground(saveFile(name, bytes), `storing ${name} for the autosave`);
+}
+
+/** Deletes the stored files the job no longer needs (and that are not waiting to be named). */
+function pruneStoredFiles(): void {
+  const needed = filesNeeded(app.localFilesNamed(), (name) => app.files.get(name));
+  for (const name of needed) pendingFiles.delete(name);
+  inBackground(pruneFiles(new Set([...needed, ...pendingFiles])), 'pruning the stored files');
+}
+
 let saveTimer = 0;
 app.history.subscribe((job, command) => {
   if (command !== null && (command.type === 'mesh.set' || command.type === 'garments.set' || command.type === 'batch' || command.type === 'job.replace')) {
@@ -183,6 +202,7 @@ app.history.subscribe((job, command) => {
     try {
       saveJob(job);
       saveHistory(app.history.steps());
+      pruneStoredFiles();
     } catch (error) {
       errors.show(new Error(`The session could not be saved: ${String(error)}`));
     }
@@ -259,7 +279,7 @@ async function takeFiles(given: File[], droppedOn: 'source' | 'target' | null): 
   plan.sideFiles = plan.sideFiles.filter((name) => bytesOf.has(name));
   for (const name of plan.sideFiles) {
     app.files.set(name, bytesOf.get(name) as Uint8Array);
-    inBackground(saveFile(name, bytesOf.get(name) as Uint8Array), `storing ${name} for the autosave`);
+    storeFile(name, bytesOf.get(name) as Uint8Array);
   }
   for (const name of plan.jobs) {
     let job: Job;
@@ -279,7 +299,7 @@ async function takeFiles(given: File[], droppedOn: 'source' | 'target' | null): 
   if (asked.length > 0) {
     for (const name of asked) {
       app.files.set(name, bytesOf.get(name) as Uint8Array);
-      inBackground(saveFile(name, bytesOf.get(name) as Uint8Array), `storing ${name} for the autosave`);
+      storeFile(name, bytesOf.get(name) as Uint8Array);
     }
     plan.meshes = plan.meshes.filter((mesh) => !asked.includes(mesh.name));
     const started = performance.now();
@@ -306,7 +326,7 @@ async function takeFiles(given: File[], droppedOn: 'source' | 'target' | null): 
       continue;
     }
     app.files.set(name, bytes);
-    inBackground(saveFile(name, bytes), `storing ${name} for the autosave`);
+    storeFile(name, bytes);
     if (slot === 'garments') garments.push({ uri: name, texture: 'checker' });
     else commands.push(meshCommand(slot, name));
   }
@@ -561,7 +581,7 @@ textureFile.addEventListener('change', () => {
       return;
     }
     app.files.set(file.name, bytes);
-    inBackground(saveFile(file.name, bytes), `storing ${file.name} for the autosave`);
+    storeFile(file.name, bytes);
     setGarmentTexture(file.name);
   });
 });
