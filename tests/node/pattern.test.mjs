@@ -24,6 +24,7 @@ test('the shirt on the cow becomes panels on one sheet: flat without flips, seam
   assert.ok(figures.panels.length >= 4, `${figures.panels.length} panels`);
   for (const p of figures.panels) {
     assert.equal(p.flipped, 0, `${p.name}: ${p.flipped} flipped`);
+    assert.ok(p.within_bounds && p.area_log_mean <= 0.02 && p.edge_error_p95 <= 0.03, `${p.name}: area ${p.area_log_mean}, edge p95 ${p.edge_error_p95}`);
     assert.ok(p.width_m > 0 && p.height_m > 0 && p.width_m <= figures.sheet_m[0] && p.height_m <= figures.sheet_m[1], p.name);
   }
   assert.ok(figures.seams.length >= 4, `${figures.seams.length} seams`);
@@ -44,9 +45,12 @@ test('the shirt on the cow becomes panels on one sheet: flat without flips, seam
   const size = (units) => {
     const out = path.join(work, `size-${units}.json`);
     assert.equal(cli('pattern', glb, '--svg', path.join(work, `size-${units}.svg`), '--units', units, '--allowance', '0', '--report', out).status, 0);
-    return JSON.parse(fs.readFileSync(out, 'utf8')).panels.map((p) => p.height_m);
+    // the larger extent, largest first: the packing may turn a panel one way at one size and the
+    // other at another (the gap between panels is in metres)
+    return JSON.parse(fs.readFileSync(out, 'utf8')).panels.map((p) => Math.max(p.width_m, p.height_m)).sort((a, b) => b - a);
   };
   const [metre, centimetre] = [size('1'), size('0.01')];
+  assert.equal(centimetre.length, metre.length, 'the same panels at either size');
   metre.forEach((h, k) => assert.ok(Math.abs(centimetre[k] / h / 0.01 - 1) < 1e-3, `panel ${k + 1}: ${centimetre[k]} m at 0.01 m a unit, ${h} m at 1 m`));
 });
 

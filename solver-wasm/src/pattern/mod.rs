@@ -8,13 +8,48 @@
 //!   Parameterization": per triangle the rotation nearest its current shape, then one sparse solve of
 //!   the cotangent Laplacian, by PCG) against the fitted garment's own triangles, so lengths and areas
 //!   are those of the garment as it sits on the target.
+//! - **Darts, then cuts, to the bounds** (issue 22's: area |log(s1 s2)| mean <= 0.02, edge length
+//!   error p95 <= 3%). While a flattened panel is past them, a dart (`dart.rs`): its point is the inner
+//!   vertex of most gathered curvature (the angle defect summed over the vertex and its ring: a
+//!   crumpled garment's defects alternate in sign, their ring sum is what a dart can take), its legs
+//!   the shortest inner edge path from there to the rim, cut open and flattened again from where the
+//!   panel was. A dart is kept only if it lowers the panel's excess over the bounds to 0.9 of what it
+//!   was, turns nothing over and its legs do not cross (negative curvature would make them overlap).
+//!   The 3 points of most curvature are tried per dart; at most 3 darts a panel. A panel still past
+//!   the bounds is cut in two across its longest extent (the plane through the median of its
+//!   triangles' centres) and each half gets the same, down to two triangles (which flatten exactly),
+//!   so every panel ends within the bounds.
 //! - **Seams** are the 3D edges whose two triangles lie in different panels (or on both sides of a
-//!   chart's own cut), in chains of edges that meet end to end between the same two panels. Each chain
-//!   gets a letter, `A` on one side and `A'` on the other, with a notch at its middle on both; its two
-//!   flattened lengths are reported, and their difference is ease.
-//! - **The sheet**: every panel turned so its longest extent (its grain line) runs down the sheet,
-//!   outlined at the sewing line and at the cutting line (a seam allowance outside it), laid out in
-//!   rows without overlap, with a 10 cm calibration square. Written as SVG in millimetres.
+//!   chart's own cut, or a dart's two legs), in chains of edges that meet end to end between the same
+//!   two panels, ended at a dart's point and at a dart's mouth on the other side. Each chain gets a
+//!   letter, `A` on one side and `A'` on the other, with a notch at its middle on both; its two
+//!   flattened lengths are reported, and their difference is ease. A dart's legs are such a pair: the
+//!   same garment edges, flattened apart, so their difference is ease too (not equal by construction).
+//! - **The sheet** (`layout.rs`): every panel turned so its longest extent (its grain line) runs down
+//!   the sheet, outlined at the sewing line and at the cutting line (a seam allowance outside it),
+//!   skyline-packed without overlap (turned by 90 degrees where that packs lower, the grain line with
+//!   it), with a 10 cm calibration square. Darts drawn with their fold line (dash-dot, mouth to
+//!   point), a cross at the point and a notch at each leg's end. Written as SVG in millimetres.
+//!
+//! Measured (20 Dec 2026; `tests/it/pattern.rs`; panels, darts, worst area / edge p95 figure):
+//!
+//! | case | charts as cut | darts only (up to 8 a panel) | darts and cuts (default) | cuts only |
+//! |---|---|---|---|---|
+//! | cylinder r 0.4 | 1, 0.000 / 0.000 | - | 1, no dart | - |
+//! | cap of a sphere r 1.2 | 1, 0.033 / 0.049 | - | 1, 1 dart, 0.017 / 0.029 | - |
+//! | saddle z = (u^2 - v^2) / 2 | 1, 0.052 / 0.068 | no dart kept | 2, no dart, 0.016 / 0.023 | - |
+//! | shirt on the cow (1 m a unit) | 4, 0.161 / 0.267 | 4, 8 darts, 0.162 / 0.260 | 130, 18 darts, 0.020 / 0.030 | 183 |
+//! | shirt on the fox (0.01 m a unit) | 4, 0.060 / 0.187 | - | 83, 17 darts | - |
+//!
+//! The dart point by the flattening's own stress (the vertex whose triangles change area most) in
+//! place of the curvature: 131 panels and 16 darts on the cow, no better. A dart's gain of 0.98 in
+//! place of 0.9: 128-131 panels, more darts. On the quadrupeds the fitted shirt is crumpled (its
+//! curvature changes sign from ring to ring), which no few darts take: the cuts do most of the work,
+//! and 130 panels is what the bounds cost there; the charts as they are (`max_darts` 0,
+//! `cut_to_bounds` false) stay one option away. The seams' lengths are the garment's within 16% (cow)
+//! and 10% (fox) at worst (the rims are where a flattening's error gathers; 225 of the cow's 292 seams
+//! within 0.5%, the rest reported as ease). Packing, cow / fox: rows 11.9 m^2 on 252 A4 pages / 3.4 m^2
+//! on 77; skyline 10.3 m^2 on 224 / 2.65 m^2 on 64.
 //!
 //! Lengths are in metres: the job's `options.units` (metres per model unit) converts the garment's.
 
@@ -29,6 +64,12 @@ use crate::mesh::Mesh;
 use crate::pcg::{PcgOptions, SpdSolver};
 use crate::preconditioner::PreconditionerKind;
 
+mod dart;
+mod layout;
+pub use dart::Dart;
+use layout::lay_out;
+pub use layout::Packing;
+
 /// What the pattern is made with.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PatternOptions {
@@ -40,27 +81,41 @@ pub struct PatternOptions {
     pub iterations: usize,
     /// Gap between panels on the sheet, metres. Default 0.02.
     pub gap: f64,
-    /// A panel whose flattening changes areas more than this (area-weighted mean |log(s1 s2)|) or
-    /// edge lengths more than `max_edge_error` (p95) is cut in two across its longest extent, and so
-    /// on. Defaults 0.02 and 0.03: what issue 22 asks of a panel that sews into its garment.
+    /// The bounds every panel is brought within (issue 22's, for a panel that sews into its garment):
+    /// area-weighted mean |log(s1 s2)| (area within about 2%) and the 95th percentile of the edges'
+    /// length error. Defaults 0.02 and 0.03.
     pub max_area_error: f64,
     pub max_edge_error: f64,
-    /// A panel of fewer triangles than this is not cut further. Default 16.
+    /// Darts a panel may get before it is split instead. Default 3.
+    pub max_darts: usize,
+    /// A panel still past the bounds after its darts is cut in two across its longest extent, and its
+    /// halves again, until each is within them or smaller than `min_panel_triangles`. Default true.
+    /// Where false, at most `max_cut_depth` times (the way the pattern was cut before darts).
+    pub cut_to_bounds: bool,
+    /// A panel of fewer triangles than this is not cut further. Default 2 (two triangles flatten
+    /// exactly: every panel ends within the bounds).
     pub min_panel_triangles: usize,
-    /// How many times a chart may be cut in two, and its halves again (each half in its pieces joined
-    /// through edges). Default 0: the charts are the panels, as the garment's author cut them.
-    /// Measured on the shirt on the cow (20 Dec 2026; depth: panels, worst area |log| mean, worst edge
-    /// p95, triangle-weighted area / edge, largest seam ease): 0: 4, 0.161, 0.267, 0.115 / 0.183,
-    /// 17.5%; 1: 13, 0.108, 0.166, 0.071 / 0.102, 26%; 2: 23, 0.093, 0.108, 0.055 / 0.067, 21%; 3: 39,
-    /// 0.256, 0.103, 0.051 / 0.049, 33%. Cutting lowers the mean distortion but not the worst (the
-    /// crumpled parts of the fitted shirt are not flat at any size) and multiplies the panels, so it
-    /// is the user's choice (`--cut-depth`).
+    /// With `cut_to_bounds` false, how many times a chart may be cut in two. Default 0.
     pub max_cut_depth: usize,
+    /// How the panels are laid out on the sheet. Default `Packing::Skyline`.
+    pub packing: Packing,
 }
 
 impl PatternOptions {
     pub fn new(metres_per_unit: f64) -> Self {
-        Self { metres_per_unit, seam_allowance: 0.01, iterations: 30, gap: 0.02, max_area_error: 0.02, max_edge_error: 0.03, min_panel_triangles: 16, max_cut_depth: 0 }
+        Self {
+            metres_per_unit,
+            seam_allowance: 0.01,
+            iterations: 30,
+            gap: 0.02,
+            max_area_error: 0.02,
+            max_edge_error: 0.03,
+            max_darts: 3,
+            cut_to_bounds: true,
+            min_panel_triangles: 2,
+            max_cut_depth: 0,
+            packing: Packing::Skyline,
+        }
     }
 }
 
@@ -83,6 +138,8 @@ pub struct Panel {
     /// The grain line: from, to (sheet metres).
     pub grain: [DVec2; 2],
     pub figures: PanelFigures,
+    /// Its darts (their legs are rim edges, sewn to each other as a seam of the panel with itself).
+    pub darts: Vec<Dart>,
 }
 
 /// How true to the garment a panel is.
@@ -136,6 +193,8 @@ pub struct Pattern {
     pub sheet: DVec2,
     /// The calibration square's corner on the sheet (its side is 0.1 m).
     pub calibration: DVec2,
+    /// The bounds the panels were cut to: area |log| mean, edge error p95 (`PatternOptions`).
+    pub bounds: [f64; 2],
 }
 
 /// The panels (UV charts) of `garment`: per triangle its chart, numbered in order of first triangle.
@@ -203,9 +262,8 @@ pub fn make_pattern(garment: &Mesh, positions: &[DVec3], options: &PatternOption
     let mut work: Vec<(Vec<u32>, usize)> = (0..count).map(|c| ((0..garment.triangle_count() as u32).filter(|&f| chart[f as usize] == c as u32).collect(), 0)).collect();
     while let Some((faces, depth)) = work.pop() {
         let panel = flatten_panel(garment, &metres, &faces, options)?;
-        let f = panel.figures;
-        let distorted = f.flipped > 0 || f.area_log_mean > options.max_area_error || f.edge_error_p95 > options.max_edge_error;
-        if distorted && depth < options.max_cut_depth && faces.len() >= 2 * options.min_panel_triangles {
+        let depth_left = options.cut_to_bounds || depth < options.max_cut_depth;
+        if excess(&panel.figures, options) > 1.0 && depth_left && faces.len() >= 2 * options.min_panel_triangles {
             let halves = split(garment, &metres, &faces);
             if halves.len() > 1 {
                 work.extend(halves.into_iter().map(|h| (h, depth + 1)));
@@ -221,7 +279,7 @@ pub fn make_pattern(garment: &Mesh, positions: &[DVec3], options: &PatternOption
     }
     let (seams, openings) = seams(&panels);
     let (sheet, calibration) = lay_out(&mut panels, options);
-    Ok(Pattern { garment: garment.name.clone(), panels, seams, openings, sheet, calibration })
+    Ok(Pattern { garment: garment.name.clone(), panels, seams, openings, sheet, calibration, bounds: [options.max_area_error, options.max_edge_error] })
 }
 
 /// `faces` cut in two across their longest extent (the plane through the median of the triangles'
@@ -294,12 +352,13 @@ fn edge_connected(garment: &Mesh, faces: &[u32]) -> Vec<Vec<u32>> {
     out
 }
 
-/// One panel of `faces`, flattened; named once all panels are known (`make_pattern`).
+/// One panel of `faces`, flattened, with the darts it needs (at most `options.max_darts`); named once
+/// all panels are known (`make_pattern`).
 fn flatten_panel(garment: &Mesh, metres: &[DVec3], faces: &[u32], options: &PatternOptions) -> Result<Panel> {
     // panel vertices: the chart's wedges
     let mut local: HashMap<u32, u32> = HashMap::new();
     let mut wedges: Vec<u32> = Vec::new();
-    let triangles: Vec<[u32; 3]> = faces
+    let mut triangles: Vec<[u32; 3]> = faces
         .iter()
         .map(|&f| {
             garment.triangle_uvs[f as usize].map(|w| {
@@ -310,7 +369,7 @@ fn flatten_panel(garment: &Mesh, metres: &[DVec3], faces: &[u32], options: &Patt
             })
         })
         .collect();
-    let vertices: Vec<u32> = wedges.iter().map(|&w| garment.uv_vertex[w as usize]).collect();
+    let mut vertices: Vec<u32> = wedges.iter().map(|&w| garment.uv_vertex[w as usize]).collect();
     let rest: Vec<[DVec2; 3]> = triangles
         .iter()
         .map(|t| {
@@ -331,11 +390,60 @@ fn flatten_panel(garment: &Mesh, metres: &[DVec3], faces: &[u32], options: &Patt
     for p in &mut flat {
         *p *= scale;
     }
-    arap(&mut flat, &triangles, &rest, options.iterations)?;
-    untangle_flips(&mut flat, &triangles, &rest);
+    let mut figures = solve_flat(&mut flat, &triangles, &rest, options)?;
+    let mut darts: Vec<Dart> = Vec::new();
+    let mut cuts = 0;
+    // darts: while the panel is past the bounds, a cut from the rim to where its curvature gathers
+    'darts: while excess(&figures, options) > 1.0 && darts.len() < options.max_darts && cuts < 2 * options.max_darts {
+        let rim = dart::on_rim(flat.len(), &triangles);
+        let curvature = dart::gathered_curvature(flat.len(), &triangles, &rest, &rim);
+        let mut points: Vec<(f64, u32)> = curvature.iter().enumerate().filter_map(|(v, c)| c.filter(|&c| c > DART_MIN_CURVATURE).map(|c| (c, v as u32))).collect();
+        points.sort_by(|a, b| b.0.total_cmp(&a.0));
+        for &(_, point) in points.iter().take(DART_TRIES) {
+            let Some(path) = dart::path_to_rim(point, &triangles, &rest, &rim) else { continue };
+            let (mut t, mut v, mut f) = (triangles.clone(), vertices.clone(), flat.clone());
+            let Some(cut) = dart::cut(&path, &mut t, &mut v, &mut f) else { continue };
+            let tried = solve_flat(&mut f, &t, &rest, options)?;
+            let outlines: Vec<Vec<DVec2>> = rims(&t).iter().map(|r| r.iter().map(|&k| f[k as usize]).collect()).collect();
+            if tried.flipped == 0 && excess(&tried, options) <= DART_GAIN * excess(&figures, options) && !dart::rims_cross(&outlines) {
+                (triangles, vertices, flat, figures) = (t, v, f, tried);
+                cuts += 1;
+                // a cut from an earlier dart's point makes that dart longer
+                match darts.iter_mut().find(|d: &&mut Dart| d.point == path[0]) {
+                    Some(longer) => longer.point = cut.point,
+                    None => darts.push(cut),
+                }
+                continue 'darts;
+            }
+        }
+        break;
+    }
     let rims = rims(&triangles);
-    let figures = panel_figures(&flat, &triangles, &rest);
-    Ok(Panel { name: String::new(), faces: faces.to_vec(), vertices, flat, triangles, rims, cut: Vec::new(), grain: [DVec2::ZERO; 2], figures })
+    Ok(Panel { name: String::new(), faces: faces.to_vec(), vertices, flat, triangles, rims, cut: Vec::new(), grain: [DVec2::ZERO; 2], figures, darts })
+}
+
+/// A dart is cut only where it lowers the panel's excess over the bounds to this share of what it
+/// was (see the top note for the measured cases).
+const DART_GAIN: f64 = 0.9;
+/// The dart points tried per dart, the vertices of most gathered curvature first.
+const DART_TRIES: usize = 3;
+/// Gathered curvature (radians, over a vertex and its ring) below which no dart is tried there.
+const DART_MIN_CURVATURE: f64 = 0.01;
+
+/// How far past the bounds a panel is: the larger of its area and edge figures over their bounds
+/// (1 or less: within both), and infinite with a triangle turned over.
+fn excess(figures: &PanelFigures, options: &PatternOptions) -> f64 {
+    if figures.flipped > 0 {
+        return f64::INFINITY;
+    }
+    (figures.area_log_mean / options.max_area_error).max(figures.edge_error_p95 / options.max_edge_error)
+}
+
+/// ARAP from `flat`, flips untangled; the figures of the result.
+fn solve_flat(flat: &mut [DVec2], triangles: &[[u32; 3]], rest: &[[DVec2; 3]], options: &PatternOptions) -> Result<PanelFigures> {
+    arap(flat, triangles, rest, options.iterations)?;
+    untangle_flips(flat, triangles, rest);
+    Ok(panel_figures(flat, triangles, rest))
 }
 
 /// Cotangent weight of the angle at corner `k` of a rest triangle, clamped at 0 (obtuse angles make
@@ -525,15 +633,24 @@ fn seams(panels: &[Panel]) -> (Vec<Seam>, Vec<(usize, Vec<u32>, f64)>) {
                 by_edge[&(ga.min(gb), ga.max(gb))].iter().copied().find(|&(q, c, d)| !(q == p && c == a && d == b))
             };
             let kind = |k: usize| partner(k).map(|(q, _, _)| q);
-            // start the walk where the kind changes, so that no run is split at the loop's start
-            let start = (0..m).find(|&k| kind(k) != kind((k + m - 1) % m)).unwrap_or(0);
+            // a run ends where the partner panel changes, at a dart's point (where the rim turns back
+            // along the edges it came by: the edge before sews to this one), and where the partner's
+            // edges do not follow on (a dart's mouth on the partner's side)
+            let begins = |k: usize| {
+                let before = (k + m - 1) % m;
+                let (here, there) = (partner(k), partner(before));
+                let apart = matches!((here, there), (Some((_, _, d)), Some((_, c, _))) if c != d);
+                kind(k) != kind(before) || there == Some((p, rim[k], rim[(k + 1) % m])) || apart
+            };
+            // start the walk where a run begins, so that no run is split at the loop's start
+            let start = (0..m).find(|&k| begins(k)).unwrap_or(0);
             let mut k = 0;
             while k < m {
                 let first = (start + k) % m;
                 let this = kind(first);
                 let mut run = vec![rim[first]];
                 let mut edges = Vec::new();
-                while k < m && kind((start + k) % m) == this {
+                while k < m && kind((start + k) % m) == this && (edges.is_empty() || !begins((start + k) % m)) {
                     let e = (start + k) % m;
                     run.push(rim[(e + 1) % m]);
                     edges.push(e);
@@ -578,116 +695,13 @@ fn seam_label(k: usize) -> String {
     }
 }
 
-/// Turns each panel so its longest extent runs down the sheet, adds the cutting lines, and lays the
-/// panels out in rows; returns the sheet's size and the calibration square's corner.
-fn lay_out(panels: &mut [Panel], options: &PatternOptions) -> (DVec2, DVec2) {
-    for panel in panels.iter_mut() {
-        // principal axis of the flat vertices, turned to the sheet's vertical
-        let centre = panel.flat.iter().sum::<DVec2>() / panel.flat.len().max(1) as f64;
-        let (mut xx, mut xy, mut yy) = (0.0, 0.0, 0.0);
-        for p in &panel.flat {
-            let d = *p - centre;
-            xx += d.x * d.x;
-            xy += d.x * d.y;
-            yy += d.y * d.y;
-        }
-        let axis_angle = 0.5 * (2.0 * xy).atan2(xx - yy);
-        let turn = DMat2::from_angle(std::f64::consts::FRAC_PI_2 - axis_angle);
-        for p in panel.flat.iter_mut() {
-            *p = turn * (*p - centre);
-        }
-        panel.cut = panel.rims.iter().map(|rim| offset_outline(&rim.iter().map(|&v| panel.flat[v as usize]).collect::<Vec<_>>(), options.seam_allowance)).collect();
-    }
-    let bounds = |panel: &Panel| {
-        let mut lo = DVec2::splat(f64::INFINITY);
-        let mut hi = DVec2::splat(f64::NEG_INFINITY);
-        for p in panel.cut.iter().flatten().chain(panel.flat.iter()) {
-            lo = lo.min(*p);
-            hi = hi.max(*p);
-        }
-        (lo, hi)
-    };
-    let total: f64 = panels
-        .iter()
-        .map(|p| {
-            let (lo, hi) = bounds(p);
-            (hi - lo).x * (hi - lo).y
-        })
-        .sum();
-    let widest = panels
-        .iter()
-        .map(|p| {
-            let (lo, hi) = bounds(p);
-            hi.x - lo.x
-        })
-        .fold(0.1, f64::max);
-    let row_width = widest.max(1.3 * total.sqrt()) + 2.0 * options.gap;
-    // rows, tallest first; the calibration square first in the first row
-    let mut order: Vec<usize> = (0..panels.len()).collect();
-    order.sort_by(|&a, &b| {
-        let (la, ha) = bounds(&panels[a]);
-        let (lb, hb) = bounds(&panels[b]);
-        (hb.y - lb.y).total_cmp(&(ha.y - la.y)).then(a.cmp(&b))
-    });
-    let margin = options.gap;
-    let calibration = DVec2::new(margin, margin);
-    let mut x = margin + 0.1 + options.gap;
-    let mut y = margin;
-    let mut row_height: f64 = 0.1;
-    let mut width: f64 = x;
-    for k in order {
-        let (lo, hi) = bounds(&panels[k]);
-        let size = hi - lo;
-        if x + size.x + margin > row_width && x > margin {
-            y += row_height + options.gap;
-            x = margin;
-            row_height = 0.0;
-        }
-        let shift = DVec2::new(x, y) - lo;
-        let panel = &mut panels[k];
-        for p in panel.flat.iter_mut() {
-            *p += shift;
-        }
-        for p in panel.cut.iter_mut().flatten() {
-            *p += shift;
-        }
-        panel.figures.width = size.x;
-        panel.figures.height = size.y;
-        let centre_x = x + 0.5 * size.x;
-        panel.grain = [DVec2::new(centre_x, y + 0.2 * size.y), DVec2::new(centre_x, y + 0.8 * size.y)];
-        x += size.x + options.gap;
-        width = width.max(x);
-        row_height = row_height.max(size.y);
-    }
-    (DVec2::new(width + margin, y + row_height + margin), calibration)
-}
-
-/// `outline` (a loop, counter-clockwise around what it bounds) moved outward by `distance`, corners
-/// mitred up to three times the distance.
-fn offset_outline(outline: &[DVec2], distance: f64) -> Vec<DVec2> {
-    let m = outline.len();
-    (0..m)
-        .map(|k| {
-            let (prev, here, next) = (outline[(k + m - 1) % m], outline[k], outline[(k + 1) % m]);
-            let out = |a: DVec2, b: DVec2| {
-                let d = (b - a).normalize_or_zero();
-                DVec2::new(d.y, -d.x)
-            };
-            let (n1, n2) = (out(prev, here), out(here, next));
-            let sum = n1 + n2;
-            let denominator = 1.0 + n1.dot(n2);
-            let miter = if denominator > 1e-6 { sum * (distance / denominator) } else { n1 * distance };
-            here + miter.clamp_length_max(3.0 * distance)
-        })
-        .collect()
-}
-
 /// What a sheet is drawn with, in sheet metres (y down): the same marks for the SVG and the PDF.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Mark {
     /// A closed outline: `kind` is "cut", "sew" (dashed, filled) or "calibration".
     Outline { kind: &'static str, points: Vec<DVec2> },
-    /// A line: `kind` is "grain" (arrowed both ends) or "notch".
+    /// A line: `kind` is "grain" (arrowed both ends), "notch", "fold" (a dart's middle, dashed: fold
+    /// the panel along it to sew the dart's legs) or "dart point" (a cross at a dart's point).
     Line { kind: &'static str, from: DVec2, to: DVec2 },
     /// Text centred at `at`, `size` metres high.
     Text { at: DVec2, size: f64, text: String },
@@ -706,6 +720,20 @@ pub fn marks(pattern: &Pattern) -> Vec<Mark> {
         }
         for rim in &panel.rims {
             out.push(Mark::Outline { kind: "sew", points: rim.iter().map(|&v| panel.flat[v as usize]).collect() });
+        }
+        for dart in &panel.darts {
+            // the fold line from the mouth's middle to the point, a notch at each leg's end, and the
+            // point marked by a small cross
+            let [a, b] = dart.mouth.map(|v| panel.flat[v as usize]);
+            let point = panel.flat[dart.point as usize];
+            out.push(Mark::Line { kind: "fold", from: (a + b) * 0.5, to: point });
+            for end in [a, b] {
+                let out_along = (end - point).normalize_or_zero();
+                out.push(Mark::Line { kind: "notch", from: end, to: end + out_along * 0.006 });
+            }
+            for d in [DVec2::new(0.003, 0.003), DVec2::new(0.003, -0.003)] {
+                out.push(Mark::Line { kind: "dart point", from: point - d, to: point + d });
+            }
         }
         let [g0, g1] = panel.grain;
         out.push(Mark::Line { kind: "grain", from: g0, to: g1 });
@@ -770,12 +798,13 @@ pub fn svg(pattern: &Pattern) -> String {
             Mark::Line { kind, from, to } => {
                 let _ = writeln!(
                     out,
-                    r#"<line class="{kind}" x1="{:.2}" y1="{:.2}" x2="{:.2}" y2="{:.2}" stroke="black" stroke-width="{}"/>"#,
+                    r#"<line class="{kind}" x1="{:.2}" y1="{:.2}" x2="{:.2}" y2="{:.2}" stroke="black" stroke-width="{}"{}/>"#,
                     mm(from.x),
                     mm(from.y),
                     mm(to.x),
                     mm(to.y),
-                    if kind == "grain" { 0.4 } else { 0.6 }
+                    if kind == "notch" { 0.6 } else { 0.4 },
+                    if kind == "fold" { r#" stroke-dasharray="4 1.5 1 1.5""# } else { "" }
                 );
                 if kind == "grain" {
                     let _ = writeln!(out, r#"<path d="M{:.2},{:.2} l-2,-5 l4,0 Z M{:.2},{:.2} l-2,5 l4,0 Z" fill="black"/>"#, mm(to.x), mm(to.y), mm(from.x), mm(from.y));
@@ -973,12 +1002,15 @@ pub fn figures(pattern: &Pattern) -> serde_json::Value {
     serde_json::json!({
         "garment": pattern.garment,
         "sheet_m": [pattern.sheet.x, pattern.sheet.y],
+        "bounds": { "area_log_mean": pattern.bounds[0], "edge_error_p95": pattern.bounds[1] },
         "panels": pattern.panels.iter().map(|p| serde_json::json!({
             "name": p.name,
             "triangles": p.triangles.len(),
             "area_log_mean": p.figures.area_log_mean,
             "edge_error_p95": p.figures.edge_error_p95,
             "flipped": p.figures.flipped,
+            "darts": p.darts.len(),
+            "within_bounds": p.figures.area_log_mean <= pattern.bounds[0] && p.figures.edge_error_p95 <= pattern.bounds[1] && p.figures.flipped == 0,
             "width_m": p.figures.width,
             "height_m": p.figures.height,
         })).collect::<Vec<_>>(),

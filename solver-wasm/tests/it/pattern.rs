@@ -1,75 +1,231 @@
-//! Issue 22: the transferred garment as sewing pattern panels (`pattern.rs`), on the shirt moved onto
-//! the cow by the shipped preset: every panel flat without flips, the seams sew back (each side the
-//! same garment edges), the panels do not overlap on the sheet, the calibration square is 10 cm.
-//!
-//! The issue's distortion bounds (area within 2%, edge p95 within 3%) are not met: the shirt's UV
-//! charts are not developable once on the cow (measured 20 Dec: area |log| mean 0.03-0.16 by panel,
-//! edge error p95 0.08-0.27; on the human 0.02-0.04 and 0.04-0.07), and cutting darts is not built.
-//! The distortion figures are gated at the worst measured, rounded up, so that a change that makes a
-//! panel worse fails here.
+//! Issue 22: the transferred garment as sewing pattern panels (`pattern/`). On the shirt moved onto
+//! the cow and onto the fox by the shipped presets, every panel within the issue's bounds (area
+//! |log(s1 s2)| mean <= 0.02, edge length error p95 <= 3%), none turned over, the panels apart on the
+//! sheet, the seams (dart legs included) sewn back: each seam's two sides the same garment edges,
+//! their lengths the garment's, their difference reported as ease, their notches at the same garment
+//! point. Generated sheets show what darts are for: a cylinder flattens whole, a sphere's cap takes
+//! darts, a saddle is cut.
 
 use crate::support::shirt_on_the_cow;
 
-use garment_solver::pattern::{figures, make_pattern, pdf, svg, Paper, PatternOptions};
-use glam::DVec2;
+use garment_solver::import::read_mesh;
+use garment_solver::job::Job;
+use garment_solver::mesh::Mesh;
+use garment_solver::pattern::{figures, make_pattern, pdf, svg, Packing, Paper, Pattern, PatternOptions, SeamSide};
+use glam::{DVec2, DVec3};
 
-#[test]
-fn the_shirt_on_the_cow_flattens_into_panels_that_sew_back() {
-    let (_, shirt, positions) = shirt_on_the_cow::shirt_on_the_cow();
-    // the cow's model unit taken as a metre: a 1.3 m long cow
-    let pattern = make_pattern(&shirt, &positions, &PatternOptions::new(1.0)).expect("pattern");
-    println!("{}", serde_json::to_string_pretty(&figures(&pattern)).unwrap());
-    assert!(pattern.panels.len() >= 4, "front, back and two sleeves at least: {} panels", pattern.panels.len());
+const SHIRT: &[u8] = include_bytes!("../../../public/assets/garments/shirt.obj");
+const BODY: &[u8] = include_bytes!("../../../public/assets/human/makehuman_base.obj");
+const FOX: &[u8] = include_bytes!("../../../public/assets/quadrupeds/fox/Fox.glb");
+const FOX_PRESET: &str = include_str!("../../../public/presets/shirt-human-to-fox.job.json");
+
+/// The shirt on the fox by the shipped preset (the fox is modelled in centimetres).
+fn shirt_on_the_fox() -> (Mesh, Vec<DVec3>) {
+    let job = Job::parse(FOX_PRESET, "shirt-human-to-fox.job.json").expect("preset");
+    let shirt = read_mesh("shirt.obj", SHIRT, &|_| None).expect("shirt");
+    let body = read_mesh("makehuman_base.obj", BODY, &|_| None).expect("body");
+    let fox = read_mesh("Fox.glb", FOX, &|_| None).expect("fox");
+    let result = garment_solver::transfer::run_transfer(&job, &body, &fox, std::slice::from_ref(&shirt), &|| 0.0, &mut |_| {}).expect("transfer");
+    let positions = result.garments[0].clone();
+    (shirt, positions)
+}
+
+/// The garment point `share` of the way along a seam side (by flat length), in metres.
+fn point_along(pattern: &Pattern, side: &SeamSide, metres: &[DVec3], share: f64) -> DVec3 {
+    let panel = &pattern.panels[side.panel];
+    let flat: Vec<DVec2> = side.chain.iter().map(|&v| panel.flat[v as usize]).collect();
+    let garment: Vec<DVec3> = side.chain.iter().map(|&v| metres[panel.vertices[v as usize] as usize]).collect();
+    let total: f64 = flat.windows(2).map(|w| w[0].distance(w[1])).sum();
+    let mut along = 0.0;
+    for k in 0..flat.len() - 1 {
+        let l = flat[k].distance(flat[k + 1]);
+        if along + l >= share * total && l > 0.0 {
+            return garment[k].lerp(garment[k + 1], (share * total - along) / l);
+        }
+        along += l;
+    }
+    *garment.last().expect("a seam side has points")
+}
+
+/// Everything issue 22 asks of a pattern, on `pattern` of the garment at `positions` (metres
+/// `units` a model unit). Returns the largest seam ease.
+fn assert_sews_back(what: &str, pattern: &Pattern, garment: &Mesh, positions: &[DVec3], units: f64) -> f64 {
     let covered: usize = pattern.panels.iter().map(|p| p.triangles.len()).sum();
-    assert_eq!(covered, shirt.triangle_count(), "every triangle is in one panel");
+    assert_eq!(covered, garment.triangle_count(), "{what}: every triangle in one panel");
     for panel in &pattern.panels {
         let f = panel.figures;
-        assert_eq!(f.flipped, 0, "{}: {} flipped", panel.name, f.flipped);
-        assert!(f.area_log_mean <= 0.2, "{}: area error {}", panel.name, f.area_log_mean);
-        assert!(f.edge_error_p95 <= 0.3, "{}: edge error p95 {}", panel.name, f.edge_error_p95);
+        assert_eq!(f.flipped, 0, "{what}: {}: {} flipped", panel.name, f.flipped);
+        assert!(f.area_log_mean <= 0.02, "{what}: {}: area error {}", panel.name, f.area_log_mean);
+        assert!(f.edge_error_p95 <= 0.03, "{what}: {}: edge error p95 {}", panel.name, f.edge_error_p95);
     }
-    // sewn back: each seam's two chains are the same garment edges, end to end, and their flat lengths
-    // are the garment's within the edge error
-    assert!(!pattern.seams.is_empty());
+    // sewn back: each seam's two chains are the same garment edges, end to end; their flat lengths
+    // are the garment's; their difference is the ease reported; the notches (at the middle of each
+    // side) meet at the same garment point
+    let metres: Vec<DVec3> = positions.iter().map(|p| *p * units).collect();
+    let mut worst_ease: f64 = 0.0;
+    let mut worst_notch: f64 = 0.0;
+    let mut worst_length: f64 = 0.0;
+    let mut eases = Vec::new();
+    assert!(pattern.panels.len() == 1 || !pattern.seams.is_empty());
     for seam in &pattern.seams {
         let [a, b] = &seam.sides;
-        let garment = |side: &garment_solver::pattern::SeamSide| side.chain.iter().map(|&v| pattern.panels[side.panel].vertices[v as usize]).collect::<Vec<u32>>();
-        let (ga, mut gb) = (garment(a), garment(b));
+        let garment_chain = |side: &SeamSide| side.chain.iter().map(|&v| pattern.panels[side.panel].vertices[v as usize]).collect::<Vec<u32>>();
+        let (ga, mut gb) = (garment_chain(a), garment_chain(b));
         gb.reverse();
-        assert_eq!(ga, gb, "seam {}: the two sides are the same garment edges", seam.label);
-        let length_3d: f64 = ga.windows(2).map(|w| positions[w[0] as usize].distance(positions[w[1] as usize])).sum();
+        assert_eq!(ga, gb, "{what}: seam {}: the two sides are the same garment edges", seam.label);
+        let length_3d: f64 = ga.windows(2).map(|w| metres[w[0] as usize].distance(metres[w[1] as usize])).sum();
         for side in [a, b] {
-            println!("seam {} on {}: flat {:.4} m, on the garment {:.4} m", seam.label, pattern.panels[side.panel].name, side.length, length_3d);
-            assert!((side.length / length_3d - 1.0).abs() <= 0.3, "seam {}: flat {} against the garment's {}", seam.label, side.length, length_3d);
+            worst_length = worst_length.max((side.length / length_3d - 1.0).abs());
         }
         let ease = (a.length - b.length).abs() / (0.5 * (a.length + b.length));
         assert!((seam.ease() - ease).abs() < 1e-12);
+        worst_ease = worst_ease.max(ease);
+        eases.push(ease);
+        // side b runs the other way
+        let notch = point_along(pattern, a, &metres, 0.5).distance(point_along(pattern, b, &metres, 0.5)) / length_3d;
+        worst_notch = worst_notch.max(notch);
+    }
+    eases.sort_by(f64::total_cmp);
+    let within = eases.iter().filter(|&&e| e <= 0.005).count();
+    let median = eases.get(eases.len() / 2).copied().unwrap_or(0.0);
+    println!(
+        "{what}: {} panels, {} darts, {} seams ({within} within 0.5%, median ease {median:.4}); worst seam length error {worst_length:.4}, ease {worst_ease:.4}, notch apart {worst_notch:.4} of its seam",
+        pattern.panels.len(),
+        pattern.panels.iter().map(|p| p.darts.len()).sum::<usize>(),
+        pattern.seams.len()
+    );
+    // the seams' rims are where a flattening's error gathers: not within 0.5%, the difference is the
+    // ease reported (gated at the worst measured, 0.16 on the cow, rounded up)
+    assert!(worst_length <= 0.2, "{what}: a seam's flat length is {worst_length} off the garment's");
+    assert!(worst_notch <= 0.03, "{what}: notches {worst_notch} of a seam apart on the garment");
+    // every dart's legs are a seam of its panel with itself, meeting at the dart's point
+    for (p, panel) in pattern.panels.iter().enumerate() {
+        for dart in &panel.darts {
+            let ends_at_point = |side: &SeamSide| side.chain.first() == Some(&dart.point) || side.chain.last() == Some(&dart.point);
+            let legs = pattern.seams.iter().find(|s| s.sides.iter().all(|side| side.panel == p && ends_at_point(side)));
+            let legs = legs.unwrap_or_else(|| panic!("{what}: {}: the dart at {} has no seam of its legs", panel.name, dart.point));
+            println!("{what}: {} dart {}: legs {:.4} / {:.4} m (ease {:.4})", panel.name, legs.label, legs.sides[0].length, legs.sides[1].length, legs.ease());
+        }
     }
     // no overlap: the cutting lines' boxes are apart, and inside the sheet
     let boxes: Vec<(DVec2, DVec2)> = pattern
         .panels
         .iter()
         .map(|p| {
-            let points: Vec<DVec2> = p.cut.iter().flatten().copied().collect();
+            let points: Vec<DVec2> = p.cut.iter().flatten().chain(p.flat.iter()).copied().collect();
             (points.iter().fold(DVec2::INFINITY, |a, b| a.min(*b)), points.iter().fold(DVec2::NEG_INFINITY, |a, b| a.max(*b)))
         })
+        .chain(std::iter::once((pattern.calibration, pattern.calibration + DVec2::splat(0.1))))
         .collect();
     for (i, a) in boxes.iter().enumerate() {
-        assert!(a.0.x >= 0.0 && a.0.y >= 0.0 && a.1.x <= pattern.sheet.x && a.1.y <= pattern.sheet.y, "panel {i} on the sheet");
+        assert!(a.0.x >= 0.0 && a.0.y >= 0.0 && a.1.x <= pattern.sheet.x + 1e-9 && a.1.y <= pattern.sheet.y + 1e-9, "{what}: box {i} on the sheet");
         for b in &boxes[i + 1..] {
             let apart = a.1.x <= b.0.x || b.1.x <= a.0.x || a.1.y <= b.0.y || b.1.y <= a.0.y;
-            assert!(apart, "panels overlap: {a:?} {b:?}");
+            assert!(apart, "{what}: boxes overlap: {a:?} {b:?}");
         }
     }
-    let sheet = svg(&pattern);
+    let sheet = svg(pattern);
     assert!(sheet.contains(r#"width="100" height="100""#), "the 10 cm square, in the sheet's millimetres");
-    assert!(sheet.contains(&format!(r#"width="{:.1}mm""#, 1000.0 * pattern.sheet.x)));
     assert_eq!(sheet.matches("class=\"sew\"").count(), pattern.panels.iter().map(|p| p.rims.len()).sum::<usize>());
+    assert_eq!(sheet.matches("class=\"fold\"").count(), pattern.panels.iter().map(|p| p.darts.len()).sum::<usize>(), "a fold line per dart");
     for seam in &pattern.seams {
         assert!(sheet.contains(&format!(">{}<", seam.label)) && sheet.contains(&format!(">{}'<", seam.label)), "seam {} labelled on both sides", seam.label);
     }
+    worst_ease
+}
+
+/// Sheet area (m^2) and A4 pages of `pattern`.
+fn sheet_and_pages(pattern: &Pattern) -> (f64, usize) {
+    let text = String::from_utf8_lossy(&pdf(pattern, Paper::A4)).into_owned();
+    (pattern.sheet.x * pattern.sheet.y, text.matches("/MediaBox").count())
+}
+
+fn report(what: &str, garment: &Mesh, positions: &[DVec3], units: f64) {
+    let charts = make_pattern(garment, positions, &PatternOptions { max_darts: 0, cut_to_bounds: false, packing: Packing::Rows, ..PatternOptions::new(units) }).expect("pattern");
+    for p in &charts.panels {
+        println!("{what}: chart {} ({} triangles): area {:.3}, edge p95 {:.3}", p.name, p.triangles.len(), p.figures.area_log_mean, p.figures.edge_error_p95);
+    }
+    let pattern = make_pattern(garment, positions, &PatternOptions::new(units)).expect("pattern");
+    assert_sews_back(what, &pattern, garment, positions, units);
+    let rows = make_pattern(garment, positions, &PatternOptions { packing: Packing::Rows, ..PatternOptions::new(units) }).expect("pattern");
+    let (before, after) = (sheet_and_pages(&rows), sheet_and_pages(&pattern));
+    println!("{what}: sheet {:.2} m^2 on {} A4 pages in rows, {:.2} m^2 on {} skyline-packed", before.0, before.1, after.0, after.1);
+    assert!(after.0 < before.0, "{what}: the skyline packing is no smaller than rows");
+    let name = what.replace(' ', "-");
     std::fs::create_dir_all("target/pattern").ok();
-    std::fs::write("target/pattern/shirt-on-cow.svg", sheet).ok();
+    std::fs::write(format!("target/pattern/{name}.svg"), svg(&pattern)).ok();
+    std::fs::write(format!("target/pattern/{name}.pdf"), pdf(&pattern, Paper::A4)).ok();
+    std::fs::write(format!("target/pattern/{name}.json"), serde_json::to_string_pretty(&figures(&pattern)).unwrap_or_default()).ok();
+}
+
+#[test]
+fn every_panel_of_the_shirt_on_the_cow_is_within_the_bounds_and_sews_back() {
+    let (_, shirt, positions) = shirt_on_the_cow::shirt_on_the_cow();
+    // the cow's model unit taken as a metre: a 1.3 m long cow
+    report("shirt on cow", &shirt, &positions, 1.0);
+}
+
+#[test]
+fn every_panel_of_the_shirt_on_the_fox_is_within_the_bounds_and_sews_back() {
+    let (shirt, positions) = shirt_on_the_fox();
+    report("shirt on fox", &shirt, &positions, 0.01);
+}
+
+/// A (cells + 1)^2 grid over [-1, 1]^2 with its own UVs, each point placed by `shape`, as OBJ text.
+fn sheet_obj(shape: &dyn Fn(f64, f64) -> DVec3, cells: usize) -> String {
+    let mut text = String::new();
+    for j in 0..=cells {
+        for i in 0..=cells {
+            let (u, v) = (2.0 * i as f64 / cells as f64 - 1.0, 2.0 * j as f64 / cells as f64 - 1.0);
+            let p = shape(u, v);
+            text.push_str(&format!("v {} {} {}\nvt {} {}\n", p.x, p.y, p.z, 0.5 * (u + 1.0), 0.5 * (v + 1.0)));
+        }
+    }
+    let at = |i: usize, j: usize| 1 + i + j * (cells + 1);
+    for j in 0..cells {
+        for i in 0..cells {
+            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1));
+            text.push_str(&format!("f {a}/{a} {b}/{b} {d}/{d}\nf {a}/{a} {d}/{d} {c}/{c}\n"));
+        }
+    }
+    text
+}
+
+/// A sheet's shape: a point of [-1, 1]^2 to its place.
+type Shape = fn(f64, f64) -> DVec3;
+
+/// The generated cases the cut-choice constants were chosen on (`pattern/mod.rs`'s top note): a
+/// cylinder is developable (one panel, no dart), a cap of a sphere takes darts and stays few panels,
+/// a saddle (no dart can take negative curvature: its legs would overlap) is cut; every panel within
+/// the bounds and sewn back.
+#[test]
+fn a_cylinder_flattens_whole_a_cap_takes_darts_a_saddle_is_cut() {
+    let cases: [(&str, Shape); 3] = [
+        ("cylinder", |u: f64, v: f64| DVec3::new(0.4 * (u / 0.4).sin(), v, 0.4 * (u / 0.4).cos())),
+        ("cap", |u: f64, v: f64| DVec3::new(u, v, 1.2).normalize() * 1.2),
+        ("saddle", |u: f64, v: f64| DVec3::new(u, v, 0.5 * (u * u - v * v))),
+    ];
+    for (what, shape) in &cases {
+        let garment = read_mesh(&format!("{what}.obj"), sheet_obj(shape, 16).as_bytes(), &|_| None).expect("sheet");
+        let charts = make_pattern(&garment, &garment.positions, &PatternOptions { max_darts: 0, cut_to_bounds: false, ..PatternOptions::new(0.5) }).expect("pattern");
+        let pattern = make_pattern(&garment, &garment.positions, &PatternOptions::new(0.5)).expect("pattern");
+        let darts: usize = pattern.panels.iter().map(|p| p.darts.len()).sum();
+        let (c, f) = (charts.panels[0].figures, pattern.panels.iter().map(|p| p.figures).fold((0.0f64, 0.0f64), |w, f| (w.0.max(f.area_log_mean), w.1.max(f.edge_error_p95))));
+        println!(
+            "{what}: as one panel area {:.4} edge p95 {:.4}; cut: {} panels, {darts} darts, worst area {:.4} edge {:.4}",
+            c.area_log_mean,
+            c.edge_error_p95,
+            pattern.panels.len(),
+            f.0,
+            f.1
+        );
+        assert_sews_back(what, &pattern, &garment, &garment.positions, 0.5);
+        match *what {
+            "cylinder" => assert!(pattern.panels.len() == 1 && darts == 0, "a cylinder is developable: {} panels, {darts} darts", pattern.panels.len()),
+            "cap" => assert!(darts >= 1 && pattern.panels.len() <= 4, "a cap: {} panels, {darts} darts", pattern.panels.len()),
+            _ => assert!(pattern.panels.len() > 1, "a saddle is cut"),
+        }
+    }
 }
 
 #[test]
@@ -94,12 +250,10 @@ fn the_pdf_tiles_the_sheet_at_true_scale() {
         let bytes = pdf(&pattern, paper);
         let text = String::from_utf8_lossy(&bytes);
         assert!(text.starts_with("%PDF-"));
-        let pages = text.matches("/Type /Page\n").count() + text.matches("/Type /Page ").count() + text.matches("/Type /Page/").count();
         let window = paper.size() - DVec2::splat(0.02);
         let step = window - DVec2::splat(0.01);
         let expected = (((pattern.sheet.x - 0.01) / step.x).ceil() * ((pattern.sheet.y - 0.01) / step.y).ceil()) as usize;
-        let counted = text.matches("/MediaBox").count();
-        assert_eq!(counted, expected, "{paper:?}: one page per window of the sheet ({pages} page objects seen)");
+        assert_eq!(text.matches("/MediaBox").count(), expected, "{paper:?}: one page per window of the sheet");
         // every `x y w h re` of the content streams; the calibration square is one 283.46 pt each way
         let numbers: Vec<&str> = text.split_whitespace().collect();
         let ten_cm = 0.1 * 72.0 / 0.0254;
@@ -116,23 +270,34 @@ fn the_pdf_tiles_the_sheet_at_true_scale() {
     }
 }
 
-/// Cutting panels that flatten badly (`max_cut_depth`): more panels, every triangle in one of them,
-/// none turned over, and less distortion on the whole (triangle-weighted) than the charts as they are.
+/// Without darts and cuts to the bounds (`max_darts` 0, `cut_to_bounds` false) the charts are the
+/// panels, as the garment's author cut them; `max_cut_depth` still cuts them further.
 #[test]
-fn cutting_badly_flattened_panels_lowers_the_distortion() {
+fn the_charts_as_they_are_when_asked() {
     let (_, shirt, positions) = shirt_on_the_cow::shirt_on_the_cow();
-    let weighted = |depth: usize| {
-        let options = PatternOptions { max_cut_depth: depth, ..PatternOptions::new(1.0) };
+    let options = PatternOptions { max_darts: 0, cut_to_bounds: false, ..PatternOptions::new(1.0) };
+    let charts = make_pattern(&shirt, &positions, &options).expect("pattern");
+    assert_eq!(charts.panels.len(), 4, "front, back and two sleeves");
+    assert!(charts.panels.iter().all(|p| p.figures.flipped == 0 && p.darts.is_empty()));
+    let cut = make_pattern(&shirt, &positions, &PatternOptions { max_cut_depth: 1, ..options }).expect("pattern");
+    assert!(cut.panels.len() > 4, "{} panels at depth 1", cut.panels.len());
+}
+
+/// True scale: the same garment read in centimetres cuts into the same panels, 100 times smaller
+/// (the darts and cuts answer to relative figures only).
+#[test]
+fn the_panels_scale_with_the_units() {
+    let (_, shirt, positions) = shirt_on_the_cow::shirt_on_the_cow();
+    let extents = |units: f64| {
+        let options = PatternOptions { seam_allowance: 0.0, ..PatternOptions::new(units) };
         let pattern = make_pattern(&shirt, &positions, &options).expect("pattern");
-        assert_eq!(pattern.panels.iter().map(|p| p.triangles.len()).sum::<usize>(), shirt.triangle_count());
-        assert!(pattern.panels.iter().all(|p| p.figures.flipped == 0));
-        let total = shirt.triangle_count() as f64;
-        let area = pattern.panels.iter().map(|p| p.figures.area_log_mean * p.triangles.len() as f64).sum::<f64>() / total;
-        let edge = pattern.panels.iter().map(|p| p.figures.edge_error_p95 * p.triangles.len() as f64).sum::<f64>() / total;
-        (pattern.panels.len(), area, edge)
+        let mut e: Vec<f64> = pattern.panels.iter().map(|p| p.figures.width.max(p.figures.height)).collect();
+        e.sort_by(|a, b| b.total_cmp(a));
+        (e, pattern.panels.iter().map(|p| p.darts.len()).sum::<usize>())
     };
-    let (charts, area0, edge0) = weighted(0);
-    let (cut, area2, edge2) = weighted(2);
-    assert!(cut > charts, "{charts} charts became {cut} panels");
-    assert!(area2 < area0 && edge2 < edge0, "area {area0} -> {area2}, edge {edge0} -> {edge2}");
+    let ((metre, darts_m), (centimetre, darts_cm)) = (extents(1.0), extents(0.01));
+    assert_eq!((metre.len(), darts_m), (centimetre.len(), darts_cm), "the same panels and darts at either size");
+    for (k, (m, cm)) in metre.iter().zip(&centimetre).enumerate() {
+        assert!((cm / m / 0.01 - 1.0).abs() < 1e-3, "panel {}: {cm} m at 0.01 m a unit, {m} m at 1 m", k + 1);
+    }
 }
