@@ -18,7 +18,9 @@
 //!   The 3 points of most curvature are tried per dart; at most 3 darts a panel. A panel still past
 //!   the bounds is cut in two across its longest extent (the plane through the median of its
 //!   triangles' centres) and each half gets the same, down to two triangles (which flatten exactly),
-//!   so every panel ends within the bounds.
+//!   so every panel ends within the bounds. Halving cuts more than the bounds need (often one half
+//!   was fine), so then neighbouring panels of one chart are joined again, smallest pairs first,
+//!   wherever the joined panel (with its own darts) is within the bounds, until none joins.
 //! - **Seams** are the 3D edges whose two triangles lie in different panels (or on both sides of a
 //!   chart's own cut, or a dart's two legs), in chains of edges that meet end to end between the same
 //!   two panels, ended at a dart's point and at a dart's mouth on the other side. Each chain gets a
@@ -33,23 +35,24 @@
 //!
 //! Measured (20 Dec 2026; `tests/it/pattern.rs`; panels, darts, worst area / edge p95 figure):
 //!
-//! | case | charts as cut | darts only (up to 8 a panel) | darts and cuts (default) | cuts only |
+//! | case | charts as cut | darts only (up to 8 a panel) | darts and halving | darts, halving, joining (default) |
 //! |---|---|---|---|---|
-//! | cylinder r 0.4 | 1, 0.000 / 0.000 | - | 1, no dart | - |
-//! | cap of a sphere r 1.2 | 1, 0.033 / 0.049 | - | 1, 1 dart, 0.017 / 0.029 | - |
-//! | saddle z = (u^2 - v^2) / 2 | 1, 0.052 / 0.068 | no dart kept | 2, no dart, 0.016 / 0.023 | - |
-//! | shirt on the cow (1 m a unit) | 4, 0.161 / 0.267 | 4, 8 darts, 0.162 / 0.260 | 130, 18 darts, 0.020 / 0.030 | 183 |
-//! | shirt on the fox (0.01 m a unit) | 4, 0.060 / 0.187 | - | 83, 17 darts | - |
+//! | cylinder r 0.4 | 1, 0.000 / 0.000 | - | - | 1, no dart |
+//! | cap of a sphere r 1.2 | 1, 0.033 / 0.049 | 1, 1 dart | - | 1, 1 dart, 0.017 / 0.029 |
+//! | saddle z = (u^2 - v^2) / 2 | 1, 0.052 / 0.068 | no dart kept | - | 2, no dart, 0.016 / 0.023 |
+//! | shirt on the cow (1 m a unit) | 4, 0.161 / 0.267 | 4, 8 darts, 0.162 / 0.260 | 130, 18 darts | 37, 34 darts, 0.019 / 0.030 |
+//! | shirt on the fox (0.01 m a unit) | 4, 0.060 / 0.187 | - | 83, 17 darts | 20, 23 darts, 0.017 / 0.029 |
 //!
-//! The dart point by the flattening's own stress (the vertex whose triangles change area most) in
-//! place of the curvature: 131 panels and 16 darts on the cow, no better. A dart's gain of 0.98 in
-//! place of 0.9: 128-131 panels, more darts. On the quadrupeds the fitted shirt is crumpled (its
-//! curvature changes sign from ring to ring), which no few darts take: the cuts do most of the work,
-//! and 130 panels is what the bounds cost there; the charts as they are (`max_darts` 0,
-//! `cut_to_bounds` false) stay one option away. The seams' lengths are the garment's within 16% (cow)
-//! and 10% (fox) at worst (the rims are where a flattening's error gathers; 225 of the cow's 292 seams
-//! within 0.5%, the rest reported as ease). Packing, cow / fox: rows 11.9 m^2 on 252 A4 pages / 3.4 m^2
-//! on 77; skyline 10.3 m^2 on 224 / 2.65 m^2 on 64.
+//! Halving without darts: 183 panels on the cow. The dart point by the flattening's own stress (the
+//! vertex whose triangles change area most) in place of the curvature: 131 panels and 16 darts on the
+//! cow before joining, no better. A dart's gain of 0.98 in place of 0.9: 128-131 panels, more darts.
+//! On the quadrupeds the fitted shirt is crumpled (its curvature changes sign from ring to ring),
+//! which few darts cannot take: the cuts do much of the work; the charts as they are (`max_darts` 0,
+//! `cut_to_bounds` false) stay one option away. The seams' lengths are the garment's within 6.8%
+//! (cow) and 9.3% (fox) at worst (the rims are where a flattening's error gathers; 84 of the cow's
+//! 140 seams within 0.5%, the rest reported as ease, largest 6.3% on the cow, 9.7% on the fox).
+//! Packing, cow / fox: rows 11.0 m^2 on 240 A4 pages / 2.8 m^2 on 63; skyline 9.5 m^2 on 210 /
+//! 2.1 m^2 on 55. The test suite's seven pattern tests take 50 s on the 2 shared cores.
 //!
 //! Lengths are in metres: the job's `options.units` (metres per model unit) converts the garment's.
 
@@ -272,6 +275,9 @@ pub fn make_pattern(garment: &Mesh, positions: &[DVec3], options: &PatternOption
         }
         panels.push(panel);
     }
+    if options.cut_to_bounds {
+        panels = merge_within_bounds(garment, &metres, panels, options)?;
+    }
     // names by size: the largest panels first (a stable sort keeps the order of equals)
     panels.sort_by_key(|p| std::cmp::Reverse(p.faces.len()));
     for (k, p) in panels.iter_mut().enumerate() {
@@ -280,6 +286,56 @@ pub fn make_pattern(garment: &Mesh, positions: &[DVec3], options: &PatternOption
     let (seams, openings) = seams(&panels);
     let (sheet, calibration) = lay_out(&mut panels, options);
     Ok(Pattern { garment: garment.name.clone(), panels, seams, openings, sheet, calibration, bounds: [options.max_area_error, options.max_edge_error] })
+}
+
+/// Halving cuts where only a part of a panel was past the bounds: neighbouring panels of one chart
+/// (sharing a chart edge) joined again, smallest pairs first, wherever the joined panel (with its own
+/// darts) is within the bounds; until no pair joins.
+fn merge_within_bounds(garment: &Mesh, metres: &[DVec3], mut panels: Vec<Panel>, options: &PatternOptions) -> Result<Vec<Panel>> {
+    loop {
+        let mut owner: HashMap<u32, usize> = HashMap::new();
+        for (k, p) in panels.iter().enumerate() {
+            for &f in &p.faces {
+                owner.insert(f, k);
+            }
+        }
+        let mut by_edge: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+        for (&f, &k) in &owner {
+            let w = garment.triangle_uvs[f as usize];
+            for e in 0..3 {
+                let (a, b) = (w[e], w[(e + 1) % 3]);
+                by_edge.entry((a.min(b), a.max(b))).or_default().push(k);
+            }
+        }
+        let mut pairs: Vec<(usize, usize)> = by_edge.values().filter(|o| o.len() == 2 && o[0] != o[1]).map(|o| (o[0].min(o[1]), o[0].max(o[1]))).collect();
+        pairs.sort_unstable();
+        pairs.dedup();
+        pairs.sort_by_key(|&(a, b)| (panels[a].faces.len() + panels[b].faces.len(), a, b));
+        let mut gone = vec![false; panels.len()];
+        let mut joined = false;
+        for (a, b) in pairs {
+            if gone[a] || gone[b] {
+                continue;
+            }
+            let mut faces = panels[a].faces.clone();
+            faces.extend_from_slice(&panels[b].faces);
+            faces.sort_unstable();
+            let panel = flatten_panel(garment, metres, &faces, options)?;
+            if excess(&panel.figures, options) <= 1.0 {
+                panels[a] = panel;
+                gone[b] = true;
+                joined = true;
+            }
+        }
+        let mut k = 0;
+        panels.retain(|_| {
+            k += 1;
+            !gone[k - 1]
+        });
+        if !joined {
+            return Ok(panels);
+        }
+    }
 }
 
 /// `faces` cut in two across their longest extent (the plane through the median of the triangles'

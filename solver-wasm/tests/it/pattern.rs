@@ -84,6 +84,9 @@ fn assert_sews_back(what: &str, pattern: &Pattern, garment: &Mesh, positions: &[
         // side b runs the other way
         let notch = point_along(pattern, a, &metres, 0.5).distance(point_along(pattern, b, &metres, 0.5)) / length_3d;
         worst_notch = worst_notch.max(notch);
+        // each notch is at the middle of its own side's flat length: a difference of the sides' length
+        // (the ease) moves them apart by half of it, the sides' uneven stretch by a little more
+        assert!(notch <= 0.5 * ease + 0.03, "{what}: seam {}: notches {notch} of the seam apart on the garment (ease {ease})", seam.label);
     }
     eases.sort_by(f64::total_cmp);
     let within = eases.iter().filter(|&&e| e <= 0.005).count();
@@ -95,9 +98,8 @@ fn assert_sews_back(what: &str, pattern: &Pattern, garment: &Mesh, positions: &[
         pattern.seams.len()
     );
     // the seams' rims are where a flattening's error gathers: not within 0.5%, the difference is the
-    // ease reported (gated at the worst measured, 0.16 on the cow, rounded up)
-    assert!(worst_length <= 0.2, "{what}: a seam's flat length is {worst_length} off the garment's");
-    assert!(worst_notch <= 0.03, "{what}: notches {worst_notch} of a seam apart on the garment");
+    // ease reported (gated at the worst measured, 0.093 on the fox, rounded up)
+    assert!(worst_length <= 0.12, "{what}: a seam's flat length is {worst_length} off the garment's");
     // every dart's legs are a seam of its panel with itself, meeting at the dart's point
     for (p, panel) in pattern.panels.iter().enumerate() {
         for dart in &panel.darts {
