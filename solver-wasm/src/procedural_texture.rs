@@ -18,6 +18,16 @@ use crate::mesh::{Mesh, Texture};
 /// Names of the built-in textures.
 pub const BUILT_IN: [&str; 3] = ["checker", "stripes", "logo"];
 
+/// The pixels a side of a built-in print has, in the export and in the app's preview (which asks the
+/// solver for the same image: one renderer of the print, issue 19 and 23).
+pub const BUILT_IN_SIZE: u32 = 512;
+
+/// Checker squares per UV unit. 16, the density the app's preview had chosen (8 left two or three
+/// blotches a side on a shirt shrunk onto a cow, too coarse to read stretch from, and one flat
+/// square on a garment whose UVs fill a small part of the unit square); 32 pixels a square at
+/// `BUILT_IN_SIZE`.
+pub const CHECKER_CELLS: f64 = 16.0;
+
 /// An RGBA8 image, rows top to bottom (glTF's v down).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Image {
@@ -65,11 +75,12 @@ impl Image {
     }
 }
 
-/// An 8 x 8 checker of dark blue and cream per UV unit, with a thin red line on every eighth.
+/// A `CHECKER_CELLS` x `CHECKER_CELLS` checker of dark blue and cream per UV unit, with a thin red
+/// line at the left edge of the first column (so a mirrored or turned layout shows).
 pub fn checker(size: u32) -> Image {
     Image::from_fn(size, |u, v| {
-        let (i, j) = ((u * 8.0) as i32, (v * 8.0) as i32);
-        if (u * 8.0).fract() < 0.03 && i == 0 {
+        let (i, j) = ((u * CHECKER_CELLS) as i32, (v * CHECKER_CELLS) as i32);
+        if (u * CHECKER_CELLS).fract() < 0.06 && i == 0 {
             return [200, 40, 40];
         }
         if (i + j) % 2 == 0 {
@@ -165,7 +176,7 @@ pub fn built_in(name: &str, garment: &Mesh, dab: Option<&WeightDab>, size: u32) 
 /// `Error::Input` naming the reference: a file that is missing, a data URI that is not base64, or
 /// bytes that are neither PNG nor JPEG.
 pub fn garment_texture(reference: &str, garment: &Mesh, dab: Option<&WeightDab>, fetch: &dyn Fn(&str) -> Option<Vec<u8>>) -> Result<Texture> {
-    if let Some(image) = built_in(reference, garment, dab, 512) {
+    if let Some(image) = built_in(reference, garment, dab, BUILT_IN_SIZE) {
         return Ok(Texture { bytes: image.png()?, mime_type: "image/png".into() });
     }
     let bytes = if let Some(rest) = reference.strip_prefix("data:") {

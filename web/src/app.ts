@@ -3,7 +3,7 @@
 // the solver worker for each mesh, builds its view, and frames the camera on the result; a change of
 // the job's meshes reloads only the side it touches.
 import { LoopLengths } from './app/loop-lengths';
-import { proceduralTexture, textureFor } from './app/textures';
+import { builtInPrint, textureFor } from './app/textures';
 import { distortionColours, gatherPositions, gatherUvs, glbOrderOf, penetratingRenderVertices, penetrationColours, scaleFieldColours, withTextureFigures } from './app/result-math';
 import { inBackground } from './background';
 import { DoubleSide, type Texture, Vector3 } from 'three';
@@ -28,13 +28,12 @@ import type { ErrorList } from './ui/errors';
 import { renderFigures } from './ui/figures';
 import { type StageProgress, advanceStages, plannedStages } from './ui/progress';
 import { type Handle, type Highlight, type LoopDrawing, type MarkerDot, SideAnnotations, markerColor, markerKey } from './viewport/annotations';
-import { checkerTexture } from './viewport/checker';
 import { resultToSourceCorners, triangleAnisotropy } from './viewport/heat-map';
 import { MeshView } from './viewport/mesh-view';
 import { AnimationPlayer } from './viewport/animation'; // rigging (issue 9)
 import { type SurfacePick, isOccluded, pickSurface, preparePicking, rayThrough, verticesInside } from './viewport/picking';
 import { isProcedural } from './viewport/procedural';
-import { decodeTexture } from './viewport/texture';
+import { decodeTexture, pixelsTexture } from './viewport/texture';
 import { DEFAULT_VIEW_DIRECTION, type Viewport } from './viewport/viewport';
 
 export interface SideDom {
@@ -201,7 +200,7 @@ export class App implements ToolHost {
   }
 
   private get textureSources() {
-    return { files: this.files, baseUri: this.parts.baseUri };
+    return { files: this.files, baseUri: this.parts.baseUri, solver: this.solver };
   }
 
   subscribe(listener: AppListener): () => void {
@@ -442,8 +441,8 @@ export class App implements ToolHost {
       const texture = await decodeTexture(new Blob([loaded.texture.bytes as BlobPart], { type: loaded.texture.mime }), garment.texture ?? 'image');
       return texture;
     }
-    if (garment.texture === 'checker' && this.resultChecker) return index === 0 ? this.resultChecker : checkerTexture();
-    if (isProcedural(garment.texture)) return proceduralTexture(garment.texture, source, job, index);
+    const sourceGarment = this.sourceGarmentId(index);
+    if (isProcedural(garment.texture) && sourceGarment !== null) return builtInPrint(this.textureSources, sourceGarment, garment.texture, job, index);
     try {
       return await textureFor({ uri: garment.uri, texture: garment.texture }, loaded, this.job, this.textureSources);
     } catch (error) {
@@ -486,6 +485,11 @@ export class App implements ToolHost {
     this.resultView = null;
     this.resultSolverId = null;
     this.shown = null;
+  }
+
+  /** The solver id of source garment `index` (job order) as loaded, or null. */
+  private sourceGarmentId(index: number): number | null {
+    return this.parts.viewports.source.contents.filter((v) => v.role === 'garment')[index]?.solverId ?? null;
   }
 
   /** The first source garment's render buffers, read back from its drawn geometry. */
@@ -632,11 +636,20 @@ export class App implements ToolHost {
     const garment = this.job.garments[0];
     if (garment?.texture === 'logo') {
       const sourceView = this.parts.viewports.source.contents.find((view) => view.role === 'garment');
-      const buffers = this.sourceGarmentBuffers();
-      if (sourceView && buffers) sourceView.setTexture(proceduralTexture('logo', buffers, this.job));
-      if (this.shown) this.shown.view.setTexture(proceduralTexture('logo', buffers, this.job));
-      this.parts.viewports.source.requestRender();
-      this.parts.viewports.target.requestRender();
+      const job = this.job;
+      if (sourceView) {
+        // the solver draws the logo where the first dab puts it, as the export will
+        builtInPrint(this.textureSources, sourceView.solverId, 'logo', job, 0).then(
+          (texture) => {
+            if (this.job !== job) return texture.dispose();
+            sourceView.setTexture(texture);
+            this.shown?.view.setTexture(texture);
+            this.parts.viewports.source.requestRender();
+            this.parts.viewports.target.requestRender();
+          },
+          (error: unknown) => this.parts.errors.show(error),
+        );
+      }
     }
     if (!this.shown && !this.transferring) return;
     // The logo's image moves with the first dab: only a new transfer re-bakes the export's texture.
@@ -913,7 +926,8 @@ export class App implements ToolHost {
     }
     viewport.frame(viewport.contentBounds(), view ? new Vector3(...view) : DEFAULT_VIEW_DIRECTION);
     if (side === 'target' && !this.resultChecker) {
-      this.resultChecker = checkerTexture();
+      // a 1-pixel image: the garment shader with a map compiles here, not at the result's first frame
+      this.resultChecker = pixelsTexture(new Uint8ClampedArray([255, 255, 255, 255]), 'prewarm');
       viewport.prewarm(MeshView.materialFor('garment', this.resultChecker));
     }
     this.state.finishLoad(side, generation);

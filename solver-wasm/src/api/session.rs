@@ -44,6 +44,22 @@ impl Session {
         Session { meshes: Vec::new(), files: HashMap::new() }
     }
 
+    /// The built-in print `name` (checker, stripes, logo) for loaded mesh `id` as PNG bytes: the image
+    /// the export embeds (`procedural_texture::built_in` at `BUILT_IN_SIZE`), the logo placed by
+    /// `dab_json` (a SPEC section 2 dab, or empty for none), so the app's preview draws what the
+    /// download will carry.
+    pub fn built_in_texture(&self, id: u32, name: &str, dab_json: &str) -> Result<Vec<u8>, JsError> {
+        let mesh = &self.loaded(id)?.mesh;
+        let dab: Option<crate::job::WeightDab> = if dab_json.trim().is_empty() {
+            None
+        } else {
+            Some(serde_json::from_str(dab_json).map_err(|e| JsError::new(&format!("built_in_texture: the dab is not a SPEC dab: {e}")))?)
+        };
+        let image = crate::procedural_texture::built_in(name, mesh, dab.as_ref(), crate::procedural_texture::BUILT_IN_SIZE)
+            .ok_or_else(|| JsError::new(&format!("built_in_texture: '{name}' is not a built-in print ({})", crate::procedural_texture::BUILT_IN.join(", "))))?;
+        image.png().map_err(to_js)
+    }
+
     /// Registers a side file (a `.gltf`'s `.bin` or images, an OBJ's `.mtl` and textures) by name.
     pub fn add_file(&mut self, name: &str, bytes: &[u8]) {
         self.files.insert(name.to_owned(), bytes.to_vec());

@@ -4,6 +4,7 @@
 // `onReset` callback tells the app so, and the app loads its meshes again from the job and its files
 // (nothing the user made lives in the worker). A request the worker does not answer within
 // `SESSION_WATCHDOG_MS` is taken for a hang: the worker is replaced the same way.
+import type { WeightDab } from '../job/job';
 import { MeshInputError, SolverInternalError, fromWire } from './errors';
 import type {
   Envelope,
@@ -116,6 +117,11 @@ export class SolverClient {
   /** The sewing pattern of mesh `id` tiled on `paper` at true scale, as PDF bytes. */
   patternPdf(id: number, settings: PatternSettings, paper: Paper): Promise<Uint8Array> {
     return this.request({ op: 'patternPdf', id, settings, paper }) as Promise<Uint8Array>;
+  }
+
+  /** The built-in print `name` (checker, stripes, logo) for mesh `id` as PNG bytes, as the export embeds it. */
+  builtInTexture(id: number, name: string, dab: WeightDab | null): Promise<Uint8Array> {
+    return this.request({ op: 'builtInTexture', id, name, dab }) as Promise<Uint8Array>;
   }
 
   async freeMesh(id: number): Promise<void> {

@@ -1,5 +1,6 @@
 // Messages between the solver client (main thread) and the solver worker. Plain data only: typed arrays
 // travel as transferables, errors as `WireError` (the client turns them back into typed errors).
+import type { WeightDab } from '../job/job';
 
 /** A mesh's figures, as the core's `inspect` reports them. */
 export interface MeshInfo {
@@ -82,7 +83,9 @@ export type Request =
   /** The sewing pattern of mesh `id` (a transferred garment): the SVG sheet and its figures. */
   | { op: 'pattern'; id: number; settings: PatternSettings }
   /** The same pattern tiled on `paper` as PDF bytes. */
-  | { op: 'patternPdf'; id: number; settings: PatternSettings; paper: Paper };
+  | { op: 'patternPdf'; id: number; settings: PatternSettings; paper: Paper }
+  /** The built-in print `name` for mesh `id` as PNG bytes: the image its export embeds (the logo placed by `dab`). */
+  | { op: 'builtInTexture'; id: number; name: string; dab: WeightDab | null };
 
 /** How a pattern is made (issue 22; the core's `PatternOptions`). */
 export interface PatternSettings {
@@ -172,7 +175,7 @@ export type ResultOf<R extends Request> = R['op'] extends 'load'
     ? SurfacePoint
     : R['op'] extends 'pattern'
       ? Pattern
-      : R['op'] extends 'patternPdf'
+      : R['op'] extends 'patternPdf' | 'builtInTexture'
         ? Uint8Array
         : null;
 

@@ -82,6 +82,12 @@ async function handle(envelope: Envelope): Promise<void> {
         result = pdf;
         break;
       }
+      case 'builtInTexture': {
+        const png = callCore(await session(), (s) => s.built_in_texture(envelope.id, envelope.name, envelope.dab ? JSON.stringify(envelope.dab) : ''), 'input');
+        transfer.push(png.buffer);
+        result = png;
+        break;
+      }
       case 'closestPoint': {
         const [x, y, z] = envelope.point;
         const json = callCore(await session(), (s) => s.closest_point(envelope.id, x, y, z), 'input');
