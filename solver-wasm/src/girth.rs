@@ -167,7 +167,7 @@ pub fn hull_perimeter(points: &[DVec2]) -> f64 {
 }
 
 /// Eigenvalues and eigenvectors (rows) of a symmetric 3 x 3 matrix, by cyclic Jacobi rotations.
-fn symmetric_eigen(mut a: [[f64; 3]; 3]) -> ([f64; 3], [[f64; 3]; 3]) {
+pub(crate) fn symmetric_eigen(mut a: [[f64; 3]; 3]) -> ([f64; 3], [[f64; 3]; 3]) {
     let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     for _ in 0..64 {
         let off = a[0][1].powi(2) + a[0][2].powi(2) + a[1][2].powi(2);

@@ -18,6 +18,8 @@
 //!   skin weights (closest point, then inpainting where it is unreliable); `skin_fit`, the weights
 //!   refined against the body's own clips; `rigging`, the stage and
 //!   its figures at sampled frames.
+//! - `suggest`: suggested markers and loops on a new target (symmetry plane, stance, head; a rule
+//!   per body plan), each with a confidence.
 //! - `api/`: the only module with `#[wasm_bindgen]` (compiled for wasm32 only), a file per class.
 //! - `bench_systems`, `bench_stages`, `texture_bench`: `npm run bench`'s measurements, only with the
 //!   `bench` feature (off in the shipped wasm packages); the `debug-faults` feature adds the test-only
@@ -68,6 +70,7 @@ pub mod shape_transfer;
 pub mod similarity;
 pub mod solve_context;
 pub mod sparse;
+pub mod suggest;
 pub mod texture;
 #[cfg(feature = "bench")]
 pub mod texture_bench;

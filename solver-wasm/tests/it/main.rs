@@ -14,6 +14,7 @@ mod properties;
 mod robustness;
 mod scale_field;
 mod skinning;
+mod suggest;
 mod texture;
 mod texture_editor;
 mod texture_logo;
