@@ -5,6 +5,7 @@
 //   garment-transfer transfer JOB.json --out OUT.glb [--report REPORT.json] [--with-body] [--deformed-body BODY.glb]
 //   garment-transfer batch JOB... --out-dir DIR [...]   many jobs on long-lived worker threads (bin/batch.mjs)
 //   garment-transfer pattern OUT.glb --svg PATTERN.svg [...]   sewing pattern panels
+//   garment-transfer suggest JOB.json --out COMPLETE.job.json   the job with its left-out targets suggested
 //   garment-transfer --version | help [VERB] | VERB --help
 //
 // Exit status: 0 on success; 1 with one line on standard error for bad input; 2 for bad usage; 3 when
@@ -44,6 +45,10 @@ const USAGES = {
   --shard I/N         run only shard I of N (0 <= I < N): the same split on every machine, body-pair
                       groups kept whole, for a job array (Slurm --array, a Kubernetes indexed Job)
   --no-reuse          a fresh worker for every job (the old way; the correspondence is never reused)`,
+  suggest: `garment-transfer suggest JOB.json --out COMPLETE.job.json [--report SUGGESTED.json]
+  the job with every marker target and loop target it leaves out suggested on the target body (by
+  the marker's or loop's name; each with a confidence, low ones named on standard error); the mesh
+  paths are rewritten relative to COMPLETE.job.json. One of --out, --report may be '-' (standard output)`,
   pattern: `garment-transfer pattern OUT.glb --svg PATTERN.svg [--pdf PATTERN.pdf] [--paper a4|letter] [--job JOB.json]
                          [--units M] [--allowance M] [--cut-depth N] [--report FIGURES.json]
   the garment of OUT.glb (written without --with-body) as sewing pattern panels on one SVG sheet,
@@ -281,15 +286,18 @@ function transferer() {
  * Runs one job file; writes `out`, then `report` and `deformedBody` when named. Returns `{cached}`:
  * whether this thread's Transferer reused the correspondence of the job before.
  */
-function runJob(jobFile, { out, report, deformedBody, withBody, progress }) {
-  let text;
+/** A job file's text, or an error naming it. */
+function readJobFile(jobFile) {
   try {
-    text = fs.readFileSync(jobFile, 'utf8');
+    return fs.readFileSync(jobFile, 'utf8');
   } catch (error) {
     throw new Error(`${jobFile}: cannot read the job file (${error.code === 'ENOENT' ? 'no such file' : error.code ?? error.message})`);
   }
-  const folder = path.dirname(path.resolve(jobFile));
-  const resolve = (uri) => {
+}
+
+/** The files a job names, relative to its folder: bytes, `undefined` for a missing file or a URL. */
+function jobResolver(folder) {
+  return (uri) => {
     if (/^[a-z]+:/i.test(uri)) return undefined; // URLs are for the browser
     try {
       return new Uint8Array(fs.readFileSync(path.resolve(folder, uri)));
@@ -298,6 +306,12 @@ function runJob(jobFile, { out, report, deformedBody, withBody, progress }) {
       throw new Error(error.code ?? error.message); // said as "could not be read (EACCES)"
     }
   };
+}
+
+function runJob(jobFile, { out, report, deformedBody, withBody, progress }) {
+  const text = readJobFile(jobFile);
+  const folder = path.dirname(path.resolve(jobFile));
+  const resolve = jobResolver(folder);
   checkJobFileSizes(text, folder);
   const output = transferer().transfer(text, path.basename(jobFile), resolve, progress, Boolean(withBody));
   try {
@@ -309,6 +323,30 @@ function runJob(jobFile, { out, report, deformedBody, withBody, progress }) {
   } finally {
     output.free();
   }
+}
+
+/** `suggest JOB.json --out COMPLETE.job.json`: the job's left-out targets suggested (issue 17). */
+function suggest(args) {
+  if (wantsHelp(args)) return help('suggest');
+  const { positional, options } = parseOptions(args, ['--out', '--report'], []);
+  oneStandardOutput(options, ['out', 'report']);
+  if (positional.length !== 1) throw new UsageError('suggest: name one job file');
+  if (!options.out) throw new UsageError('suggest: --out COMPLETE.job.json is required');
+  const jobFile = positional[0];
+  const text = readJobFile(jobFile);
+  const folder = path.dirname(path.resolve(jobFile));
+  const resolve = jobResolver(folder);
+  checkJobFileSizes(text, folder);
+  const { suggest_job } = loadSolver();
+  const { job: completedText, suggested } = JSON.parse(suggest_job(text, path.basename(jobFile), resolve));
+  const job = JSON.parse(completedText);
+  // mesh paths relative to the completed job's folder (URLs and data URIs stay)
+  const outFolder = options.out === '-' ? process.cwd() : path.dirname(path.resolve(options.out));
+  const moved = (uri) => (/^[a-z]+:/i.test(uri) || path.isAbsolute(uri) ? uri : path.relative(outFolder, path.resolve(folder, uri)).split(path.sep).join('/'));
+  for (const ref of [job.source_body, job.target_body, ...job.garments]) ref.uri = moved(ref.uri);
+  writeAtomically(options.out, `${JSON.stringify(job, null, 2)}\n`);
+  if (options.report) writeAtomically(options.report, JSON.stringify(suggested, null, 2));
+  console.error(suggested.summary);
 }
 
 function transfer(args) {
@@ -462,6 +500,9 @@ export async function main(argv) {
         return 0;
       case 'pattern':
         pattern(rest);
+        return 0;
+      case 'suggest':
+        suggest(rest);
         return 0;
       case '--version':
         if (rest.length) throw new UsageError(`--version takes no arguments (got ${rest[0]})`);

@@ -31,23 +31,27 @@ pub struct GarmentRef {
     pub texture: Option<String>,
 }
 
-/// A marker pair in each model's own coordinates.
+/// A marker pair in each model's own coordinates. `target` may be left out: the transfer then
+/// suggests it (`suggest.rs`, by the marker's `name`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MarkerPair {
     pub source: [f64; 3],
-    pub target: [f64; 3],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target: Option<[f64; 3]>,
     /// Optional label ("left hand"), kept for the app.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
 }
 
-/// A loop pair: ordered points on each body.
+/// A loop pair: ordered points on each body. `target` may be left out (or empty): the transfer then
+/// suggests the loop's target points (by its `name`); a loop has all its target points or none.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LoopPair {
     pub name: String,
     pub source: Vec<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub target: Vec<[f64; 3]>,
     #[serde(default)]
     pub measure: LoopMeasure,
@@ -93,12 +97,22 @@ pub struct Job {
 }
 
 impl Job {
+    /// Markers (by index) whose target is left out, to be suggested.
+    pub fn markers_without_target(&self) -> Vec<usize> {
+        (0..self.markers.len()).filter(|&k| self.markers[k].target.is_none()).collect()
+    }
+
+    /// Loops (by index) whose target points are left out, to be suggested.
+    pub fn loops_without_target(&self) -> Vec<usize> {
+        (0..self.loops.len()).filter(|&k| self.loops[k].target.is_empty()).collect()
+    }
+
     /// Parses and checks a job file's text; `name` is used in messages.
     ///
     /// # Errors
     /// `Error::Input` naming the file and the problem: invalid JSON, an unknown key (named), a wrong
-    /// type, an unsupported version, no garments, a non-finite point, a loop with one side missing, a
-    /// dab out of range.
+    /// type, an unsupported version, no garments, a non-finite point, a loop without source points
+    /// (a loop's or a marker's left-out target is not an error: it is suggested), a dab out of range.
     pub fn parse(text: &str, name: &str) -> Result<Job> {
         let job: Job = serde_json::from_str(text).map_err(|e| Error::input(format!("{name}: {}", describe(&e, text))))?;
         job.check(name)?;
@@ -132,17 +146,17 @@ impl Job {
         }
         let finite = |p: &[f64; 3]| p.iter().all(|v| v.is_finite());
         for (k, m) in self.markers.iter().enumerate() {
-            if !finite(&m.source) || !finite(&m.target) {
+            if !finite(&m.source) || m.target.as_ref().is_some_and(|t| !finite(t)) {
                 return Err(Error::input(format!("{name}: marker {k} has a non-finite coordinate")));
             }
         }
         for (k, l) in self.loops.iter().enumerate() {
-            for (side, points) in [("source", &l.source), ("target", &l.target)] {
-                if points.is_empty() {
-                    return Err(Error::input(format!("{name}: loop {k} ('{}') has no {side} points: draw its partner on the {side} body", l.name)));
-                }
+            if l.source.is_empty() {
+                return Err(Error::input(format!("{name}: loop {k} ('{}') has no source points: draw it on the source body", l.name)));
             }
-            for (side, points) in [("source", &l.source), ("target", &l.target)] {
+            // a left-out target (empty) is suggested; given points are checked as the source's
+            let sides: &[(&str, &Vec<[f64; 3]>)] = if l.target.is_empty() { &[("source", &l.source)] } else { &[("source", &l.source), ("target", &l.target)] };
+            for &(side, points) in sides {
                 if points.iter().any(|p| !finite(p)) {
                     return Err(Error::input(format!("{name}: loop {k} ('{}') has a non-finite {side} point", l.name)));
                 }

@@ -81,8 +81,13 @@ pub fn run_job_file(
     progress: &mut dyn FnMut(&str),
 ) -> Result<JobOutput> {
     let load_start = now_ms();
-    let job = Job::parse(job_text, job_name)?;
+    let mut job = Job::parse(job_text, job_name)?;
     let meshes = load_job_meshes(&job, job_name, fetch)?;
+    // issue 17: targets the job leaves out are suggested before the run
+    let suggested = crate::suggest::complete_job(&mut job, &meshes.source, &meshes.target).map_err(|e| Error::input(format!("{job_name}: {e}")))?;
+    if !suggested.is_empty() {
+        progress(&suggested.summary());
+    }
     let load_ms = now_ms() - load_start;
     let JobMeshes { source, target, garments } = &meshes;
     let context_start = now_ms();
@@ -116,6 +121,11 @@ pub fn run_job_file(
     let deformed_body_glb = write_glb(&[deformed])?;
     let mut report = result.report.clone();
     report["rigging"] = rigging_report;
+    if !suggested.is_empty() {
+        let (markers, loops) = suggested.report();
+        report["markers_suggested"] = markers;
+        report["loops_suggested"] = loops;
+    }
     crate::transfer::add_time(&mut report, "load", load_ms);
     crate::transfer::add_time(&mut report, "backend", context_ms);
     Ok(JobOutput { job, meshes, result, glb, deformed_body_glb, report })
@@ -162,4 +172,19 @@ fn rigged_glb(rigged: Option<&Rigged>, items: &[ExportItem], with_body: bool) ->
         skins.push(Some(&body_rig.skin));
     }
     crate::gltf_export::write_rigged_glb(items, &crate::gltf_export::ExportRig { rig: &body_rig.rig, skins: &skins })
+}
+
+/// The `suggest` verb (issue 17): `job_text` with every target it leaves out suggested, as job text
+/// (pretty JSON), and what was suggested (`{"markers_suggested": [...], "loops_suggested": [...],
+/// "body_plan": ...}`).
+///
+/// # Errors
+/// As `Job::parse`, `load_job_meshes` and `suggest::complete_job`.
+pub fn suggest_job_file(job_text: &str, job_name: &str, fetch: Fetch) -> Result<(String, Value)> {
+    let mut job = Job::parse(job_text, job_name)?;
+    let meshes = load_job_meshes(&job, job_name, fetch)?;
+    let suggested = crate::suggest::complete_job(&mut job, &meshes.source, &meshes.target).map_err(|e| Error::input(format!("{job_name}: {e}")))?;
+    let (markers, loops) = suggested.report();
+    let text = serde_json::to_string_pretty(&job).map_err(|e| Error::input(format!("{job_name}: the completed job could not be written ({e})")))?;
+    Ok((text, serde_json::json!({ "markers_suggested": markers, "loops_suggested": loops, "body_plan": suggested.plan.map(|p| p.name()), "summary": suggested.summary() })))
 }

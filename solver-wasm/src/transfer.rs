@@ -140,6 +140,12 @@ fn transfer_in(
     // `prepare`: the bodies' BVHs and topology, which every stage uses (issue 19: they were booked
     // to the scale stage)
     let source_body = PreparedBody::new(source);
+    if let Some(&k) = job.loops_without_target().first() {
+        return Err(Error::input(format!(
+            "loop {k} ('{}') has no target points: suggest them first (`garment-transfer suggest`, or `transfer`, which suggests what a job leaves out)",
+            job.loops[k].name
+        )));
+    }
     let target_body = PreparedBody::new(target);
     lap("prepare", &mut timings);
 
@@ -392,11 +398,14 @@ fn snap_markers(job: &Job, source: &PreparedBody, target: &PreparedBody) -> Resu
                     m.source, on_source.distance, source_limit
                 )));
             }
-            let on_target = target.bvh.closest_point(point(&m.target)).ok_or_else(|| Error::input("the target body is empty"))?;
+            let Some(wanted) = &m.target else {
+                return Err(Error::input(format!("{label} has no target: suggest it first (`garment-transfer suggest`, or `transfer`, which suggests what a job leaves out)")));
+            };
+            let on_target = target.bvh.closest_point(point(wanted)).ok_or_else(|| Error::input("the target body is empty"))?;
             if on_target.distance > target_limit {
                 return Err(Error::input(format!(
                     "{label}: the target point {:?} is {:.3} from the target body, off its surface (limit {:.3})",
-                    m.target, on_target.distance, target_limit
+                    wanted, on_target.distance, target_limit
                 )));
             }
             Ok(Marker { source_vertex: on_source.point.nearest_vertex(source.mesh), target: on_target.position })

@@ -93,7 +93,7 @@ test('bad jobs: one line naming the job and the key or element, nothing written'
   const cases = [
     ['unknown key', { ...PRESET, colour: 'red' }, /job\.json: unknown field `colour`/],
     ['wrong type', { ...PRESET, version: 'one' }, /job\.json: "version": invalid type: string "one", expected u32/],
-    ['loop side missing', { ...PRESET, loops: [{ ...PRESET.loops[0], target: [] }] }, /loop 0 \('chest'\) has no target points/],
+    ['loop source side missing', { ...PRESET, loops: [{ ...PRESET.loops[0], source: [] }] }, /loop 0 \('chest'\) has no source points/],
     ['loop with one point', { ...PRESET, loops: [{ ...PRESET.loops[0], source: [PRESET.loops[0].source[0]] }] }, /loop 0 \('chest'\) has 1 source point\(s\); a loop needs at least 2/],
     ['weight below 0', { ...PRESET, texture_weights: [{ garment: 0, center: [0, 0, 0], radius: 1, weight: -1 }] }, /texture weight 0 needs .* weight >= 0 \(got radius 1, weight -1\)/],
   ];

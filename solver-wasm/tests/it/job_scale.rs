@@ -38,8 +38,8 @@ fn bad_jobs_name_what_is_wrong() {
     assert!(message.contains("version 2"), "{message}");
     let message = parse_error("{ not json");
     assert!(message.contains("not valid JSON"), "{message}");
-    let message = parse_error(&format!("{minimal},\"loops\":[{{\"name\":\"waist\",\"source\":[[0,0,0]],\"target\":[]}}]}}"));
-    assert!(message.contains("'waist'") && message.contains("no target points"), "{message}");
+    let message = parse_error(&format!("{minimal},\"loops\":[{{\"name\":\"waist\",\"source\":[],\"target\":[[0,0,0]]}}]}}"));
+    assert!(message.contains("'waist'") && message.contains("no source points"), "{message}");
     let message = parse_error(&format!("{minimal},\"texture_weights\":[{{\"garment\":0,\"center\":[0,0,0],\"radius\":-1,\"weight\":2}}]}}"));
     assert!(message.contains("positive radius"), "{message}");
     let message = parse_error(&format!("{minimal},\"texture_weights\":[{{\"garment\":3,\"center\":[0,0,0],\"radius\":1,\"weight\":2}}]}}"));

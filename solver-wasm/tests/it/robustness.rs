@@ -383,8 +383,9 @@ fn jobs_with_unknown_keys_and_wrong_types() {
 
 #[wasm_bindgen_test(unsupported = test)]
 fn jobs_with_bad_loops() {
-    let message = job_refused("loop with one side missing", &with_loop(SQUARE, "[]"));
-    assert!(message.contains("'waist'") && message.contains("no target points"), "{message}");
+    // a left-out target is suggested (issue 17); a loop without source points is refused
+    let message = job_refused("loop with its source side missing", &with_loop("[]", SQUARE));
+    assert!(message.contains("'waist'") && message.contains("no source points"), "{message}");
     let message = job_refused("loop with too few points", &with_loop(SQUARE, "[[0,0,0]]"));
     assert!(message.contains("'waist'") && message.contains("1 target point(s)") && message.contains("at least 2"), "{message}");
     let crossing = "[[1,0,0],[-1,0,0],[0,0,1],[0,0,-1]]";

@@ -33,7 +33,7 @@ fn cached(result: &TransferResult) -> bool {
 fn identity_job() -> Job {
     let mut job = Job::parse(PRESET, "preset").unwrap_or_else(|e| panic!("{e}"));
     for m in &mut job.markers {
-        m.target = m.source;
+        m.target = Some(m.source);
     }
     for l in &mut job.loops {
         l.target = l.source.clone();
@@ -52,7 +52,7 @@ fn a_second_garment_on_the_same_pair_reuses_the_correspondence() {
     assert_eq!(first.deformed_body, second.deformed_body);
 
     let mut moved = job.clone();
-    moved.markers[0].target[1] += 0.05;
+    moved.markers[0].target.as_mut().expect("a target")[1] += 0.05;
     let third = run(&mut session, &moved, &body, &load("pants.obj", PANTS));
     assert!(!cached(&third), "a moved marker computes anew");
     assert_ne!(third.deformed_body, second.deformed_body);
@@ -62,7 +62,7 @@ fn a_second_garment_on_the_same_pair_reuses_the_correspondence() {
 fn two_sessions_on_one_thread_each_keep_their_own_correspondence() {
     let job = identity_job();
     let mut moved = job.clone();
-    moved.markers[0].target[1] += 0.05;
+    moved.markers[0].target.as_mut().expect("a target")[1] += 0.05;
     let body = load("makehuman_proxy741.obj", BODY);
     let shirt = load("shirt.obj", SHIRT);
     let (mut a, mut b) = (TransferSession::new(), TransferSession::new());

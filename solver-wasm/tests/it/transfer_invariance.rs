@@ -35,7 +35,7 @@ fn rotating_scaling_and_moving_the_target_moves_the_result_alike() {
     let moved_target = Mesh { positions: target.positions.iter().map(|&p| map(p)).collect(), ..target.clone() };
     let mut moved_job = job.clone();
     for m in &mut moved_job.markers {
-        m.target = map(DVec3::from_array(m.target)).to_array();
+        m.target = m.target.map(|t| map(DVec3::from_array(t)).to_array());
     }
     for l in &mut moved_job.loops {
         for p in &mut l.target {
