@@ -198,7 +198,14 @@ impl Session {
     /// The sewing pattern of loaded mesh `id` (for `pattern` and `pattern_pdf`).
     fn pattern_of(&self, id: u32, metres_per_unit: f64, seam_allowance: f64, cut_depth: u32) -> Result<crate::pattern::Pattern, JsError> {
         let mesh = &self.loaded(id)?.mesh;
-        let options = crate::pattern::PatternOptions { seam_allowance, max_cut_depth: cut_depth as usize, ..crate::pattern::PatternOptions::new(metres_per_unit) };
+        // cut depth 0: darts and cuts until every panel meets the bounds (the default); 1 to 3: the
+        // charts halved that many times at most, without darts (what the pattern did before darts)
+        let options = crate::pattern::PatternOptions {
+            seam_allowance,
+            max_cut_depth: cut_depth as usize,
+            cut_to_bounds: cut_depth == 0,
+            ..crate::pattern::PatternOptions::new(metres_per_unit)
+        };
         crate::pattern::make_pattern(mesh, &mesh.positions, &options).map_err(to_js)
     }
 

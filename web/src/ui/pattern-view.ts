@@ -105,7 +105,7 @@ export function mountPatternView(open: HTMLButtonElement, root: HTMLElement, hos
   const sheet = part<HTMLElement>(root, 'sheet');
   const svgLink = part<HTMLAnchorElement>(root, 'svg');
   const pdfButton = part<HTMLButtonElement>(root, 'pdf');
-  for (let k = 0; k <= MAX_CUT_DEPTH; k++) depth.add(new Option(k === 0 ? '0 (the UV charts)' : String(k), String(k)));
+  for (let k = 0; k <= MAX_CUT_DEPTH; k++) depth.add(new Option(k === 0 ? 'to the bounds (darts)' : `${k} (halved, no darts)`, String(k)));
   const presetButtons = UNIT_PRESETS.map((preset) => {
     const button = Object.assign(document.createElement('button'), { type: 'button', textContent: preset.label, title: `one model unit is ${preset.metres} m` });
     button.addEventListener('click', () => {
