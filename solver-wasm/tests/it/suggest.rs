@@ -60,7 +60,7 @@ fn zoo_marker_error() {
     let (markers, loops) = template();
     let mut state = 17u64;
     let mut failures = Vec::new();
-    println!("{:<34} {:>6} {:>6}  {:>5}  worst marker; low-confidence", "case", "median", "worst", "sym");
+    println!("{:<34} {:>6} {:>6}  {:>5} {:>9} (source and target)  worst marker; low-confidence", "case", "median", "worst", "sym", "time");
     for case in zoo::cases() {
         let axis = DVec3::new(random(&mut state) - 0.5, random(&mut state) - 0.5, random(&mut state) - 0.5).normalize();
         let rotation = DQuat::from_axis_angle(axis, std::f64::consts::TAU * random(&mut state));
@@ -68,6 +68,7 @@ fn zoo_marker_error() {
         let shift = DVec3::new(random(&mut state), random(&mut state), random(&mut state)) * 200.0 - DVec3::splat(100.0);
         let case = zoo::transformed(&case, rotation, scale, shift * scale, "random");
         let d = case.mesh.diagonal();
+        let started = std::time::Instant::now();
         let found = match suggest(&source, &case.mesh, &markers, &loops) {
             Ok(s) => s,
             Err(e) => {
@@ -84,7 +85,14 @@ fn zoo_marker_error() {
         let median = errors[errors.len() / 2].0;
         let (worst, worst_name) = errors.last().cloned().expect("markers");
         let low: Vec<&str> = found.markers.iter().filter(|m| m.low()).map(|m| m.name.as_str()).collect();
-        println!("{:<34} {median:>5.2}% {worst:>5.2}%  {:>5.3}  {worst_name}; {}", case.name, found.target_frame.symmetry_error, low.join(", "));
+        let ms = started.elapsed().as_secs_f64() * 1e3;
+        println!(
+            "{:<34} {median:>5.2}% {worst:>5.2}%  {:>5.3} {ms:>6.0} ms ({} tris)  {worst_name}; {}",
+            case.name,
+            found.target_frame.symmetry_error,
+            case.mesh.triangle_count(),
+            low.join(", ")
+        );
         let median_checked = MEDIAN_ASSERTED.iter().any(|n| case.name.contains(n));
         let worst_checked = WORST_ASSERTED.iter().any(|n| case.name.contains(n));
         if (median_checked && median > 2.0) || (worst_checked && worst > 6.0) {
