@@ -295,7 +295,7 @@ fn correspondence_key(source: &Mesh, target: &Mesh, markers: &[Marker], options:
         m.target.to_array().map(f64::to_bits).hash(&mut h);
     }
     serde_json::to_string(options).unwrap_or_default().hash(&mut h);
-    (context.decision().backend.as_str(), context.routes()).hash(&mut h);
+    context.routes().hash(&mut h); // a GPU route's solves differ from the CPU's within tolerance
     h.finish()
 }
 

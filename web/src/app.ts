@@ -138,8 +138,8 @@ export class App implements ToolHost {
   /** The dabs a stroke in progress would leave (drawn as a tint), or null. */
   private brushPreview: WeightDab[] | null = null;
   private transferRun = 0;
-  /** The checker the result is drawn with: compiled and uploaded in the target view ahead of time. */
-  private resultChecker: Texture | null = null;
+  /** A 1-pixel image with which the garment shader is compiled in the target view ahead of the first result. */
+  private prewarmed: Texture | null = null;
 
   constructor(private readonly parts: AppParts, job: Job) {
     this.state = parts.state;
@@ -394,13 +394,13 @@ export class App implements ToolHost {
       corners = null; // a result whose garment does not match the source's first: no brush, no before/after
     }
     const texture = await this.resultTexture(garment, loaded, source, job);
-    const view = new MeshView(loaded, 'garment', texture, texture !== this.resultChecker);
+    const view = new MeshView(loaded, 'garment', texture);
     view.object.name = 'result';
     const further: { view: MeshView; solverId: number }[] = [];
     for (let k = 1; k < layers.length; k++) {
       const layer = await this.solver.loadMesh(`result-${k}.glb`, layers[k] as Uint8Array);
       const layerTexture = await this.resultTexture(job.garments[k] ?? { uri: `result-${k}.glb` }, layer, null, job, k);
-      const layerView = new MeshView(layer, 'garment', layerTexture, layerTexture !== this.resultChecker);
+      const layerView = new MeshView(layer, 'garment', layerTexture);
       layerView.object.name = `result ${k}`;
       further.push({ view: layerView, solverId: layer.id });
     }
@@ -643,7 +643,8 @@ export class App implements ToolHost {
           (texture) => {
             if (this.job !== job) return texture.dispose();
             sourceView.setTexture(texture);
-            this.shown?.view.setTexture(texture);
+            // the source view owns it (disposing closes its bitmap); the result is drawn again by the transfer below
+            this.shown?.view.setTexture(texture, false);
             this.parts.viewports.source.requestRender();
             this.parts.viewports.target.requestRender();
           },
@@ -925,10 +926,10 @@ export class App implements ToolHost {
       this.annotations[side].radius = body.info.diagonal * 0.006;
     }
     viewport.frame(viewport.contentBounds(), view ? new Vector3(...view) : DEFAULT_VIEW_DIRECTION);
-    if (side === 'target' && !this.resultChecker) {
+    if (side === 'target' && !this.prewarmed) {
       // a 1-pixel image: the garment shader with a map compiles here, not at the result's first frame
-      this.resultChecker = pixelsTexture(new Uint8ClampedArray([255, 255, 255, 255]), 'prewarm');
-      viewport.prewarm(MeshView.materialFor('garment', this.resultChecker));
+      this.prewarmed = pixelsTexture(new Uint8ClampedArray([255, 255, 255, 255]), 'prewarm');
+      viewport.prewarm(MeshView.materialFor('garment', this.prewarmed));
     }
     this.state.finishLoad(side, generation);
     this.loopLengths.measureAll();
