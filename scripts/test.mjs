@@ -122,9 +122,13 @@ const SUITES = [
       // cargo runs the wasm test through wasm-bindgen-test-runner, which drives Chromium through
       // chromedriver; solver-wasm/webdriver.json gives Chromium its WebGPU-on-SwiftShader flags.
       // (Not wasm-pack test: it builds every test target, this suite needs only tests/gpu.rs.)
+      // The runner gives the whole page, every test in it, 20 s by default; on a loaded 2-core CI
+      // machine SwiftShader took longer and the run was killed mid-test (stop 27). The limit here is
+      // only a hang guard, never a speed check: a stuck page still fails, after 15 minutes.
       return needs(['solver-wasm/Cargo.toml', 'solver-wasm/webdriver.json'], { cmd: 'cargo', cwd: 'solver-wasm',
         args: ['test', '--target', 'wasm32-unknown-unknown', '--release', '--features', 'gpu,bench', '--test', 'gpu'],
-        env: { CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER: 'wasm-bindgen-test-runner', CHROMEDRIVER: driver } })();
+        env: { CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER: 'wasm-bindgen-test-runner', CHROMEDRIVER: driver,
+          WASM_BINDGEN_TEST_TIMEOUT: process.env.WASM_BINDGEN_TEST_TIMEOUT || '900' } })();
     },
   },
   {
