@@ -134,6 +134,30 @@ impl BodyFrame {
     pub fn world(&self, q: DVec3) -> DVec3 {
         self.origin + self.left * q.x + self.up * q.y + self.forward * q.z
     }
+
+    /// The frame as JSON for the app's mirror (issue 17): `plan`, `origin` and `left` (a point of the
+    /// symmetry plane and its unit normal), `up`, `forward`, `diagonal`, `symmetry_error` (x D),
+    /// `confidence`.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "plan": self.plan.name(),
+            "origin": self.origin.to_array(),
+            "left": self.left.to_array(),
+            "up": self.up.to_array(),
+            "forward": self.forward.to_array(),
+            "diagonal": self.diagonal,
+            "symmetry_error": self.symmetry_error,
+            "confidence": self.confidence,
+        })
+    }
+}
+
+/// The frames of a job's two bodies as JSON (`{"source": frame, "target": frame}`, `BodyFrame::to_json`),
+/// each `{"error": message}` instead where that body has none (several pieces, no symmetry plane, ...),
+/// so one body's failure does not hide the other's plane.
+pub fn body_frames_json(source: &Mesh, target: &Mesh) -> serde_json::Value {
+    let frame = |mesh: &Mesh, role: &str| body_frame(mesh, role).map_or_else(|e| serde_json::json!({ "error": e.to_string() }), |f| f.to_json());
+    serde_json::json!({ "source": frame(source, "source"), "target": frame(target, "target") })
 }
 
 /// One suggested point set (a marker: one point; a loop: its points in order).

@@ -5,7 +5,7 @@ import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
-import { cli, ROOT } from './helpers.mjs';
+import { cli, readBytes, ROOT, solver } from './helpers.mjs';
 
 /** The cow preset with every target removed, its mesh paths made absolute, in a fresh folder. */
 function strippedCowJob() {
@@ -53,4 +53,28 @@ test('suggest refuses a job without --out and names the verb', () => {
   const run = cli('suggest', file);
   assert.equal(run.status, 2);
   assert.match(run.stderr, /suggest: --out COMPLETE\.job\.json is required/);
+});
+
+test("body_frames gives both bodies' symmetry planes (the app's mirror), and names a body without one", () => {
+  const { body_frames } = solver();
+  const presets = path.join(ROOT, 'public/presets');
+  const job = JSON.parse(fs.readFileSync(path.join(presets, 'shirt-human-to-cow.job.json'), 'utf8'));
+  const read = (uri) => readBytes(path.resolve(presets, uri));
+  const frames = JSON.parse(body_frames(JSON.stringify(job), 'cow.job.json', read));
+  for (const side of ['source', 'target']) {
+    const frame = frames[side];
+    assert.ok(!frame.error, `${side}: ${frame.error}`);
+    for (const axis of ['left', 'up', 'forward']) assert.ok(Math.abs(Math.hypot(...frame[axis]) - 1) < 1e-9, `${side} ${axis} is not a unit vector`);
+    assert.ok(Math.abs(frame.left.reduce((s, x, k) => s + x * frame.up[k], 0)) < 1e-9, `${side}: left and up are not orthogonal`);
+    assert.ok(frame.origin.every(Number.isFinite) && frame.symmetry_error >= 0 && frame.symmetry_error < 0.05, `${side}: ${JSON.stringify(frame)}`);
+  }
+  // the demo human stands along +y, its left along x: the plane's normal is the x axis
+  assert.ok(Math.abs(frames.source.left[0]) > 0.99, `the human's plane normal is ${frames.source.left}`);
+  assert.equal(frames.source.plan, 'biped');
+  assert.equal(frames.target.plan, 'quadruped');
+  // a target in two equal pieces has no frame: said by name, the source's plane still comes
+  const pieces = 'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 3 0 0\nv 4 0 0\nv 3 1 0\nv 3 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\nf 5 7 6\nf 5 6 8\nf 5 8 7\nf 6 7 8\n';
+  const split = JSON.parse(body_frames(JSON.stringify({ ...job, target_body: { uri: 'pieces.obj' } }), 'split.job.json', (uri) => (uri === 'pieces.obj' ? new TextEncoder().encode(pieces) : read(uri))));
+  assert.match(split.target.error, /target body is in 2 pieces/);
+  assert.ok(!split.source.error);
 });

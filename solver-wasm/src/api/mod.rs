@@ -3,7 +3,8 @@
 //! - `session`: the meshes a user loaded (`Session`): import, render buffers, picking, export, patterns.
 //! - `transfer`: job files run one after another (`Transferer` -> `TransferOutput`), through
 //!   `pipeline::run_job_file`.
-//! - `suggest`: a job's left-out targets suggested (`suggest_job`, through `pipeline::suggest_job_file`).
+//! - `suggest`: a job's left-out targets suggested (`suggest_job`, through `pipeline::suggest_job_file`),
+//!   and its bodies' frames for the app's mirror (`body_frames`).
 //! - `loop_editor`: live loop measuring for the loop tool.
 //! - `texture_editor`: live texture re-solves after brush strokes.
 //! - here: errors across the boundary, the clock, the size limits, the heap's figures, and (features
@@ -27,7 +28,7 @@ mod transfer;
 
 pub use loop_editor::LoopEditor;
 pub use session::Session;
-pub use suggest::suggest_job;
+pub use suggest::{body_frames, suggest_job};
 pub use texture_editor::TextureEditor;
 pub use transfer::{TransferOutput, Transferer};
 
