@@ -153,7 +153,19 @@ export type TextureEditReply =
   | { type: 'texture'; id: number; ok: true; uvs: Float32Array; figures: string }
   | { type: 'texture'; id: number; ok: false; error: WireError };
 
+/**
+ * Asks the transfer worker about the job's bodies instead of transferring it (issue 17): `targets`
+ * runs `suggest_job` (the targets the job leaves out, suggested), `frames` runs `body_frames` (the
+ * bodies' symmetry planes, for the mirror). The job and its files travel as for a transfer.
+ */
+export interface SuggestRequest extends TransferRequest {
+  suggest: 'targets' | 'frames';
+}
+
+export type SuggestReply = { type: 'suggest'; ok: true; text: string; ms: number } | { type: 'suggest'; ok: false; error: WireError };
+
 export type TransferReply =
+  | SuggestReply
   | { type: 'progress'; line: string; atMs: number; memory?: HeapFigures }
   /** `glb`: the garments; `glbWithBody`: the same with the target body as a last node (the download's option). */
   | { type: 'done'; glb: Uint8Array; glbWithBody?: Uint8Array; report: string; deformedBodyGlb: Uint8Array; totalMs: number }

@@ -7,7 +7,7 @@
 // transfer, which the client does not pass on.
 import type { WeightDab } from '../job/job';
 import { fromWire } from './errors';
-import type { TextureEditReply, TextureEditRequest, TransferReply, TransferRequest, TransferWarmUp } from './protocol';
+import type { SuggestRequest, TextureEditReply, TextureEditRequest, TransferReply, TransferRequest, TransferWarmUp } from './protocol';
 import type { TransferWorkerLike } from './transfer-client';
 
 export interface TextureSolve {
@@ -67,8 +67,8 @@ class EditableTransferWorker implements TransferWorkerLike {
     this.worker.onerror = (event) => this.onerror?.(event);
   }
 
-  postMessage(message: TransferRequest | TransferWarmUp, transfer: Transferable[]): void {
-    if (!('warmUp' in message)) this.hasEditor = false; // a new run replaces the editor
+  postMessage(message: TransferRequest | SuggestRequest | TransferWarmUp, transfer: Transferable[]): void {
+    if (!('warmUp' in message) && !('suggest' in message)) this.hasEditor = false; // a new run replaces the editor (a suggestion does not)
     this.worker.postMessage(message, transfer);
   }
 

@@ -1,11 +1,12 @@
-// Runs transfers in their own worker, one at a time. A run can be cancelled: its worker is terminated
+// Runs transfers in their own worker, one at a time (and, in the same worker, the suggestion of a
+// job's missing targets and its bodies' frames, issue 17: a run of another kind, cancelled the same way). A run can be cancelled: its worker is terminated
 // (a solve in wasm cannot be interrupted otherwise) and the next run starts a fresh one. The session
 // worker, which holds the loaded meshes, is not touched, so nothing the user loaded is lost. A run
 // that posts nothing (no progress line, no result) for `TRANSFER_WATCHDOG_MS` is taken for a hang
 // and stopped the same way, with an error that says so.
 import { debugFaultsAllowed } from './client';
 import { SolverInternalError, fromWire } from './errors';
-import type { TransferReply, TransferRequest, TransferWarmUp } from './protocol';
+import type { SuggestReply, SuggestRequest, TransferReply, TransferRequest, TransferWarmUp } from './protocol';
 import type { DebugFault } from './worker-common';
 
 /** Longest silence (no progress line) of a transfer before its worker is taken for hung. */
@@ -14,7 +15,7 @@ export const TRANSFER_WATCHDOG_MS = 300_000;
 export interface TransferWorkerLike {
   onmessage: ((event: MessageEvent<TransferReply>) => void) | null;
   onerror: ((event: ErrorEvent) => void) | null;
-  postMessage(message: TransferRequest | TransferWarmUp | DebugFault, transfer: Transferable[]): void;
+  postMessage(message: TransferRequest | SuggestRequest | TransferWarmUp | DebugFault, transfer: Transferable[]): void;
   terminate(): void;
 }
 
@@ -58,9 +59,56 @@ export class TransferClient {
    * that one first.
    */
   run(request: TransferRequest, onProgress: (line: string, atMs: number) => void): Promise<TransferResult> {
+    return this.exchange<TransferResult>(request, 'the transfer', (reply, resolve, reject) => {
+      if (reply.type === 'progress') {
+        onProgress(reply.line, reply.atMs);
+        return false;
+      }
+      if (reply.type === 'suggest') return false;
+      if (reply.type === 'error') {
+        reject(fromWire(reply.error), reply.error.fatal === true);
+        return true;
+      }
+      let report: Record<string, unknown>;
+      try {
+        report = JSON.parse(reply.report) as Record<string, unknown>;
+      } catch (error) {
+        reject(new SolverInternalError(`the transfer report is not JSON: ${String(error)}`), false);
+        return true;
+      }
+      resolve({ glb: reply.glb, report, deformedBodyGlb: reply.deformedBodyGlb, totalMs: reply.totalMs });
+      return true;
+    });
+  }
+
+  /**
+   * Issue 17: `request.suggest` `targets` suggests the job's missing targets (`suggest_job`'s JSON),
+   * `frames` gives its bodies' frames (`body_frames`' JSON), with the worker's time in ms. Like a
+   * transfer it cancels a run going, and a transfer started meanwhile cancels it.
+   */
+  suggest(request: SuggestRequest): Promise<{ text: string; ms: number }> {
+    return this.exchange<{ text: string; ms: number }>(request, 'the suggestion', (reply: TransferReply, resolve, reject) => {
+      if (reply.type !== 'suggest') return false;
+      const answer = reply as SuggestReply;
+      if (answer.ok) resolve({ text: answer.text, ms: answer.ms });
+      else reject(fromWire(answer.error), answer.error.fatal === true);
+      return true;
+    });
+  }
+
+  /**
+   * Posts `message` to the worker (made when there is none) and hands each reply to `onReply` until
+   * it returns true (it settled the promise; a fatal rejection replaces the worker). Silence for
+   * `watchdogMs` stops the worker; a run started while another is going cancels that one first.
+   */
+  private exchange<T>(
+    message: TransferRequest | SuggestRequest,
+    what: string,
+    onReply: (reply: TransferReply, resolve: (value: T) => void, reject: (error: Error, fatal: boolean) => void) => boolean,
+  ): Promise<T> {
     this.cancel();
     const worker = (this.worker ??= this.createWorker());
-    return new Promise<TransferResult>((resolve, reject) => {
+    return new Promise<T>((resolve, reject) => {
       const active = { reject };
       this.active = active;
       let lastLine = 'starting';
@@ -77,7 +125,7 @@ export class TransferClient {
           const seconds = Math.round(this.watchdogMs / 1000);
           reject(
             new SolverInternalError(
-              `the transfer stopped answering: nothing for ${seconds} s after '${lastLine}'; it was stopped and your job is as before. Try again; if it hangs again, check the meshes' warnings (degenerate or huge meshes)`,
+              `${what} stopped answering: nothing for ${seconds} s after '${lastLine}'; it was stopped and your job is as before. Try again; if it hangs again, check the meshes' warnings (degenerate or huge meshes)`,
             ),
           );
         }, this.watchdogMs);
@@ -87,39 +135,29 @@ export class TransferClient {
         if (this.active !== active) return;
         const reply = event.data;
         arm();
-        if (reply.type === 'progress') {
-          lastLine = reply.line;
-          onProgress(reply.line, reply.atMs);
-          return;
-        }
-        finish();
-        if (reply.type === 'error') {
-          const error = fromWire(reply.error);
-          if (reply.error.fatal) this.dropWorker();
+        if (reply.type === 'progress') lastLine = reply.line;
+        const settled = onReply(reply, (value) => {
+          finish();
+          resolve(value);
+        }, (error, fatal) => {
+          finish();
+          if (fatal) this.dropWorker();
           reject(error);
-          return;
-        }
-        let report: Record<string, unknown>;
-        try {
-          report = JSON.parse(reply.report) as Record<string, unknown>;
-        } catch (error) {
-          reject(new SolverInternalError(`the transfer report is not JSON: ${String(error)}`));
-          return;
-        }
-        resolve({ glb: reply.glb, report, deformedBodyGlb: reply.deformedBodyGlb, totalMs: reply.totalMs });
+        });
+        if (settled) finish();
       };
       worker.onerror = (event) => {
         event.preventDefault?.();
         if (this.active !== active) return;
         finish();
         this.dropWorker();
-        reject(new SolverInternalError(`the transfer worker failed: ${event.message || 'unknown error'}`));
+        reject(new SolverInternalError(`${what === 'the transfer' ? 'the transfer worker' : `the worker running ${what}`} failed: ${event.message || 'unknown error'}`));
       };
       const fault = this.faultsAllowed ? this.debugFaultNextRun : null;
       this.debugFaultNextRun = null;
       if (fault) worker.postMessage({ debugFault: fault }, []);
       // Local files are copied, not transferred: the app keeps them for the next run.
-      worker.postMessage(request, []);
+      worker.postMessage(message, []);
     });
   }
 

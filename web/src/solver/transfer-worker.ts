@@ -8,14 +8,14 @@
 // After a transfer the worker keeps the first garment's `TextureEditor` (the only state it holds):
 // a brush stroke re-solves the UVs there, warm-started, without running the transfer again. A
 // cancelled (terminated) worker loses it, and the app then runs the whole transfer instead.
-import { type TextureEditor, Transferer, memory_stats } from '../../../solver-wasm/pkg/garment_solver.js';
+import { type TextureEditor, Transferer, body_frames, memory_stats, suggest_job } from '../../../solver-wasm/pkg/garment_solver.js';
 import { extensionOf } from './dependencies';
 import { withoutNode } from './glb';
-import type { HeapFigures, TextureEditReply, TextureEditRequest, TransferReply, TransferRequest, TransferWarmUp } from './protocol';
+import type { HeapFigures, SuggestRequest, TextureEditReply, TextureEditRequest, TransferReply, TransferRequest, TransferWarmUp } from './protocol';
 import { WorkerError, callCore, fetchBytes, fetchSideFiles, initSolver, toWire } from './worker-common';
 
 interface TransferScope {
-  onmessage: ((event: MessageEvent<TransferRequest | TransferWarmUp | TextureEditRequest>) => void) | null;
+  onmessage: ((event: MessageEvent<TransferRequest | SuggestRequest | TransferWarmUp | TextureEditRequest>) => void) | null;
   postMessage(message: TransferReply | TextureEditReply, transfer?: Transferable[]): void;
 }
 
@@ -27,8 +27,23 @@ scope.onmessage = (event) => {
   const message = event.data;
   if ('warmUp' in message) void initSolver().catch(() => {}); // a failure shows on the first run
   else if ('textureEdit' in message) editTexture(message);
+  else if ('suggest' in message) void suggest(message);
   else void run(message);
 };
+
+/** Issue 17: the job's missing targets suggested, or its bodies' frames; the transferer is not touched. */
+async function suggest(request: SuggestRequest): Promise<void> {
+  const started = performance.now();
+  try {
+    await initSolver();
+    const files = await jobFiles(request);
+    const call = request.suggest === 'targets' ? suggest_job : body_frames;
+    const text = callCore(() => call(request.jobText, request.jobName, (uri: string) => files.get(uri)), 'input', request.jobName);
+    scope.postMessage({ type: 'suggest', ok: true, text, ms: performance.now() - started });
+  } catch (error) {
+    scope.postMessage({ type: 'suggest', ok: false, error: toWire(error) });
+  }
+}
 
 function editTexture(request: TextureEditRequest): void {
   const current = editor;
