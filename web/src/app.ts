@@ -3,6 +3,7 @@
 // the solver worker for each mesh, builds its view, and frames the camera on the result; a change of
 // the job's meshes reloads only the side it touches.
 import { LoopLengths } from './app/loop-lengths';
+import { SuggestController } from './app/suggest';
 import { builtInPrint, textureFor } from './app/textures';
 import { distortionColours, gatherPositions, gatherUvs, glbOrderOf, penetratingRenderVertices, penetrationColours, scaleFieldColours, withTextureFigures } from './app/result-math';
 import { inBackground } from './background';
@@ -97,6 +98,8 @@ export class App implements ToolHost {
   readonly markerTool: MarkerTool;
   readonly loopTool: LoopTool;
   readonly brushTool: BrushTool;
+  /** Suggest and Mirror (issue 17): run in the transfer worker, each one undo step. */
+  readonly suggestions: SuggestController;
   tool: ToolId = 'orbit';
   display: DisplayOptions = { uvs: 'after', heat: 'none', scaleField: false };
   /** One line per shown heat map: what its colours span (for the View panel). */
@@ -155,6 +158,24 @@ export class App implements ToolHost {
         this.emit();
       },
     });
+    this.suggestions = new SuggestController(
+      {
+        job: () => this.job,
+        baseUri: parts.baseUri,
+        transferring: () => this.transferring,
+        execute: (command) => this.execute(command),
+        localFiles: () => this.files.all(),
+        snap: async (side, point) => {
+          const body = this.bodyView(side);
+          if (!body) throw new Error(`the ${side} body is not loaded yet`);
+          return (await this.solver.closestPoint(body.solverId, point)).position;
+        },
+        diagonal: (side) => this.bodyView(side)?.info.diagonal ?? null,
+        showError: (error) => this.parts.errors.show(error),
+        changed: () => this.redraw(),
+      },
+      this.transferClient,
+    );
     this.markerTool = new MarkerTool(this);
     this.loopTool = new LoopTool(this);
     this.brushTool = new BrushTool(this);
@@ -305,7 +326,7 @@ export class App implements ToolHost {
   /** Runs the job through the solver in the transfer worker; the result replaces the last one. */
   async transfer(): Promise<boolean> {
     const job = this.job;
-    const problem = jobProblem(job);
+    const problem = this.suggestions.running ? 'the suggestion is still running: wait for it' : jobProblem(job);
     if (problem) {
       this.parts.errors.show(new Error(`Cannot transfer: ${problem}`));
       return false;
@@ -778,6 +799,8 @@ export class App implements ToolHost {
     // A new print for the garment keeps the result until the transfer it starts (below) replaces it.
     const printOnly = command?.type === 'garments.set' && command.from.length === command.to.length && command.from.every((g, k) => g.uri === command.to[k]?.uri);
     if (command !== null && meshesChange(command) && !printOnly) this.discardResult();
+    const bodyChange = (c: Command): boolean => c.type === 'mesh.set' || c.type === 'job.replace' || (c.type === 'batch' && c.commands.some(bodyChange));
+    if (command === null || bodyChange(command)) this.suggestions.bodiesChanged();
     if (command === null || meshesChange(command)) void this.loadMeshes();
     if (command && (command.type === 'loop.point.move' || command.type === 'job.replace')) this.loopLengths.endPreview();
     const weightsChange = (c: Command): boolean => c.type === 'weights.set' || (c.type === 'batch' && c.commands.some(weightsChange));
@@ -815,7 +838,11 @@ export class App implements ToolHost {
     const job = this.job;
     const showTools = true;
     const markers: MarkerDot[] = showTools
-      ? job.markers.map((marker, index) => ({ index, position: marker[side], color: markerColor(markerKey(marker)), ...(marker.name ? { name: marker.name } : {}) }))
+      ? job.markers.map((marker, index) => {
+          // a suggestion of low confidence is ringed on the target, where it was placed (issue 17)
+          const check = side === 'target' && this.suggestions.marks.ofMarker(marker)?.low === true;
+          return { index, position: marker[side], color: markerColor(markerKey(marker)), ...(marker.name ? { name: marker.name } : {}), ...(check ? { check } : {}) };
+        })
       : [];
     if (side === 'source' && this.markerTool.pending) {
       markers.push({ index: job.markers.length, position: this.markerTool.pending, color: '#ffffff', pending: true });

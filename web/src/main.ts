@@ -15,7 +15,7 @@ import { SolverClient, oversizeMessage } from './solver/client';
 import { AppState, SIDES, type SideId } from './state';
 import { LOOP_NAMES } from './tools/loop-tool';
 import { ErrorList } from './ui/errors';
-import { type PanelDom, renderLoops, renderMarkers, renderSlots, renderTransfer } from './ui/panels';
+import { type PanelDom, renderLoops, renderMarkers, renderSlots, renderSuggest, renderTransfer } from './ui/panels';
 import { progressSummary } from './ui/progress';
 import { mountAnnotationsChoice } from './ui/annotations-choice';
 import { mountBackendSetting } from './ui/backend';
@@ -55,6 +55,9 @@ const panel: PanelDom = {
   markerList: element('#marker-list'),
   markerCount: element('#marker-count'),
   loopBody: element('#loop-list tbody'),
+  suggest: element('#suggest'),
+  suggestNote: element('#suggest-note'),
+  suggestCheck: element('#suggest-check'),
   stages: element('#stages'),
   report: element('#report'),
 };
@@ -537,6 +540,8 @@ const cancelButton = element<HTMLButtonElement>('#cancel');
 transferButton.addEventListener('click', () => void app.transfer());
 cancelButton.addEventListener('click', () => app.cancelTransfer());
 
+panel.suggest.addEventListener('click', () => void app.suggestions.suggest());
+
 const loopName = element<HTMLInputElement>('#loop-name');
 const loopNames = element<HTMLDataListElement>('#loop-names');
 for (const name of LOOP_NAMES) loopNames.append(new Option(name, name));
@@ -643,7 +648,7 @@ function reflect(): void {
   redoButton.disabled = !app.history.canRedo;
   undoButton.title = app.history.undoLabel ? `Undo ${app.history.undoLabel} (Ctrl+Z)` : 'Undo (Ctrl+Z)';
   redoButton.title = app.history.redoLabel ? `Redo ${app.history.redoLabel} (Ctrl+Shift+Z)` : 'Redo (Ctrl+Shift+Z)';
-  transferButton.disabled = app.transferring;
+  transferButton.disabled = app.transferring || app.suggestions.running;
   cancelButton.disabled = !app.transferring;
   if (app.statusLine !== lastStatus) {
     lastStatus = app.statusLine;
@@ -659,6 +664,7 @@ function reflect(): void {
   renderSlots(panel, app);
   renderMarkers(panel, app);
   renderLoops(panel, app);
+  renderSuggest(panel, app);
   renderTransfer(panel, app);
   reflectTexturePanel();
   refreshDownloads();

@@ -4,6 +4,7 @@
 // ~40 ms of DOM work and garbage per transfer, in the tasks the long-task test measures.
 import type { App } from '../app';
 import { stemOf } from '../app';
+import { checkLine } from '../job/suggestions';
 import { loopColor, markerColor, markerKey } from '../viewport/annotations';
 import { renderReport } from './report';
 import { renderStages } from './progress';
@@ -15,6 +16,10 @@ export interface PanelDom {
   markerList: HTMLElement;
   markerCount: HTMLElement;
   loopBody: HTMLElement;
+  /** Issue 17: the Suggest button, its note, and the list of low-confidence suggestions to check. */
+  suggest: HTMLButtonElement;
+  suggestNote: HTMLElement;
+  suggestCheck: HTMLElement;
   stages: HTMLElement;
   report: HTMLElement;
 }
@@ -52,7 +57,9 @@ export function renderSlots(dom: PanelDom, app: App): void {
 export function renderMarkers(dom: PanelDom, app: App): void {
   const job = app.job;
   const selected = app.tool === 'marker' ? app.markerTool.selected : null;
-  if (unchanged(dom.markerList, JSON.stringify([job.markers, app.highlight.marker, selected]))) return;
+  const marks = job.markers.map((marker) => app.suggestions.marks.ofMarker(marker));
+  const busy = app.suggestions.running || app.transferring;
+  if (unchanged(dom.markerList, JSON.stringify([job.markers, app.highlight.marker, selected, marks, busy]))) return;
   dom.markerCount.textContent = `${job.markers.length}`;
   dom.markerList.replaceChildren(
     ...job.markers.map((marker, index) => {
@@ -80,7 +87,24 @@ export function renderMarkers(dom: PanelDom, app: App): void {
       remove.addEventListener('click', () => app.execute({ type: 'marker.delete', index, marker }));
       row.addEventListener('pointerenter', () => app.setHighlight({ marker: index }));
       row.addEventListener('pointerleave', () => app.setHighlight({ marker: null }));
-      row.append(swatch, name, remove);
+      const mark = marks[index];
+      const parts: HTMLElement[] = [swatch, name];
+      if (mark) {
+        // a suggestion not moved since: its confidence (issue 17)
+        const confidence = document.createElement('span');
+        confidence.className = `confidence${mark.low ? ' low' : ''}`;
+        confidence.textContent = mark.confidence.toFixed(2);
+        confidence.title = mark.low ? `suggested with low confidence (${mark.confidence.toFixed(2)}): check it on the target, drag it where it belongs` : `suggested, confidence ${mark.confidence.toFixed(2)}`;
+        parts.push(confidence);
+      }
+      const mirror = document.createElement('button');
+      mirror.type = 'button';
+      mirror.className = 'mirror';
+      mirror.textContent = '⇋';
+      mirror.disabled = busy;
+      mirror.title = `Mirror ${marker.name ?? `marker ${index + 1}`} to the other side across the symmetry plane (one undo step)`;
+      mirror.addEventListener('click', () => void app.suggestions.mirror(index));
+      row.append(...parts, mirror, remove);
       return row;
     }),
   );
@@ -97,7 +121,8 @@ export function renderLoops(dom: PanelDom, app: App): void {
   };
   const measurements = job.loops.map((_, index) => [app.loopMeasurement(index, 'source'), app.loopMeasurement(index, 'target')]);
   const active = app.tool === 'loop' ? app.loopTool.active : null;
-  if (unchanged(dom.loopBody, JSON.stringify([job.loops, measurements, active]))) return;
+  const loopMarks = job.loops.map((loop) => app.suggestions.marks.ofLoop(loop));
+  if (unchanged(dom.loopBody, JSON.stringify([job.loops, measurements, active, loopMarks]))) return;
   dom.loopBody.replaceChildren(
     ...job.loops.map((loop, index) => {
       const row = document.createElement('tr');
@@ -116,6 +141,15 @@ export function renderLoops(dom: PanelDom, app: App): void {
         if (to && to !== loop.name) app.execute({ type: 'loop.rename', index, from: loop.name, to });
       });
       nameCell.append(swatch, name);
+      const mark = app.suggestions.marks.ofLoop(loop);
+      if (mark) {
+        name.size = 4; // room for the confidence: the table fits the panel
+        const confidence = document.createElement('span');
+        confidence.className = `confidence${mark.low ? ' low' : ''}`;
+        confidence.textContent = ` ${mark.confidence.toFixed(2)}`;
+        confidence.title = `target suggested, confidence ${mark.confidence.toFixed(2)}${mark.low ? ': check it' : ''}`;
+        nameCell.append(confidence);
+      }
       const measureCell = document.createElement('td');
       const measure = document.createElement('select');
       measure.setAttribute('aria-label', `measure of loop ${index + 1}`);
@@ -156,6 +190,26 @@ export function renderLoops(dom: PanelDom, app: App): void {
       });
       row.append(nameCell, measureCell, ...cells, ratioCell, removeCell);
       return row;
+    }),
+  );
+}
+
+/** The Suggest button, what it did last, and the suggestions of low confidence still to check. */
+export function renderSuggest(dom: PanelDom, app: App): void {
+  const suggestions = app.suggestions;
+  dom.suggest.disabled = suggestions.running || app.transferring;
+  dom.suggest.textContent = suggestions.running ? 'Suggesting…' : 'Suggest';
+  if (dom.suggestNote.textContent !== suggestions.note) dom.suggestNote.textContent = suggestions.note;
+  const toCheck = suggestions.marks.toCheck(app.job);
+  if (unchanged(dom.suggestCheck, JSON.stringify(toCheck))) return;
+  dom.suggestCheck.replaceChildren(
+    ...toCheck.map((entry) => {
+      const item = document.createElement('li');
+      item.textContent = checkLine(entry);
+      item.dataset[entry.kind] = String(entry.index);
+      item.addEventListener('pointerenter', () => app.setHighlight(entry.kind === 'marker' ? { marker: entry.index } : { loop: entry.index }));
+      item.addEventListener('pointerleave', () => app.setHighlight({ marker: null, loop: null }));
+      return item;
     }),
   );
 }

@@ -46,7 +46,12 @@ export interface MarkerDot {
   /** The marker's name (the label's tooltip). */
   name?: string;
   pending?: boolean;
+  /** A suggestion of low confidence (issue 17): ringed in red, its label flagged, for the user to check. */
+  check?: boolean;
 }
+
+/** The ring round a marker to check. */
+export const CHECK_COLOR = '#ff3b30';
 
 export interface LoopDrawing {
   index: number;
@@ -93,11 +98,18 @@ export class SideAnnotations {
       dot.renderOrder = 11;
       this.group.add(dot);
       this.handles.push({ object: dot, handle: { kind: 'marker', index: marker.index } });
+      if (marker.check) {
+        const ring = new Mesh(this.sphere, new MeshBasicMaterial({ color: new Color(CHECK_COLOR), wireframe: true, depthTest: true }));
+        ring.position.copy(dot.position);
+        ring.scale.setScalar(this.radius * 2.2);
+        ring.renderOrder = 11;
+        this.group.add(ring);
+      }
       const label = document.createElement('span');
-      label.className = `marker-label${hot ? ' hot' : ''}${marker.pending ? ' pending' : ''}`;
+      label.className = `marker-label${hot ? ' hot' : ''}${marker.pending ? ' pending' : ''}${marker.check ? ' check' : ''}`;
       label.textContent = marker.pending ? '?' : String(marker.index + 1);
       label.style.setProperty('--marker-color', marker.color);
-      if (marker.name) label.title = marker.name;
+      if (marker.name) label.title = marker.check ? `${marker.name}: suggested with low confidence, check it` : marker.name;
       label.dataset.marker = String(marker.index);
       label.dataset.side = this.side;
       this.labels.append(label);
