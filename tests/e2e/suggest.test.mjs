@@ -51,6 +51,14 @@ async function newTarget(page, name, bytes) {
   assert.deepEqual([job.markers.length, job.loops.length], [0, 0]);
 }
 
+/** The cow demo with `name` dropped as its target and the cow's markers and loops cleared. */
+async function openCowWith(server, name, bytes) {
+  const opened = await openApp(server.browser.context, `${server.vite.url}?preset=cow`);
+  assert.equal(opened.ready, 'true', opened.errors);
+  await newTarget(opened.page, name, bytes);
+  return opened;
+}
+
 async function pressSuggest(page) {
   await page.click('#suggest');
   await page.waitForFunction(() => document.body.dataset.suggest !== 'running', null, { timeout: 180_000 });
@@ -69,9 +77,7 @@ describe('suggested markers and loops', { timeout: 600_000 }, () => {
   const server = withAppServer();
 
   test('a target in two pieces is refused by name, and nothing is lost', async () => {
-    const { page, ready, errors, problems } = await openApp(server.browser.context, `${server.vite.url}?preset=cow`);
-    assert.equal(ready, 'true', errors);
-    await newTarget(page, 'two-pieces.obj', twoPieces());
+    const { page, problems } = await openCowWith(server, 'two-pieces.obj', twoPieces());
     const hand = { type: 'marker.add', index: 0, marker: { name: 'marker 1', source: [0, 1, 0], target: [0.2, 0.2, 0.2] } };
     await page.evaluate((command) => window.garmentApp.app.execute(command), hand);
     const before = await jobOf(page);
@@ -86,9 +92,7 @@ describe('suggested markers and loops', { timeout: 600_000 }, () => {
   });
 
   test("a user's own human source gets the demo human's set first, then the target its suggestions", async () => {
-    const { page, ready, errors, problems } = await openApp(server.browser.context, `${server.vite.url}?preset=cow`);
-    assert.equal(ready, 'true', errors);
-    await newTarget(page, 'lion_rest.obj', LION);
+    const { page, problems } = await openCowWith(server, 'lion_rest.obj', LION);
     const female = 'assets/human/makehuman_female.obj';
     await page.evaluate((uri) => {
       const app = window.garmentApp.app;
@@ -113,9 +117,7 @@ describe('suggested markers and loops', { timeout: 600_000 }, () => {
   });
 
   test('drop a zoo lion, Suggest, check, mirror, Transfer', async () => {
-    const { page, ready, errors, problems } = await openApp(server.browser.context, `${server.vite.url}?preset=cow`);
-    assert.equal(ready, 'true', errors);
-    await newTarget(page, 'lion_rest.obj', LION);
+    const { page, problems } = await openCowWith(server, 'lion_rest.obj', LION);
     // One marker placed by hand, under a template name: Suggest must keep it where it is.
     const template = JSON.parse(readFileSync(join(repoDir, 'public/presets/shirt-human-to-fox.job.json'), 'utf8'));
     const nose = template.markers.find((m) => m.name === 'nose');

@@ -72,11 +72,7 @@ export class SuggestController {
    * the source only) and adds them as one undo step. What the user placed is kept as it is.
    */
   async suggest(): Promise<boolean> {
-    if (this.running) return false;
-    if (this.host.transferring()) {
-      this.host.showError(new Error('Cannot suggest while the transfer runs: wait for it or cancel it'));
-      return false;
-    }
+    if (!this.mayStart('suggest')) return false;
     const job = this.host.job();
     this.begin('Suggesting the missing markers and loops on the target…');
     try {
@@ -106,12 +102,7 @@ export class SuggestController {
 
   /** Copies marker `index` across the symmetry planes (onto its l/r partner, or as a new pair). */
   async mirror(index: number): Promise<boolean> {
-    if (this.running) return false;
-    if (this.host.transferring()) {
-      // the planes are found in the transfer worker: asking now would cancel the run
-      this.host.showError(new Error('Cannot mirror while the transfer runs: wait for it or cancel it'));
-      return false;
-    }
+    if (!this.mayStart('mirror')) return false;
     const job = this.host.job();
     this.begin('Finding the symmetry planes…');
     try {
@@ -131,6 +122,14 @@ export class SuggestController {
     } catch (error) {
       return this.fail(error, 'mirror');
     }
+  }
+
+  /** Not while another suggestion runs, nor during a transfer (it runs in the same worker: asking would cancel it). */
+  private mayStart(what: 'suggest' | 'mirror'): boolean {
+    if (this.running) return false;
+    if (!this.host.transferring()) return true;
+    this.host.showError(new Error(`Cannot ${what} while the transfer runs: wait for it or cancel it`));
+    return false;
   }
 
   private begin(note: string): void {
