@@ -6,7 +6,8 @@
 // other knee (each one undo step); the
 // transfer then completes with finite figures. A target in two pieces is refused with a message
 // that names the pieces, and nothing of the job is lost. A job on another human source (the shipped
-// female) gets the demo human's set moved onto it first. Screenshots: docs/screenshots/12-suggest.png
+// female) gets the demo human's set moved onto it first. "Suggest new ones", on the bar after a new
+// body, replaces the old body's markers and loops in one undo step. Screenshots: docs/screenshots/12-suggest.png
 // (after Suggest) and 13-suggest-transfer.png (after the transfer).
 import assert from 'node:assert/strict';
 import { mkdirSync, readFileSync, writeFileSync } from 'node:fs';
@@ -87,6 +88,31 @@ describe('suggested markers and loops', { timeout: 600_000 }, () => {
     assert.deepEqual(await jobOf(page), before, 'a failed suggestion changed the job');
     assert.match(await page.locator('#suggest-note').innerText(), /Nothing changed/);
     assert.equal(await page.locator('#suggest').isDisabled(), false, 'Suggest stays usable after a failure');
+    assert.deepEqual(problems, []);
+    await page.close();
+  });
+
+  test('"Suggest new ones" after a new body replaces the old markers and loops in one undo step', async () => {
+    const { page, ready, errors, problems } = await openApp(server.browser.context, `${server.vite.url}?preset=cow`);
+    assert.equal(ready, 'true', errors);
+    const cow = await jobOf(page);
+    await dropFiles(page, '#side-target', { 'lion_rest.obj': LION });
+    await page.waitForSelector('#annotations-choice:not([hidden])', { timeout: 60_000 });
+    await waitReady(page);
+    await page.click('#annotations-suggest');
+    await page.waitForFunction(() => document.body.dataset.suggest === 'done' || document.body.dataset.suggest === 'failed', null, { timeout: 180_000 });
+    assert.equal(await page.evaluate(() => document.body.dataset.suggest), 'done', await page.locator('#errors').innerText());
+    const job = await jobOf(page);
+    assert.equal(job.markers.length, 30);
+    assert.equal(job.loops.length, 4);
+    const old = new Set(cow.markers.map((m) => JSON.stringify(m.target)));
+    assert.ok(job.markers.every((m) => !old.has(JSON.stringify(m.target))), "a cow marker's target is left on the lion");
+    assert.match(await page.evaluate(() => window.garmentApp.app.history.undoLabel), /^replace the markers and loops: suggest 30 markers and 4 loops$/);
+    assert.match(await page.locator('#suggest-note').innerText(), /The old markers and loops were cleared/);
+    await page.click('#undo');
+    const back = await jobOf(page);
+    assert.deepEqual([back.markers, back.loops], [cow.markers, cow.loops], 'one undo does not bring the old markers and loops back');
+    assert.equal(back.target_body.uri, 'lion_rest.obj');
     assert.deepEqual(problems, []);
     await page.close();
   });

@@ -355,6 +355,7 @@ const offerAnnotationsChoice = mountAnnotationsChoice(
     text: element('#annotations-choice-text'),
     keep: element('#annotations-keep'),
     clear: element('#annotations-clear-new'),
+    suggest: element('#annotations-suggest'),
     clearAll: element('#annotations-clear'),
   },
   app,

@@ -5,7 +5,7 @@
 // The template is the demo human's named marker set: the fox preset's 30 markers and 4 loops (the
 // set the solver's own suggestion test uses). A job on another source body gets the template moved
 // onto that body first, by the same suggestion (the biped rule), so a user's own human works too.
-import { type Command, applyCommand } from '../job/commands';
+import { type Command, applyCommand, clearAnnotations } from '../job/commands';
 import { type Job, type JobSide, type Vec3, parseJob, rebaseJob } from '../job/job';
 import { type MirrorPlan, type Plane, mirrorCommand, planMirror } from '../job/mirror';
 import {
@@ -69,31 +69,35 @@ export class SuggestController {
 
   /**
    * Suggests every template marker and loop the job lacks (markers by name; loops by name, or drawn on
-   * the source only) and adds them as one undo step. What the user placed is kept as it is.
+   * the source only) and adds them as one undo step. What the user placed is kept as it is, unless
+   * `replace` (the bar after a new body: "Suggest new ones"): then every marker and loop goes first,
+   * in the same undo step.
    */
-  async suggest(): Promise<boolean> {
+  async suggest(replace = false): Promise<boolean> {
     if (!this.mayStart('suggest')) return false;
     const job = this.host.job();
-    this.begin('Suggesting the missing markers and loops on the target…');
+    this.begin(replace ? 'Suggesting new markers and loops on the target…' : 'Suggesting the missing markers and loops on the target…');
     try {
       const template = await this.templateFor(job);
-      const plan = planSuggestion(job, template);
+      const clear = replace ? clearAnnotations(job) : null;
+      const base = clear ? applyCommand(job, clear) : job;
+      const plan = planSuggestion(base, template);
       if (!plan) return this.end('done', 'Nothing to suggest: the job has every marker and loop of the template (delete one, or Clear all, to have it suggested)');
       const answer = await this.ask({ ...this.request(plan.request), suggest: 'targets' });
       const report = (JSON.parse(answer.text) as { suggested: SuggestedReport }).suggested;
       const current = this.host.job();
-      if (current !== job && !samePlan(planSuggestion(current, template), plan)) {
+      if (current !== job && (clear !== null || !samePlan(planSuggestion(current, template), plan))) {
         return this.end('failed', 'The job changed while the suggestion ran: press Suggest again');
       }
-      const { command, placed } = suggestionCommand(current, plan, report);
+      const { command, placed } = suggestionCommand(clear ? base : current, plan, report);
       this.marks.add(placed);
-      this.host.execute(command);
+      this.host.execute(clear ? { type: 'batch', label: `replace the markers and loops: ${command.type === 'batch' ? command.label : 'suggest'}`, commands: [clear, command] } : command);
       this.lastMs = answer.ms;
       const low = placed.filter((p) => p.low).length;
       const skipped = plan.skipped.length > 0 ? ` Not suggested: ${plan.skipped.join('; ')}.` : '';
       return this.end(
         'done',
-        `Suggested ${counted(plan.markers.length, 'marker')} and ${counted(plan.loops.length, 'loop')} on the target (${report.body_plan ?? '?'} rule) in ${(answer.ms / 1000).toFixed(1)} s; ${low === 0 ? 'none flagged' : `${low} to check (below 0.5)`}. Your own markers and loops were kept.${skipped}`,
+        `Suggested ${counted(plan.markers.length, 'marker')} and ${counted(plan.loops.length, 'loop')} on the target (${report.body_plan ?? '?'} rule) in ${(answer.ms / 1000).toFixed(1)} s; ${low === 0 ? 'none flagged' : `${low} to check (below 0.5)`}. ${clear ? 'The old markers and loops were cleared (one undo brings them back).' : 'Your own markers and loops were kept.'}${skipped}`,
       );
     } catch (error) {
       return this.fail(error, 'suggest');

@@ -10,7 +10,7 @@ describe('annotationsQuestion', () => {
   it('asks after a new body when markers or loops were placed, naming both bodies and the counts', () => {
     const placed = { ...job, markers: [{ source: [0, 0, 0], target: [0, 0, 0] }, { source: [1, 0, 0], target: [1, 0, 0] }], loops: [{ name: 'waist', source: [], target: [] }] } as typeof job;
     expect(annotationsQuestion(placed, [newTarget])).toBe(
-      'The target body is now lion.obj (was Fox). The 2 markers and 1 loop were placed on the old body and may not sit on the new one: keep them, or clear them and place new ones?',
+      'The target body is now lion.obj (was Fox). The 2 markers and 1 loop were placed on the old body and may not sit on the new one: keep them, clear them and place new ones, or have new ones suggested?',
     );
     const one = { ...job, markers: placed.markers.slice(0, 1) };
     expect(annotationsQuestion(one, [newTarget])).toMatch(/The 1 marker was placed/);

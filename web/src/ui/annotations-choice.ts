@@ -18,7 +18,7 @@ export function annotationsQuestion(before: Job, commands: Command[]): string | 
     .map((command) => `the ${command.slot === 'target_body' ? 'target' : 'source'} body is now ${command.to.uri} (was ${stemOf(command.from.uri)})`)
     .join('; ');
   const verb = markers + loops === 1 ? 'was' : 'were';
-  return `${changed.charAt(0).toUpperCase()}${changed.slice(1)}. The ${placed} ${verb} placed on the old body and may not sit on the new one: keep them, or clear them and place new ones?`;
+  return `${changed.charAt(0).toUpperCase()}${changed.slice(1)}. The ${placed} ${verb} placed on the old body and may not sit on the new one: keep them, clear them and place new ones, or have new ones suggested?`;
 }
 
 export interface AnnotationsChoiceDom {
@@ -26,6 +26,8 @@ export interface AnnotationsChoiceDom {
   text: HTMLElement;
   keep: HTMLButtonElement;
   clear: HTMLButtonElement;
+  /** "Suggest new ones" (issue 17): clear them and suggest the template on the new body, one undo step. */
+  suggest: HTMLButtonElement;
   /** The Markers panel's "Clear all". */
   clearAll: HTMLButtonElement;
 }
@@ -41,6 +43,10 @@ export function mountAnnotationsChoice(dom: AnnotationsChoiceDom, app: App): (be
   dom.clear.addEventListener('click', () => {
     dom.box.hidden = true;
     clearAll();
+  });
+  dom.suggest.addEventListener('click', () => {
+    dom.box.hidden = true;
+    void app.suggestions.suggest(true);
   });
   dom.clearAll.addEventListener('click', clearAll);
   // Any other edit (an undo of the drop, a marker placed) answers the question too.
