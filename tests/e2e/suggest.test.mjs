@@ -3,7 +3,8 @@
 // triangles, gzipped here) is dropped as the target; Suggest fills every marker and loop the job
 // lacks in one undo step, keeping the marker placed by hand; the confidences show, the low ones are
 // listed to check; a flagged knee moved by hand and mirrored onto its partner lands on the lion's
-// other knee (each one undo step); the
+// other knee (each one undo step); a flagged marker dragged with the marker tool is one undo step and
+// loses its flag; the
 // transfer then completes with finite figures. A target in two pieces is refused with a message
 // that names the pieces, and nothing of the job is lost. A job on another human source (the shipped
 // female) gets the demo human's set moved onto it first. "Suggest new ones", on the bar after a new
@@ -223,6 +224,30 @@ describe('suggested markers and loops', { timeout: 600_000 }, () => {
     await page.click('#undo');
     await page.click('#undo');
     assert.deepEqual(await jobOf(page), job);
+
+    // A flagged marker dragged on the target with the marker tool: one undo step, and it is checked.
+    const heel = job.markers.findIndex((m) => m.name === 'heel r');
+    assert.ok(toCheck.some((e) => e.name === 'heel r'), 'the test drags a flagged marker');
+    await page.click('button[data-tool="marker"]');
+    const dot = await page.evaluate((p) => {
+      const viewport = window.garmentApp.app.parts.viewports.target;
+      const v = viewport.camera.position.clone().set(...p).project(viewport.camera);
+      const box = viewport.container.getBoundingClientRect();
+      return { x: box.left + ((v.x + 1) / 2) * box.width, y: box.top + ((1 - v.y) / 2) * box.height };
+    }, job.markers[heel].target);
+    await page.mouse.move(dot.x, dot.y);
+    await page.mouse.down();
+    await page.mouse.move(dot.x + 6, dot.y - 10, { steps: 6 });
+    await page.mouse.up();
+    const dragged = (await jobOf(page)).markers[heel];
+    assert.notDeepEqual(dragged.target, job.markers[heel].target, 'the drag did not move heel r');
+    assert.equal(await page.evaluate(() => window.garmentApp.app.history.undoLabel), `move marker ${heel + 1}`);
+    assert.ok(!(await names()).includes('heel r'), 'the dragged heel is still listed to check');
+    assert.equal(await page.locator(`[data-testid="labels-target"] .marker-label.check[data-marker="${heel}"]`).count(), 0);
+    await page.click('#undo');
+    assert.deepEqual(await jobOf(page), job);
+    assert.ok((await names()).includes('heel r'), 'undo of the drag did not flag heel r again');
+    await page.click('button[data-tool="orbit"]');
 
     // Transfer with the suggested markers and loops.
     await page.click('#transfer');
