@@ -172,7 +172,10 @@ export class App implements ToolHost {
         },
         diagonal: (side) => this.bodyView(side)?.info.diagonal ?? null,
         showError: (error) => this.parts.errors.show(error),
-        changed: () => this.redraw(),
+        changed: () => {
+          document.body.dataset.suggest = this.suggestions.state; // the e2e tests wait on it
+          this.redraw();
+        },
       },
       this.transferClient,
     );

@@ -37,7 +37,7 @@ export interface SuggestHost {
   /** The diagonal of `side`'s loaded body, or null. */
   diagonal(side: JobSide): number | null;
   showError(error: unknown): void;
-  /** Something shown changed (the note, the busy state, the marks). */
+  /** Something shown changed (the state, the note, the marks). */
   changed(): void;
 }
 
@@ -55,7 +55,7 @@ export class SuggestController {
   private template: Promise<SuggestTemplate> | null = null;
   private frames: { key: string; value: Promise<Record<JobSide, FrameJson>> } | null = null;
 
-  constructor(private readonly host: SuggestHost, private readonly transfer: TransferClient) {}
+  constructor(private readonly host: SuggestHost, private readonly transfer: Pick<TransferClient, 'suggest'>) {}
 
   get running(): boolean {
     return this.state === 'running';
@@ -112,7 +112,7 @@ export class SuggestController {
     try {
       const frames = await this.framesFor(job);
       const target = planeOf(frames.target);
-      if (!target.plane) throw new Error(`the target body has no symmetry plane: ${target.error}`);
+      if (!target.plane) throw new Error(target.error); // the core's message names the target body and what it lacks
       const source = planeOf(frames.source);
       const plan = planMirror(job, index, target.plane, source.plane, this.host.diagonal('target') ?? 1);
       const snapped: MirrorPlan =
@@ -139,14 +139,12 @@ export class SuggestController {
   private begin(note: string): void {
     this.state = 'running';
     this.note = note;
-    document.body.dataset.suggest = 'running';
     this.host.changed();
   }
 
   private end(state: 'done' | 'failed', note: string): boolean {
     this.state = state;
     this.note = note;
-    document.body.dataset.suggest = state;
     this.host.changed();
     return state === 'done';
   }
@@ -175,7 +173,16 @@ export class SuggestController {
     // the demo human's set moved onto the user's source body (the biped rule), then used from there
     const onSource = { ...job, source_body: { uri: human.sourceUri }, target_body: job.source_body, markers: [], loops: [] };
     const plan = planSuggestion(onSource, human) as SuggestPlan;
-    const answer = await this.ask({ ...this.request(plan.request), suggest: 'targets' });
+    let answer: { text: string; ms: number };
+    try {
+      answer = await this.ask({ ...this.request(plan.request), suggest: 'targets' });
+    } catch (error) {
+      // its messages speak of "the target body": here that is the user's source
+      if (error instanceof Error && !isCancelled(error)) {
+        error.message = `the demo human's markers could not be placed on your source body ${job.source_body.uri} first (${error.message.replace(/^job\.json: /, '')})`;
+      }
+      throw error;
+    }
     const report = (JSON.parse(answer.text) as { suggested: SuggestedReport }).suggested;
     const moved = applyCommand(onSource, suggestionCommand(onSource, plan, report).command);
     // what was suggested on the user's source (the targets of that job) is the template there
@@ -216,7 +223,7 @@ export class SuggestController {
 /** The plane of a frame, or why there is none. */
 function planeOf(frame: FrameJson | undefined): { plane: Plane | null; error: string } {
   if (!frame) return { plane: null, error: 'no frame' };
-  if ('error' in frame) return { plane: null, error: frame.error.replace(/^.*?: /, '') };
+  if ('error' in frame) return { plane: null, error: frame.error.replace(/^job\.json: /, '') };
   return { plane: { origin: frame.origin, normal: frame.left }, error: '' };
 }
 
