@@ -185,9 +185,9 @@ describe('suggested markers and loops', { timeout: 600_000 }, () => {
     assert.ok(overflow.list <= 0 && overflow.table <= 1, `the suggestions' badges overflow the panel: ${JSON.stringify(overflow)}`);
     const note = await page.locator('#suggest-note').innerText();
     assert.match(note, /^Suggested 29 markers and 4 loops on the target \(quadruped rule\) in [\d.]+ s; .*Your own markers and loops were kept\./);
-    const ms = await page.evaluate(() => window.garmentApp.app.suggestions.lastMs);
+    const times = await page.evaluate(() => window.garmentApp.app.suggestions.lastTimes);
     const confidences = await page.locator('#marker-list .confidence').allInnerTexts();
-    console.log(`# suggest on the lion (${info.triangles} triangles): ${Math.round(ms)} ms in the worker; ${job.markers.length - 1} markers, ${job.loops.length} loops suggested; confidences ${confidences.join(' ')}; to check: ${toCheck.map((e) => `${e.name} ${e.confidence.toFixed(2)}`).join(', ') || 'none'}`);
+    console.log(`# suggest on the lion (${info.triangles} triangles): ${Math.round(times.ms)} ms in the worker, ${Math.round(times.coreMs)} ms of it suggest_job (reading the human, the shirt and the lion, analysing both bodies, placing); ${job.markers.length - 1} markers, ${job.loops.length} loops suggested; confidences ${confidences.join(' ')}; to check: ${toCheck.map((e) => `${e.name} ${e.confidence.toFixed(2)}`).join(', ') || 'none'}`);
     mkdirSync(SHOTS, { recursive: true });
     writeFileSync(join(SHOTS, '12-suggest.png'), await page.screenshot());
 

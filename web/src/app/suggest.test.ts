@@ -29,7 +29,7 @@ function fakeWorker(shifts: number[], frames?: unknown) {
     suggest: vi.fn(async (request: SuggestRequest) => {
       const job = JSON.parse(request.jobText) as { markers: { name: string }[]; loops: { name: string; source: Vec3[] }[] };
       asked.push({ suggest: request.suggest, job });
-      if (request.suggest === 'frames') return { text: JSON.stringify(frames), ms: 3 };
+      if (request.suggest === 'frames') return { text: JSON.stringify(frames), ms: 3, coreMs: 2 };
       const shift = shifts[asked.filter((a) => a.suggest === 'targets').length - 1];
       if (shift === undefined) throw new MeshInputError('job.json: the target body is in 2 pieces (the largest holds 50% of the area)', 'job.json');
       const suggested = {
@@ -37,7 +37,7 @@ function fakeWorker(shifts: number[], frames?: unknown) {
         loops_suggested: job.loops.map((l, k) => ({ index: k, name: l.name, target: l.source.map((_, j) => [j, shift, 1]), confidence: 0.8, low_confidence: false, rule: 'quadruped' })),
         body_plan: 'quadruped',
       };
-      return { text: JSON.stringify({ job: '{}', suggested }), ms: 40 };
+      return { text: JSON.stringify({ job: '{}', suggested }), ms: 40, coreMs: 30 };
     }),
   };
 }

@@ -20,7 +20,7 @@ import {
 import { BUILTIN_TEXTURES, resolveUri } from '../presets';
 import { SolverError } from '../solver/errors';
 import type { SuggestRequest } from '../solver/protocol';
-import { type TransferClient, isCancelled } from '../solver/transfer-client';
+import { type SuggestAnswer, type TransferClient, isCancelled } from '../solver/transfer-client';
 
 /** The preset whose named markers and loops are the template (on the demo human). */
 export const TEMPLATE_JOB = 'presets/shirt-human-to-fox.job.json';
@@ -50,8 +50,8 @@ export class SuggestController {
   note = '';
   /** The suggestions placed, with their confidences (not part of the job file). */
   readonly marks = new SuggestionMarks();
-  /** What the last Suggest took, in the worker (ms), for the e2e test's figures. */
-  lastMs: number | null = null;
+  /** What the last Suggest took in the worker (`ms`, files fetched too) and in the solver (`coreMs`), for the e2e test's figures. */
+  lastTimes: { ms: number; coreMs: number } | null = null;
   private template: Promise<SuggestTemplate> | null = null;
   private frames: { key: string; value: Promise<Record<JobSide, FrameJson>> } | null = null;
 
@@ -92,7 +92,7 @@ export class SuggestController {
       const { command, placed } = suggestionCommand(clear ? base : current, plan, report);
       this.marks.add(placed);
       this.host.execute(clear ? { type: 'batch', label: `replace the markers and loops: ${command.type === 'batch' ? command.label : 'suggest'}`, commands: [clear, command] } : command);
-      this.lastMs = answer.ms;
+      this.lastTimes = { ms: answer.ms, coreMs: answer.coreMs };
       const low = placed.filter((p) => p.low).length;
       const skipped = plan.skipped.length > 0 ? ` Not suggested: ${plan.skipped.join('; ')}.` : '';
       return this.end(
@@ -158,7 +158,7 @@ export class SuggestController {
     return this.end('failed', `Nothing changed: the ${what === 'suggest' ? 'suggestion' : 'mirror'} failed (see the error)`);
   }
 
-  private ask(request: SuggestRequest): Promise<{ text: string; ms: number }> {
+  private ask(request: SuggestRequest): Promise<SuggestAnswer> {
     return this.transfer.suggest(request);
   }
 
@@ -173,7 +173,7 @@ export class SuggestController {
     // the demo human's set moved onto the user's source body (the biped rule), then used from there
     const onSource = { ...job, source_body: { uri: human.sourceUri }, target_body: job.source_body, markers: [], loops: [] };
     const plan = planSuggestion(onSource, human) as SuggestPlan;
-    let answer: { text: string; ms: number };
+    let answer: SuggestAnswer;
     try {
       answer = await this.ask({ ...this.request(plan.request), suggest: 'targets' });
     } catch (error) {

@@ -162,7 +162,8 @@ export interface SuggestRequest extends TransferRequest {
   suggest: 'targets' | 'frames';
 }
 
-export type SuggestReply = { type: 'suggest'; ok: true; text: string; ms: number } | { type: 'suggest'; ok: false; error: WireError };
+/** `ms`: the whole run in the worker (fetching the files too); `coreMs`: the solver's call alone (reading the meshes, analysing the bodies, placing). */
+export type SuggestReply = { type: 'suggest'; ok: true; text: string; ms: number; coreMs: number } | { type: 'suggest'; ok: false; error: WireError };
 
 export type TransferReply =
   | SuggestReply

@@ -43,8 +43,8 @@ describe('TransferClient.suggest', () => {
     expect(workers[0]?.posted).toEqual([targets]);
     workers[0]?.say({ type: 'progress', line: 'load: fetching the meshes', atMs: 1 });
     expect(c.running).toBe(true);
-    workers[0]?.say({ type: 'suggest', ok: true, text: '{"job":"{}"}', ms: 12 });
-    await expect(answer).resolves.toEqual({ text: '{"job":"{}"}', ms: 12 });
+    workers[0]?.say({ type: 'suggest', ok: true, text: '{"job":"{}"}', ms: 12, coreMs: 9 });
+    await expect(answer).resolves.toEqual({ text: '{"job":"{}"}', ms: 12, coreMs: 9 });
     expect(c.running).toBe(false);
     expect(workers[0]?.terminated).toBe(false);
   });
@@ -69,7 +69,7 @@ describe('TransferClient.suggest', () => {
     const run = c.run(job, () => {});
     expect(await suggestion).toBeInstanceOf(TransferCancelled);
     const second = workers[1] as FakeWorker;
-    second.say({ type: 'suggest', ok: true, text: 'late', ms: 1 });
+    second.say({ type: 'suggest', ok: true, text: 'late', ms: 1, coreMs: 1 });
     expect(c.running).toBe(true);
     second.say({ type: 'done', glb: new Uint8Array(1), report: '{"timings_ms":{}}', deformedBodyGlb: new Uint8Array(0), totalMs: 5 });
     await expect(run).resolves.toMatchObject({ report: { timings_ms: {} }, totalMs: 5 });

@@ -30,6 +30,13 @@ export interface TransferResult {
   totalMs: number;
 }
 
+/** A suggestion's JSON and its times in the worker (`SuggestReply`). */
+export interface SuggestAnswer {
+  text: string;
+  ms: number;
+  coreMs: number;
+}
+
 /** Thrown by a run that was cancelled. */
 export class TransferCancelled extends Error {
   constructor() {
@@ -86,11 +93,11 @@ export class TransferClient {
    * `frames` gives its bodies' frames (`body_frames`' JSON), with the worker's time in ms. Like a
    * transfer it cancels a run going, and a transfer started meanwhile cancels it.
    */
-  suggest(request: SuggestRequest): Promise<{ text: string; ms: number }> {
-    return this.exchange<{ text: string; ms: number }>(request, 'the suggestion', (reply: TransferReply, resolve, reject) => {
+  suggest(request: SuggestRequest): Promise<SuggestAnswer> {
+    return this.exchange<SuggestAnswer>(request, 'the suggestion', (reply: TransferReply, resolve, reject) => {
       if (reply.type !== 'suggest') return false;
       const answer = reply as SuggestReply;
-      if (answer.ok) resolve({ text: answer.text, ms: answer.ms });
+      if (answer.ok) resolve({ text: answer.text, ms: answer.ms, coreMs: answer.coreMs });
       else reject(fromWire(answer.error), answer.error.fatal === true);
       return true;
     });

@@ -38,8 +38,10 @@ async function suggest(request: SuggestRequest): Promise<void> {
     await initSolver();
     const files = await jobFiles(request);
     const call = request.suggest === 'targets' ? suggest_job : body_frames;
+    const called = performance.now();
     const text = callCore(() => call(request.jobText, request.jobName, (uri: string) => files.get(uri)), 'input', request.jobName);
-    scope.postMessage({ type: 'suggest', ok: true, text, ms: performance.now() - started });
+    const done = performance.now();
+    scope.postMessage({ type: 'suggest', ok: true, text, ms: done - started, coreMs: done - called });
   } catch (error) {
     scope.postMessage({ type: 'suggest', ok: false, error: toWire(error) });
   }
