@@ -4,7 +4,7 @@
 // lacks in one undo step, keeping the marker placed by hand; the confidences show, the low ones are
 // listed to check; a flagged knee moved by hand and mirrored onto its partner lands on the lion's
 // other knee (each one undo step); a flagged marker dragged with the marker tool is one undo step and
-// loses its flag; the
+// loses its flag; a loop mirrored comes out symmetric (one undo step); the
 // transfer then completes with finite figures. A target in two pieces is refused with a message
 // that names the pieces, and nothing of the job is lost. A job on another human source (the shipped
 // female) gets the demo human's set moved onto it first. "Suggest new ones", on the bar after a new
@@ -225,6 +225,28 @@ describe('suggested markers and loops', { timeout: 600_000 }, () => {
     await page.click('#undo');
     assert.deepEqual(await jobOf(page), job);
 
+    // A loop mirrored: the waist's point on the lion's right dragged off (its left is -x: see its
+    // knees), then the loop mirrored from the left: the point is back on the left one's mirror image
+    // (the lion is built symmetric about x = 0), one undo step.
+    const waist = job.loops.findIndex((l) => l.name === 'waist');
+    const suggested = job.loops[waist].target;
+    const at = suggested.findIndex((p) => p[0] > 0.02 * info.diagonal);
+    assert.ok(at >= 0, `the waist has no point on the lion's right: ${JSON.stringify(suggested)}`);
+    const offPoint = [suggested[at][0] * 1.4, suggested[at][1] + 0.05, suggested[at][2]];
+    await page.evaluate(({ index, at, from, to }) => window.garmentApp.app.execute({ type: 'loop.point.move', index, side: 'target', at, from, to }), { index: waist, at, from: suggested[at], to: offPoint });
+    await page.locator(`#loop-list tr[data-loop="${waist}"] button.mirror`).click();
+    await page.waitForFunction(() => document.body.dataset.suggest !== 'running', null, { timeout: 120_000 });
+    assert.equal(await page.evaluate(() => document.body.dataset.suggest), 'done', await page.locator('#errors').innerText());
+    assert.equal(await page.evaluate(() => window.garmentApp.app.history.undoLabel), 'mirror loop "waist"');
+    const mirroredPoint = (await jobOf(page)).loops[waist].target[at];
+    const partner = suggested.reduce((best, p) => (Math.hypot(-p[0] - mirroredPoint[0], p[1] - mirroredPoint[1], p[2] - mirroredPoint[2]) < Math.hypot(-best[0] - mirroredPoint[0], best[1] - mirroredPoint[1], best[2] - mirroredPoint[2]) ? p : best));
+    const fromImage = Math.hypot(-partner[0] - mirroredPoint[0], partner[1] - mirroredPoint[1], partner[2] - mirroredPoint[2]) / info.diagonal;
+    assert.ok(partner[0] < 0 && fromImage < 0.01, `the mirrored waist point ${mirroredPoint} is ${(100 * fromImage).toFixed(2)}% D from its partner's mirror image`);
+    console.log(`# loop mirror: the waist's right point dragged ${(100 * Math.hypot(...offPoint.map((x, k) => x - suggested[at][k])) / info.diagonal).toFixed(1)}% D off, mirrored back to ${(100 * fromImage).toFixed(2)}% D of its partner's mirror image`);
+    await page.click('#undo');
+    await page.click('#undo');
+    assert.deepEqual(await jobOf(page), job);
+
     // A flagged marker dragged on the target with the marker tool: one undo step, and it is checked.
     const heel = job.markers.findIndex((m) => m.name === 'heel r');
     assert.ok(toCheck.some((e) => e.name === 'heel r'), 'the test drags a flagged marker');
@@ -258,6 +280,7 @@ describe('suggested markers and loops', { timeout: 600_000 }, () => {
     assert.deepEqual(allFinite(report, 'report', []), [], 'a figure of the report is not finite');
     const c = report.correspondence;
     console.log(`# transfer onto the lion with suggested markers: flipped ${(100 * c.flipped_triangles).toFixed(1)}%, under the garment ${(100 * c.flipped_under_garments).toFixed(2)}%, distance p95 ${c.distance_p95.toFixed(4)} D, penetration ${JSON.stringify(report.metrics[0].penetration_rate)}, edge stretch p95 ${JSON.stringify(report.metrics[0].edge_stretch)}`);
+    await page.locator('#loop-list').scrollIntoViewIfNeeded(); // the loops' confidences and mirror buttons in the picture
     writeFileSync(join(SHOTS, '13-suggest-transfer.png'), await page.screenshot());
     assert.deepEqual(problems, []);
     await page.close();

@@ -165,6 +165,23 @@ describe('SuggestController.mirror', () => {
     expect(worker.asked.filter((a) => a.suggest === 'frames')).toHaveLength(1);
   });
 
+  it("mirrors a loop's left points onto its right partners, snapped, as one undo step", async () => {
+    const start = jobOn(HUMAN);
+    start.loops.push({ name: 'waist', source: [[0, 0, 0], [1, 1, 1]], target: [[2, 0, 0], [0.5, 0, 1], [-0.4, 0, 0.1], [0.5, 0, -1]] });
+    const { h, state } = host(start);
+    const controller = new SuggestController(h, fakeWorker([], frames));
+    expect(await controller.mirrorLoop(0, 'left')).toBe(true);
+    expect(state.executed).toEqual([
+      { type: 'batch', label: 'mirror loop "waist"', commands: [{ type: 'loop.point.move', index: 0, side: 'target', at: 2, from: [-0.4, 0, 0.1], to: [-1, 0, 0.5] }] },
+    ]);
+    expect(controller.note).toBe("Mirrored loop waist: 1 point on the body's right moved onto the mirror images of the left");
+    expect(await controller.mirrorLoop(0, 'right')).toBe(true);
+    expect(state.errors).toEqual([]);
+    const lopsided = host({ ...start, loops: [{ name: 'hips', source: [], target: [[2, 0, 0], [1, 0, 1]] }] });
+    expect(await new SuggestController(lopsided.h, fakeWorker([], frames)).mirrorLoop(0, 'left')).toBe(false);
+    expect(lopsided.state.errors).toEqual(["Cannot mirror: loop \"hips\" has no target points on both the body's left and its right: nothing to mirror onto"]);
+  });
+
   it('refuses a target without a plane, naming why', async () => {
     const start = jobOn(HUMAN);
     start.markers.push({ name: 'knee l', source: [0.1, 0.5, 0], target: [2, 1, 1] });

@@ -7,7 +7,7 @@
 // onto that body first, by the same suggestion (the biped rule), so a user's own human works too.
 import { type Command, applyCommand, clearAnnotations } from '../job/commands';
 import { type Job, type JobSide, type Vec3, parseJob, rebaseJob } from '../job/job';
-import { type MirrorPlan, type Plane, mirrorCommand, planMirror } from '../job/mirror';
+import { type MirrorPlan, type Plane, loopMirrorCommand, mirrorCommand, planLoopMirror, planMirror } from '../job/mirror';
 import {
   type SuggestPlan,
   type SuggestTemplate,
@@ -110,11 +110,8 @@ export class SuggestController {
     const job = this.host.job();
     this.begin('Finding the symmetry planes…');
     try {
-      const frames = await this.framesFor(job);
-      const target = planeOf(frames.target);
-      if (!target.plane) throw new Error(target.error); // the core's message names the target body and what it lacks
-      const source = planeOf(frames.source);
-      const plan = planMirror(job, index, target.plane, source.plane, this.host.diagonal('target') ?? 1);
+      const { target, source } = await this.planes(job);
+      const plan = planMirror(job, index, target, source, this.host.diagonal('target') ?? 1);
       const snapped: MirrorPlan =
         plan.kind === 'move'
           ? { ...plan, to: await this.host.snap('target', plan.to) }
@@ -126,6 +123,39 @@ export class SuggestController {
     } catch (error) {
       return this.fail(error, 'mirror');
     }
+  }
+
+  /**
+   * Mirrors loop `index`'s target points on the body's `from` side onto the other side (each moves
+   * its nearest partner there; none added), one undo step.
+   */
+  async mirrorLoop(index: number, from: 'left' | 'right'): Promise<boolean> {
+    if (!this.mayStart('mirror')) return false;
+    const job = this.host.job();
+    const loop = job.loops[index];
+    if (!loop) return false;
+    this.begin('Finding the symmetry planes…');
+    try {
+      const { target } = await this.planes(job);
+      // "on the plane": within 1% of the body's diagonal, as for a marker
+      const moves = planLoopMirror(loop.target, target, from, 0.01 * (this.host.diagonal('target') ?? 1));
+      const other = from === 'left' ? 'right' : 'left';
+      if (moves.length === 0) throw new Error(`loop "${loop.name}" has no target points on both the body's ${from} and its ${other}: nothing to mirror onto`);
+      const snapped = await Promise.all(moves.map(async (move) => ({ ...move, to: await this.host.snap('target', move.to) })));
+      if (this.host.job() !== job) return this.end('failed', 'The job changed while the planes were found: press Mirror again');
+      this.host.execute(loopMirrorCommand(index, loop.name, snapped));
+      return this.end('done', `Mirrored loop ${loop.name}: ${snapped.length} point${snapped.length === 1 ? '' : 's'} on the body's ${other} moved onto the mirror images of the ${from}`);
+    } catch (error) {
+      return this.fail(error, 'mirror');
+    }
+  }
+
+  /** The target's symmetry plane (else the core's reason, thrown) and the source's (null without one). */
+  private async planes(job: Job): Promise<{ target: Plane; source: Plane | null }> {
+    const frames = await this.framesFor(job);
+    const target = planeOf(frames.target);
+    if (!target.plane) throw new Error(target.error); // the core's message names the target body and what it lacks
+    return { target: target.plane, source: planeOf(frames.source).plane };
   }
 
   /** Not while another suggestion runs, nor during a transfer (it runs in the same worker: asking would cancel it). */

@@ -1,7 +1,7 @@
 import { describe, expect, it } from 'vitest';
 import { JobHistory } from './history';
 import { type Job, type Vec3, emptyJob } from './job';
-import { type Plane, mirrorCommand, mirrorPoint, partnerName, planMirror, planeDistance } from './mirror';
+import { type Plane, loopMirrorCommand, mirrorCommand, mirrorPoint, partnerName, planLoopMirror, planMirror, planeDistance } from './mirror';
 
 const close = (a: Vec3, b: Vec3) => a.forEach((x, k) => expect(x).toBeCloseTo(b[k] as number, 12));
 
@@ -80,5 +80,40 @@ describe('planMirror', () => {
     expect(() => planMirror(start, 2, yz, yz, 2)).toThrow(/nose sits on the target's symmetry plane/);
     expect(() => planMirror(start, 3, yz, null, 2)).toThrow(/source body has no symmetry plane/);
     expect(() => planMirror(start, 9, yz, yz, 2)).toThrow(RangeError);
+  });
+});
+
+describe('planLoopMirror', () => {
+  // a waist loop round x = 0 (the normal +x: the body's left), its right side off by a little
+  const loop: Vec3[] = [
+    [1, 0, 0.1],
+    [0.7, 0, 0.8],
+    [0, 0, 1],
+    [-0.6, 0.1, 0.9],
+    [-1.2, 0, 0],
+    [0.01, 0, -1],
+  ];
+
+  it("moves each left point's nearest right partner onto its mirror; points on the plane stay; one undo step", () => {
+    const moves = planLoopMirror(loop, yz, 'left', 0.05);
+    expect(moves).toEqual([
+      { at: 4, from: [-1.2, 0, 0], to: [-1, 0, 0.1] },
+      { at: 3, from: [-0.6, 0.1, 0.9], to: [-0.7, 0, 0.8] },
+    ]);
+    const start = emptyJob({ uri: 'h.obj' }, [{ uri: 's.obj' }], { uri: 'c.obj' });
+    start.loops.push({ name: 'waist', source: [[0, 0, 0], [1, 1, 1]], target: loop });
+    const history = new JobHistory(start);
+    history.execute(loopMirrorCommand(0, 'waist', moves));
+    expect(history.job.loops[0]?.target).toEqual([loop[0], loop[1], loop[2], [-0.7, 0, 0.8], [-1, 0, 0.1], loop[5]]);
+    expect(history.undoLabel).toBe('mirror loop "waist"');
+    history.undo();
+    expect(history.job).toEqual(start);
+  });
+
+  it('mirrors the other way, and does nothing where a side is empty', () => {
+    const back = planLoopMirror(loop, yz, 'right', 0.05);
+    expect(back.map((m) => m.at)).toEqual([1, 0]);
+    close(back[0]?.to as Vec3, [0.6, 0.1, 0.9]);
+    expect(planLoopMirror([[1, 0, 0], [0.5, 0, 1], [0, 0, -1]], yz, 'left', 0.05)).toEqual([]);
   });
 });

@@ -1,11 +1,12 @@
-// Mirror (issue 17): a marker copied to the other side of a body across its symmetry plane (the plane
-// the solver's suggestion finds: suggest.rs, `body_frames`). Pure: the caller snaps the mirrored
-// points onto the surfaces and runs the command.
+// Mirror (issue 17): a marker, or a loop's points, copied to the other side of a body across its
+// symmetry plane (the plane the solver's suggestion finds: suggest.rs, `body_frames`). Pure: the
+// caller snaps the mirrored points onto the surfaces and runs the command.
 //
 // A marker named "... l" or "... r" (the template's sides) mirrors onto its partner: the partner's
 // target moves there when the job has the partner (one `marker.move`), else a new pair by the
 // partner's name is added, its source mirrored across the source's plane. Any other marker is
-// copied as a new pair named "<name> mirrored". A marker on the plane has no other side.
+// copied as a new pair named "<name> mirrored". A marker on the plane has no other side. A loop's
+// points on one side move their partners on the other side (`planLoopMirror`).
 import type { Command } from './commands';
 import type { Job, MarkerPair, Vec3 } from './job';
 
@@ -67,4 +68,50 @@ export function planMirror(job: Job, index: number, target: Plane, source: Plane
 export function mirrorCommand(job: Job, plan: MirrorPlan): Command {
   if (plan.kind === 'move') return { type: 'marker.move', index: plan.index, side: 'target', from: plan.from, to: plan.to };
   return { type: 'marker.add', index: job.markers.length, marker: plan.marker };
+}
+
+/** One loop point moved by a loop's mirror. */
+export interface LoopPointMove {
+  at: number;
+  from: Vec3;
+  to: Vec3;
+}
+
+/**
+ * A loop's points on one side of `plane` mirrored onto the other (`from` 'left': the normal's side,
+ * the body's left): each point of that side moves the nearest point of the other side, not moved yet,
+ * onto its mirror image. Points within `onPlane` of the plane stay where they are, and no point is
+ * added, so the loop keeps its order. Empty when either side has no point.
+ */
+export function planLoopMirror(points: readonly Vec3[], plane: Plane, from: 'left' | 'right', onPlane: number): LoopPointMove[] {
+  const sign = from === 'left' ? 1 : -1;
+  const side = (p: Vec3) => {
+    const d = sign * planeDistance(p, plane);
+    return d > onPlane ? 1 : d < -onPlane ? -1 : 0;
+  };
+  const others = new Set(points.flatMap((p, at) => (side(p) === -1 ? [at] : [])));
+  const moves: LoopPointMove[] = [];
+  for (const p of points) {
+    if (side(p) !== 1 || others.size === 0) continue;
+    const image = mirrorPoint(p, plane);
+    let best = -1;
+    let bestDistance = Infinity;
+    for (const at of others) {
+      const q = points[at] as Vec3;
+      const d = Math.hypot(q[0] - image[0], q[1] - image[1], q[2] - image[2]);
+      if (d < bestDistance) [best, bestDistance] = [at, d];
+    }
+    others.delete(best);
+    moves.push({ at: best, from: points[best] as Vec3, to: image });
+  }
+  return moves;
+}
+
+/** The one undo step of a loop's mirror (its points snapped onto the surface by the caller). */
+export function loopMirrorCommand(index: number, name: string, moves: readonly LoopPointMove[]): Command {
+  return {
+    type: 'batch',
+    label: `mirror loop "${name}"`,
+    commands: moves.map((move) => ({ type: 'loop.point.move', index, side: 'target', at: move.at, from: move.from, to: move.to })),
+  };
 }

@@ -122,7 +122,8 @@ export function renderLoops(dom: PanelDom, app: App): void {
   const measurements = job.loops.map((_, index) => [app.loopMeasurement(index, 'source'), app.loopMeasurement(index, 'target')]);
   const active = app.tool === 'loop' ? app.loopTool.active : null;
   const loopMarks = job.loops.map((loop) => app.suggestions.marks.ofLoop(loop));
-  if (unchanged(dom.loopBody, JSON.stringify([job.loops, measurements, active, loopMarks]))) return;
+  const busy = app.suggestions.running || app.transferring;
+  if (unchanged(dom.loopBody, JSON.stringify([job.loops, measurements, active, loopMarks, busy]))) return;
   dom.loopBody.replaceChildren(
     ...job.loops.map((loop, index) => {
       const row = document.createElement('tr');
@@ -174,17 +175,24 @@ export function renderLoops(dom: PanelDom, app: App): void {
       const target = app.loopMeasurement(index, 'target').length;
       ratioCell.textContent = source && target ? decimal.format(target / source) : '–';
       const removeCell = document.createElement('td');
+      const mirror = document.createElement('button');
+      mirror.type = 'button';
+      mirror.className = 'mirror';
+      mirror.textContent = '⇋';
+      mirror.disabled = busy || loop.target.length < 2;
+      mirror.title = `Mirror loop "${loop.name}" on the target: its points on the body's left move their partners on the right onto their mirror images (Shift: right onto left); one undo step`;
+      mirror.addEventListener('click', (event) => void app.suggestions.mirrorLoop(index, event.shiftKey ? 'right' : 'left'));
       const remove = document.createElement('button');
       remove.type = 'button';
       remove.className = 'remove';
       remove.textContent = '×';
       remove.title = `Delete loop "${loop.name}"`;
       remove.addEventListener('click', () => app.execute({ type: 'loop.delete', index, loop }));
-      removeCell.append(remove);
+      removeCell.append(mirror, remove);
       row.addEventListener('pointerenter', () => app.setHighlight({ loop: index }));
       row.addEventListener('pointerleave', () => app.setHighlight({ loop: null }));
       row.addEventListener('click', (event) => {
-        if (event.target instanceof HTMLInputElement || event.target instanceof HTMLSelectElement || event.target === remove) return;
+        if (event.target instanceof HTMLInputElement || event.target instanceof HTMLSelectElement || event.target === remove || event.target === mirror) return;
         app.loopTool.active = index;
         app.redraw();
       });
