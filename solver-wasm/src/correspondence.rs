@@ -29,6 +29,8 @@
 
 pub mod crease_repair;
 pub mod fold_relaxation;
+pub(crate) mod foldover_free;
+pub mod surface_untangle;
 
 use glam::{DMat3, DVec3};
 use nalgebra_sparse::CsrMatrix;
@@ -46,6 +48,7 @@ use crate::sparse::{linear_combination, normal_matrix, normal_rhs, FixedSplit, T
 use crate::topology::Topology;
 use crease_repair::{repair_creases, CreaseRepair, CreaseRepairOptions};
 use fold_relaxation::{foldedness, relax_folds, smoothstep, untangle, FoldRelaxation, FoldRelaxationOptions, Untangling};
+use surface_untangle::{untangle_on_surface, SurfaceUntangleOptions, SurfaceUntangling};
 
 /// Relative residual of the schedule's solves (PCG preconditioned by the step's Cholesky factor).
 /// The matches are yes-or-no decisions on the solution (a normal within `match_normal_cosine`, the
@@ -111,6 +114,14 @@ pub struct CorrespondenceOptions {
     /// Most sweeps of untangling after the relaxation (`fold_relaxation::untangle`); 0 turns it off.
     /// Default 40 (the presets settle in 20 to 40).
     pub untangle_sweeps: usize,
+    /// Rings of vertices around the triangles still flipped after the untangling that the untangling
+    /// on the target's surface (`surface_untangle`) moves with them; 0 turns it off. Default 0 (off):
+    /// on the zoo 2 rings left 19 of 35 cases' folds under the shirt within 1% (4 without it) but 22
+    /// cases' openings within 1.5 (28 without) and doubled the correspondence's time; the fox preset's
+    /// sleeve opening went 1.12 -> 5.07 (the figures are in `surface_untangle`'s note).
+    pub surface_untangle_rings: usize,
+    /// The most a vertex may slide in that pass, in mean rest edges of its part; absent: no bound.
+    pub surface_untangle_max_slide: Option<f64>,
     /// Patch sizes of the crease repair after the untangling (`crease_repair`), in rings around the
     /// flipped triangles, one pass each; empty turns it off. Default empty (off): on the zoo [2, 4]
     /// left as many cases within the bounds as without it and took twice as long (the figures
@@ -131,6 +142,8 @@ impl Default for CorrespondenceOptions {
             max_collapsed_share: 0.01,
             fold_relaxation_sweeps: 15,
             untangle_sweeps: 40,
+            surface_untangle_rings: 0,
+            surface_untangle_max_slide: None,
             crease_repair_rings: Vec::new(),
         }
     }
@@ -162,6 +175,12 @@ impl CorrespondenceOptions {
         }
         if !(self.max_match_distance.is_finite() && self.max_match_distance > 0.0) {
             return Err(format!("max_match_distance is {}: it takes a share of the target's size > 0", self.max_match_distance));
+        }
+        if self.surface_untangle_rings > MAX_CREASE_RINGS {
+            return Err(format!("surface_untangle_rings is {}: it takes a region size from 0 (off) to {MAX_CREASE_RINGS} rings", self.surface_untangle_rings));
+        }
+        if let Some(s) = self.surface_untangle_max_slide.filter(|s| !(s.is_finite() && *s > 0.0)) {
+            return Err(format!("surface_untangle_max_slide is {s}: it takes a number of edges > 0 (leave it out for no bound)"));
         }
         if let Some(r) = self.crease_repair_rings.iter().find(|&&r| r > MAX_CREASE_RINGS) {
             return Err(format!("crease_repair_rings has {r}: each pass takes a patch size from 0 to {MAX_CREASE_RINGS} rings"));
@@ -209,6 +228,8 @@ pub struct Correspondence {
     pub relaxation: FoldRelaxation,
     /// What the untangling after the relaxation did.
     pub untangling: Untangling,
+    /// What the untangling on the target's surface did.
+    pub surface_untangling: SurfaceUntangling,
     /// What the crease repair after the untangling did.
     pub crease_repair: CreaseRepair,
     /// Where the time went, in milliseconds of the clock given.
@@ -230,6 +251,8 @@ pub struct Phases {
     pub fold_relaxation: f64,
     /// `fold_relaxation::untangle`.
     pub untangling: f64,
+    /// `surface_untangle::untangle_on_surface`.
+    pub surface_untangling: f64,
     /// `crease_repair::repair_creases`.
     pub crease_repair: f64,
     /// The SPEC section 5 figures of the result.
@@ -395,7 +418,7 @@ pub fn correspondence(
     lap(&mut phases.matches);
 
     // Fold relaxation: iron out what the schedule folded (see `fold_relaxation`).
-    let (relaxation, untangling, crease_repair) = if options.fold_relaxation_sweeps > 0 {
+    let (relaxation, untangling, surface_untangling, crease_repair) = if options.fold_relaxation_sweeps > 0 {
         let topology = Topology::new(source);
         let mut fixed = vec![false; n];
         for m in markers {
@@ -436,21 +459,42 @@ pub fn correspondence(
         let by_face = |p: &[DVec3], f: usize| meter.fold_against_face(p, f, area_scale, &target_normals);
         let untangling = untangle(&mut x[..n], &source.triangles, &topology, &fixed, &by_face, &surface, options.untangle_sweeps);
         lap(&mut phases.untangling);
-        // Crease repair: what no single vertex's move unfolds, a patch at a time (see `crease_repair`),
+        // What is still flipped, a region at a time on the target's surface (see `surface_untangle`),
         // judged by the report's own flags (collapsed or turned against the target face).
-        let flipped = |p: &[DVec3], f: usize| {
+        let report_flipped = |p: &[DVec3], f: usize| {
             let corners = source.triangles[f].map(|v| p[v as usize]);
             collapsed(triangle_area(corners), rest_areas[f], area_scale) || triangle_turned(corners, &target_bvh, &target_normals)
         };
+        let surface_untangling = if options.surface_untangle_rings > 0 {
+            let on = surface_untangle::Target { mesh: &work_target, bvh: &target_bvh, vertex_normals: &target_vertex_normals, flipped: &report_flipped };
+            untangle_on_surface(
+                &mut x[..n],
+                &rest,
+                &source.triangles,
+                &topology,
+                &fixed,
+                &on,
+                &SurfaceUntangleOptions {
+                    rings: options.surface_untangle_rings,
+                    max_slide_edges: options.surface_untangle_max_slide.unwrap_or(f64::INFINITY),
+                    ..Default::default()
+                },
+            )
+        } else {
+            SurfaceUntangling::default()
+        };
+        lap(&mut phases.surface_untangling);
+        // Crease repair: what no single vertex's move unfolds, a patch at a time (see `crease_repair`),
+        // judged by the report's own flags (collapsed or turned against the target face).
+        let flipped = &report_flipped;
         let flip_degree = |p: &[DVec3], f: usize| meter.flip_degree(p, f, area_scale, &target_normals);
-        let repair_surface =
-            crease_repair::Surface { target: &work_target, target_bvh: &target_bvh, target_normals: &target_normals, flipped: &flipped, flip_degree: &flip_degree };
+        let repair_surface = crease_repair::Surface { target: &work_target, target_bvh: &target_bvh, target_normals: &target_normals, flipped, flip_degree: &flip_degree };
         let crease_options = CreaseRepairOptions { rings: options.crease_repair_rings.clone(), ..Default::default() };
         let crease = repair_creases(&mut x[..n], &rest, &source.triangles, &topology, &fixed, &repair_surface, &crease_options);
         lap(&mut phases.crease_repair);
-        (relaxation, untangling, crease)
+        (relaxation, untangling, surface_untangling, crease)
     } else {
-        (FoldRelaxation::default(), Untangling::default(), CreaseRepair::default())
+        (FoldRelaxation::default(), Untangling::default(), SurfaceUntangling::default(), CreaseRepair::default())
     };
     let state = evaluate(&x[..n], source, &rest_areas, target_area, &target_bvh, &target_normals);
 
@@ -470,6 +514,7 @@ pub fn correspondence(
         alignment,
         relaxation,
         untangling,
+        surface_untangling,
         crease_repair,
         phases_ms: {
             lap(&mut phases.evaluation);

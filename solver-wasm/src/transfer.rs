@@ -461,7 +461,8 @@ fn report(
     solver["residuals"] = residuals;
     solver["correspondence_steps"] = json!(body.steps);
     solver["correspondence_phases_ms"] = json!(body.phases_ms);
-    solver["correspondence_folds"] = json!({ "relaxation": body.relaxation, "untangling": body.untangling, "crease_repair": body.crease_repair });
+    solver["correspondence_folds"] =
+        json!({ "relaxation": body.relaxation, "untangling": body.untangling, "surface_untangling": body.surface_untangling, "crease_repair": body.crease_repair });
     let f = &body.figures;
     json!({
         "timings_ms": timings,

@@ -580,6 +580,7 @@ fn arap(flat: &mut [DVec2], triangles: &[[u32; 3]], rest: &[[DVec2; 3]], iterati
 /// against the true-scale triangles: it ends with none turned wherever it converges.
 fn untangle_flips(flat: &mut [DVec2], triangles: &[[u32; 3]], rest: &[[DVec2; 3]]) {
     use crate::correspondence::crease_repair::{Corner, Problem, Shape};
+    use crate::correspondence::foldover_free::Objective;
     let turned = |flat: &[DVec2]| {
         triangles.iter().any(|t| {
             let p = t.map(|v| flat[v as usize]);

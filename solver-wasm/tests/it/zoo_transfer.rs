@@ -261,3 +261,40 @@ fn the_crease_repair_when_on_leaves_fewer_body_triangles_flipped() {
         assert!(on < off, "{name}: {on} of the body flipped with the repair, {off} without");
     }
 }
+
+/// The untangling on the target's surface (`correspondence::surface_untangle`, off by default) on two
+/// zoo cases: it leaves fewer of the body's triangles flipped than without it, fewer under the shirt,
+/// and says so in the solver section; a bad setting is refused by name.
+#[test]
+fn the_surface_untangling_when_on_leaves_fewer_body_triangles_flipped() {
+    let (source, shirt) = (mesh("makehuman_base.obj", BODY), mesh("shirt.obj", SHIRT));
+    let template = human_job();
+    let cases = zoo::cases();
+    for name in ["dog_sit", "greyhound_rest"] {
+        let case = cases.iter().find(|c| c.name == name).expect("the case is in the zoo");
+        let figures = |rings: u64| {
+            let mut job = zoo::job_json(case, &template, None);
+            job["options"]["correspondence"]["surface_untangle_rings"] = rings.into();
+            let job = Job::parse(&job.to_string(), name).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let result = run_transfer(&job, &source, &case.mesh, std::slice::from_ref(&shirt), &|| 0.0, &mut |_| {}).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let report = result.report;
+            let pass = &report["solver"]["correspondence_folds"]["surface_untangling"];
+            (
+                report["correspondence"]["flipped_triangles"].as_f64().expect("flipped"),
+                report["correspondence"]["flipped_under_garments"].as_f64().expect("flipped under"),
+                pass["flipped_before"].as_u64().expect("before"),
+                pass["flipped_after"].as_u64().expect("after"),
+            )
+        };
+        let (off, off_under, none_before, _) = figures(0);
+        let (on, on_under, before, after) = figures(2);
+        println!("{name}: flipped {off:.4} -> {on:.4}, under the shirt {off_under:.4} -> {on_under:.4}, pass {before} -> {after}");
+        assert_eq!(none_before, 0, "{name}: off by default, nothing counted");
+        assert!(after < before, "{name}: the pass kept nothing ({before} -> {after})");
+        assert!(on < off && on_under < off_under, "{name}: {on} of the body flipped ({on_under} under the shirt) with the pass, {off} ({off_under}) without");
+    }
+    let mut job = human_job();
+    job["options"] = serde_json::json!({ "correspondence": { "surface_untangle_max_slide": -1.0 } });
+    let error = Job::parse(&job.to_string(), "bad").expect_err("a negative slide bound is refused").to_string();
+    assert!(error.contains("options.correspondence.surface_untangle_max_slide"), "{error}");
+}
