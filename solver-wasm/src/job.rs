@@ -2,7 +2,8 @@
 //! that names the key rather than a silently ignored option.
 //!
 //! Defaults of the optional keys: `markers`, `loops`, `texture_weights` empty; `options` all default
-//! (`JobOptions`); a loop's `measure` is `geodesic`; a garment's `texture` is none.
+//! (`JobOptions`); a loop's `measure` is `geodesic`; a garment's or a body's `texture` is none (a body
+//! then keeps its file's own).
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -15,11 +16,16 @@ pub use crate::solve_context::SolverBackend;
 use crate::texture::TextureOptions;
 pub use crate::texture::WeightDab;
 
-/// A mesh reference: a path relative to the job file, a URL, or a data URI.
+/// A body's mesh reference: a path relative to the job file, a URL, or a data URI, and optionally
+/// the body's own texture (a file, a data URI, or a built-in name) for a mesh file that names none
+/// (`spot.obj` has no `.mtl`): the target's is exported on the body in a `--with-body` result, the
+/// source's on the deformed body. A texture the mesh file brings is kept (the app shows that one).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MeshRef {
     pub uri: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub texture: Option<String>,
 }
 
 /// A garment: its mesh and optional texture (a file, a data URI, or a built-in name).

@@ -88,8 +88,11 @@ pub fn run_job_file(
     if !suggested.is_empty() {
         progress(&suggested.summary());
     }
-    let load_ms = now_ms() - load_start;
     let JobMeshes { source, target, garments } = &meshes;
+    // the bodies' own textures, read before the run so that a bad reference fails at once
+    let target_texture = body_texture(job.target_body.texture.as_deref(), target, fetch)?;
+    let source_texture = body_texture(job.source_body.texture.as_deref(), source, fetch)?;
+    let load_ms = now_ms() - load_start;
     let context_start = now_ms();
     let context = job_context(&job, source);
     let context_ms = now_ms() - context_start;
@@ -113,11 +116,15 @@ pub fn run_job_file(
         items.push(ExportItem { name: g.name.clone(), buffers: g.render_buffers_with(positions, uvs), texture, material_name: g.material_name.clone() });
     }
     if with_body {
-        items.push(ExportItem { name: "target_body".into(), buffers: target.render_buffers(), texture: target.texture.clone(), material_name: target.material_name.clone() });
+        items.push(ExportItem { name: "target_body".into(), buffers: target.render_buffers(), texture: target_texture, material_name: target.material_name.clone() });
     }
     let glb = rigged_glb(rigged.as_ref(), &items, with_body)?;
-    let deformed =
-        ExportItem { name: format!("{}_deformed", source.name), buffers: source.render_buffers_with(&result.deformed_body, &source.uvs), texture: None, material_name: None };
+    let deformed = ExportItem {
+        name: format!("{}_deformed", source.name),
+        buffers: source.render_buffers_with(&result.deformed_body, &source.uvs),
+        texture: source_texture,
+        material_name: source.material_name.clone(),
+    };
     let deformed_body_glb = write_glb(&[deformed])?;
     let mut report = result.report.clone();
     report["rigging"] = rigging_report;
@@ -129,6 +136,21 @@ pub fn run_job_file(
     crate::transfer::add_time(&mut report, "load", load_ms);
     crate::transfer::add_time(&mut report, "backend", context_ms);
     Ok(JobOutput { job, meshes, result, glb, deformed_body_glb, report })
+}
+
+/// A body's texture for the export: the one its mesh file brings, else the job's `texture` for it
+/// (read as a garment's is), else none. The job's is read even where the file brings one, so that a
+/// bad reference is refused whatever the file.
+///
+/// # Errors
+/// As `procedural_texture::garment_texture`: a file that is missing, a data URI that does not decode,
+/// bytes that are not PNG or JPEG, each naming the body and the reference.
+fn body_texture(reference: Option<&str>, body: &Mesh, fetch: Fetch) -> Result<Option<crate::mesh::Texture>> {
+    let from_job = match reference {
+        Some(reference) => Some(crate::procedural_texture::garment_texture(reference, body, None, &|uri: &str| fetch(uri).ok().flatten())?),
+        None => None,
+    };
+    Ok(body.texture.clone().or(from_job))
 }
 
 /// The folder part of a job-relative uri (`"a/b.gltf"` -> `"a/"`), where its side files are.

@@ -6,6 +6,7 @@
 
 mod support;
 
+mod body_texture;
 mod geodesic;
 mod job_scale;
 mod mesh_io;

@@ -40,6 +40,19 @@ describe('parseJob', () => {
   });
 });
 
+describe("a body's texture (issue 23)", () => {
+  it('reads target_body.texture, rebases it with the job, and names a bad key of a body', () => {
+    const job = parseJob(JSON.stringify({ ...minimal, target_body: { uri: '../assets/quadrupeds/spot/spot.obj', texture: '../assets/quadrupeds/spot/spot.png' } }), 'p');
+    expect(job.target_body).toEqual({ uri: '../assets/quadrupeds/spot/spot.obj', texture: '../assets/quadrupeds/spot/spot.png' });
+    expect(job.source_body).toEqual({ uri: 'assets/human/makehuman_base.obj' });
+    expect(parseJob(serialiseJob(job), 'p')).toEqual(job);
+    const rebased = rebaseJob(job, 'http://host/app/presets/p.job.json', 'http://host/app/', ['checker']);
+    expect(rebased.target_body).toEqual({ uri: 'assets/quadrupeds/spot/spot.obj', texture: 'assets/quadrupeds/spot/spot.png' });
+    expect(() => parseJob(JSON.stringify({ ...minimal, target_body: { uri: 'a.obj', textur: 'a.png' } }), 'q.job.json')).toThrow(/q\.job\.json: unknown key "target_body\.textur"/);
+    expect(() => parseJob(JSON.stringify({ ...minimal, source_body: { uri: 'a.obj', texture: 3 } }), 'r')).toThrow(/source_body\.texture/);
+  });
+});
+
 describe('rebaseJob', () => {
   it("makes a preset job's URIs relative to the app, leaving URLs and built-in textures", () => {
     const job = parseJob(

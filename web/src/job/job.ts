@@ -6,6 +6,9 @@ export type Vec3 = [number, number, number];
 
 export interface MeshRef {
   uri: string;
+  /** A body's texture (a file, a data URI or a built-in name) for a mesh file that brings none:
+   * shown on the body and exported with it (+body). */
+  texture?: string;
 }
 
 export interface GarmentRef {
@@ -98,6 +101,17 @@ export function checkJob(raw: unknown, fileName: string): Job {
     if (!isObject(value) || typeof value.uri !== 'string' || value.uri === '') fail(`"${key}" needs a "uri"`);
     return { uri: (value as { uri: string }).uri };
   };
+  const bodyRef = (value: unknown, key: string): MeshRef => {
+    const ref = meshRef(value, key);
+    const body = value as Record<string, unknown>;
+    const unknownKeys = Object.keys(body).filter((k) => k !== 'uri' && k !== 'texture');
+    if (unknownKeys.length > 0) fail(`unknown key ${unknownKeys.map((k) => `"${key}.${k}"`).join(', ')}`);
+    if (body.texture !== undefined) {
+      if (typeof body.texture !== 'string' || body.texture === '') fail(`${key}.texture is not a file name, a data URI or a built-in texture's name`);
+      ref.texture = body.texture as string;
+    }
+    return ref;
+  };
   const point = (value: unknown, where: string): Vec3 => {
     if (!Array.isArray(value) || value.length !== 3 || !value.every((v) => typeof v === 'number' && Number.isFinite(v))) {
       fail(`${where} is not a point [x, y, z] of finite numbers`);
@@ -157,9 +171,9 @@ export function checkJob(raw: unknown, fileName: string): Job {
   if (!isObject(options)) fail('"options" is not an object');
   return {
     version: 1,
-    source_body: meshRef(json.source_body, 'source_body'),
+    source_body: bodyRef(json.source_body, 'source_body'),
     garments,
-    target_body: meshRef(json.target_body, 'target_body'),
+    target_body: bodyRef(json.target_body, 'target_body'),
     markers,
     loops,
     texture_weights,
@@ -189,15 +203,15 @@ export function rebaseJob(job: Job, jobUrl: string, appBase: string, builtinText
     if (!absolute.pathname.startsWith(baseDir)) return absolute.href;
     return decodeURIComponent(absolute.pathname.slice(baseDir.length));
   };
+  const rebaseTexture = (texture: string): string => (builtinTextures.includes(texture) ? texture : rebase(texture));
+  const rebaseBody = (body: MeshRef): MeshRef => ({ uri: rebase(body.uri), ...(body.texture !== undefined ? { texture: rebaseTexture(body.texture) } : {}) });
   return {
     ...job,
-    source_body: { uri: rebase(job.source_body.uri) },
-    target_body: { uri: rebase(job.target_body.uri) },
+    source_body: rebaseBody(job.source_body),
+    target_body: rebaseBody(job.target_body),
     garments: job.garments.map((garment) => {
       const out: GarmentRef = { uri: rebase(garment.uri) };
-      if (garment.texture !== undefined) {
-        out.texture = builtinTextures.includes(garment.texture) ? garment.texture : rebase(garment.texture);
-      }
+      if (garment.texture !== undefined) out.texture = rebaseTexture(garment.texture);
       return out;
     }),
   };
