@@ -5,7 +5,7 @@
 import assert from 'node:assert/strict';
 import { after, before, describe, test } from 'node:test';
 import { join } from 'node:path';
-import { assertSolverPackageBuilt, launchBrowser, openApp, repoDir, startVite } from './harness.mjs';
+import { assertSolverPackageBuilt, launchBrowser, openApp, repoDir, seekAnimation, startVite } from './harness.mjs';
 
 describe('animation timeline on a skinned target', { timeout: 400_000 }, () => {
   let vite;
@@ -38,11 +38,7 @@ describe('animation timeline on a skinned target', { timeout: 400_000 }, () => {
 
     await page.selectOption('#animation-clip', 'Walk');
     const centroidAt = async (time) => {
-      await page.evaluate((t) => {
-        const scrub = document.querySelector('#animation-time');
-        scrub.value = String(t);
-        scrub.dispatchEvent(new Event('input'));
-      }, time);
+      await seekAnimation(page, time);
       return page.evaluate(() => document.querySelector('#animation-panel').dataset.garmentCentroid.split(',').map(Number));
     };
     const a = await centroidAt(0.05);

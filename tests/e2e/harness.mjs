@@ -305,3 +305,12 @@ function stopChild(child) {
     child.kill('SIGTERM');
   });
 }
+
+/** Moves the animation timeline's scrub (the rigged target's clip) to `time` seconds, as a user would. */
+export async function seekAnimation(page, time) {
+  await page.evaluate((t) => {
+    const scrub = document.querySelector('#animation-time');
+    scrub.value = String(t);
+    scrub.dispatchEvent(new Event('input'));
+  }, time);
+}

@@ -10,7 +10,7 @@ import { inBackground } from './background';
 import { DoubleSide, type Texture, Vector3 } from 'three';
 import type { Command } from './job/commands';
 import { JobHistory } from './job/history';
-import { type Job, type JobSide, type Vec3, type WeightDab, jobProblem, serialiseJob } from './job/job';
+import { type Job, type JobSide, type MeshRef, type Vec3, type WeightDab, jobProblem, serialiseJob } from './job/job';
 import { LocalFiles } from './files';
 import { PRESETS, type SideContent, resolveUri } from './presets';
 import type { SolverClient } from './solver/client';
@@ -32,6 +32,7 @@ import { type Handle, type Highlight, type LoopDrawing, type MarkerDot, SideAnno
 import { resultToSourceCorners, triangleAnisotropy } from './viewport/heat-map';
 import { MeshView } from './viewport/mesh-view';
 import { AnimationPlayer } from './viewport/animation'; // rigging (issue 9)
+import { BrushCursor, triangleGrowth } from './viewport/brush-cursor';
 import { type SurfacePick, isOccluded, pickSurface, preparePicking, rayThrough, verticesInside } from './viewport/picking';
 import { isProcedural } from './viewport/procedural';
 import { decodeTexture, pixelsTexture } from './viewport/texture';
@@ -132,7 +133,10 @@ export class App implements ToolHost {
   private animation: AnimationPlayer | null = null;
   private animationPlayer(): AnimationPlayer {
     const shown = () => [this.bodyView('target')?.object, this.resultView?.object, ...this.resultLayers.map((l) => l.view.object)].filter((o): o is NonNullable<typeof o> => o !== undefined);
-    this.animation ??= new AnimationPlayer(this.parts.viewports.target, shown);
+    if (!this.animation) {
+      this.animation = new AnimationPlayer(this.parts.viewports.target, shown);
+      this.animation.onPose = (poseOf) => this.annotations.target.pose(poseOf); // markers follow the clip (issue 23)
+    }
     return this.animation;
   }
   // ---- end rigging ----
@@ -140,6 +144,8 @@ export class App implements ToolHost {
   private shown: ShownResult | null = null;
   /** The dabs a stroke in progress would leave (drawn as a tint), or null. */
   private brushPreview: WeightDab[] | null = null;
+  /** The brush's footprint on the result, under the pointer (issue 23). */
+  readonly brushCursor = new BrushCursor();
   private transferRun = 0;
   /** A 1-pixel image with which the garment shader is compiled in the target view ahead of the first result. */
   private prewarmed: Texture | null = null;
@@ -198,6 +204,7 @@ export class App implements ToolHost {
       });
       this.listenToPointer(side);
     }
+    parts.viewports.target.scene.add(this.brushCursor.object);
     this.state.subscribe(() => this.reflectState());
     this.history.subscribe((_, command) => this.onJobChange(command));
     this.solver.onReset = () => {
@@ -304,6 +311,7 @@ export class App implements ToolHost {
     this.loopTool.finish();
     this.brushTool.reset();
     this.tool = tool;
+    if (tool !== 'brush') this.showBrushCursor(null);
     // Picking is on the body: while a marker or loop is placed, the source garments are see-through.
     for (const view of this.parts.viewports.source.contents) if (view.role === 'garment') view.setGhosted(ghostsGarments(tool));
     if (tool === 'brush') this.hint(this.shown?.corners ? 'Brush: paint on the transferred garment (target); the UVs re-solve when a stroke ends' : 'Brush: run Transfer first; the brush paints the transferred garment');
@@ -343,7 +351,7 @@ export class App implements ToolHost {
     let result: TransferResult;
     try {
       result = await this.transferClient.run(
-        { jobText: serialiseJob(job), jobName: TRANSFER_JOB_NAME, baseUri: this.parts.baseUri, localFiles: this.files.all() },
+        { jobText: serialiseJob(withShownBodyTextures(job)), jobName: TRANSFER_JOB_NAME, baseUri: this.parts.baseUri, localFiles: this.files.all() },
         (line, atMs) => {
           if (run !== this.transferRun) return;
           this.stages = advanceStages(this.stages, line, atMs);
@@ -866,12 +874,28 @@ export class App implements ToolHost {
       return { x: event.clientX - box.left, y: event.clientY - box.top };
     };
     let pressing = false;
-    const activeTool = () => (this.tool === 'marker' ? this.markerTool : this.tool === 'loop' ? this.loopTool : this.tool === 'brush' ? this.brushTool : null);
+    // A marker's label is a handle with any tool: its drag is the marker tool's while it lasts.
+    let labelGrab = false;
+    const activeTool = () =>
+      labelGrab || this.tool === 'marker' ? this.markerTool : this.tool === 'loop' ? this.loopTool : this.tool === 'brush' ? this.brushTool : null;
     // Capture phase: the tool sees the press before OrbitControls, so grabbing a handle can stop
     // the camera from orbiting.
     container.addEventListener(
       'pointerdown',
       (event) => {
+        const label = event.target instanceof HTMLElement ? event.target.closest<HTMLElement>('.marker-label[data-marker]:not(.pending)') : null;
+        if (label && event.button === 0 && !this.transferring) {
+          const index = Number(label.dataset.marker);
+          const pointer = pointerOf(event);
+          const dot = this.markerOnScreen(side, index);
+          if (dot) {
+            event.preventDefault();
+            labelGrab = true;
+            pressing = true;
+            this.markerTool.press(side, pointer, { index, offset: { x: dot.x - pointer.x, y: dot.y - pointer.y } });
+            return;
+          }
+        }
         const tool = activeTool();
         if (!tool || event.button !== 0) return;
         pressing = true;
@@ -883,6 +907,7 @@ export class App implements ToolHost {
       const tool = activeTool();
       if (pressing && tool) {
         tool.pointerMove(pointerOf(event));
+        if (side === 'target' && tool === this.brushTool) this.showBrushCursor(pointerOf(event));
         return;
       }
       if (event.target instanceof Node && container.contains(event.target)) this.hoverAt(side, pointerOf(event));
@@ -892,13 +917,49 @@ export class App implements ToolHost {
       if (!pressing || !tool) return;
       pressing = false;
       tool.release(pointerOf(event));
+      labelGrab = false;
     });
     container.addEventListener('pointerleave', () => {
       if (!pressing && this.highlight.marker !== null) this.setHighlight({ marker: null });
+      if (!pressing && side === 'target') this.showBrushCursor(null);
     });
   }
 
+  /**
+   * Shows the brush's footprint where `pointer` is over the transferred garment (null, another
+   * tool, or off the garment: hidden): a dab's radius, scaled by how much the triangle there grew.
+   */
+  private showBrushCursor(pointer: ToolPointer | null): void {
+    const shown = this.shown;
+    const diagonal = this.garmentDiagonal();
+    const was = this.brushCursor.radius;
+    const pick = pointer && this.tool === 'brush' && shown?.source && shown.corners && diagonal !== null ? pickSurface(shown.view.object, this.rayAt('target', pointer), DoubleSide) : null;
+    if (!pick || !shown?.source || !shown.corners || diagonal === null) {
+      this.brushCursor.hide();
+    } else {
+      const after = [0, 1, 2].map((c) => new Vector3().fromArray(shown.buffers.positions, 3 * (shown.buffers.indices[3 * pick.face + c] as number))) as [Vector3, Vector3, Vector3];
+      const before = [0, 1, 2].map((c) => new Vector3().fromArray(shown.source!.positions, 3 * (shown.corners![shown.buffers.indices[3 * pick.face + c] as number] as number))) as [Vector3, Vector3, Vector3];
+      const normal = after[1].clone().sub(after[0]).cross(after[2].clone().sub(after[0]));
+      // the side of the garment the eye is on
+      if (normal.dot(this.parts.viewports.target.camera.position.clone().sub(after[0])) < 0) normal.negate();
+      this.brushCursor.show(new Vector3(...pick.position), normal, this.brushTool.settings.radiusShare * diagonal * triangleGrowth(after, before));
+    }
+    document.body.dataset.brushCursor = this.brushCursor.radius === null ? '' : this.brushCursor.radius.toFixed(5);
+    if (was !== null || this.brushCursor.radius !== null) this.parts.viewports.target.requestRender();
+  }
+
+  /** Where marker `index`'s dot is drawn on `side`'s canvas, in CSS pixels, or null. */
+  private markerOnScreen(side: SideId, index: number): ToolPointer | null {
+    const marker = this.job.markers[index];
+    if (!marker) return null;
+    const viewport = this.parts.viewports[side];
+    const { width, height } = viewport.size;
+    const projected = new Vector3(...marker[side]).project(viewport.camera);
+    return { x: ((projected.x + 1) / 2) * width, y: ((1 - projected.y) / 2) * height };
+  }
+
   private hoverAt(side: SideId, pointer: ToolPointer): void {
+    if (side === 'target') this.showBrushCursor(pointer);
     const handle = this.handleAt(side, pointer);
     this.setHighlight({ marker: handle?.kind === 'marker' ? handle.index : null });
     this.parts.viewports[side].container.style.cursor = handle ? 'grab' : this.tool === 'orbit' ? '' : 'crosshair';
@@ -907,11 +968,11 @@ export class App implements ToolHost {
   private sideContentOf(side: SideId): SideContent {
     const job = this.job;
     if (side === 'target') {
-      return { assets: [{ role: 'body', ref: { uri: job.target_body.uri, ...bodyTexture(job.target_body.uri) } }], view: presetView(job.target_body.uri) };
+      return { assets: [{ role: 'body', ref: { uri: job.target_body.uri, ...bodyTexture(job.target_body) } }], view: presetView(job.target_body.uri) };
     }
     return {
       assets: [
-        { role: 'body', ref: { uri: job.source_body.uri, ...bodyTexture(job.source_body.uri) } },
+        { role: 'body', ref: { uri: job.source_body.uri, ...bodyTexture(job.source_body) } },
         ...job.garments.map((garment) => ({ role: 'garment' as const, ref: { ...garment } })),
       ],
     };
@@ -1021,14 +1082,27 @@ function contentKey(content: SideContent): string {
   return JSON.stringify([content.assets.map(({ role, ref }) => [role, ref.uri, ref.texture ?? null]), content.view ?? null]);
 }
 
-/** A preset body's display texture (spot.obj names no material: its preset gives the image). */
-function bodyTexture(uri: string): { texture?: string } {
+/**
+ * A body's display texture: the job's (`target_body.texture`), else a preset's for the same file
+ * (spot.obj names no material: its preset gives the image).
+ */
+function bodyTexture({ uri, texture }: MeshRef): { texture?: string } {
+  if (texture) return { texture };
   for (const preset of PRESETS) {
     for (const body of [preset.source.body, preset.target.body]) {
       if (body.uri === uri && body.texture) return { texture: body.texture };
     }
   }
   return {};
+}
+
+/**
+ * `job` with each body's texture as the view shows it where the job names none (a preset's image for
+ * its file), so the +body download wears what is on screen (issue 23: the cow lost spot.png).
+ */
+export function withShownBodyTextures(job: Job): Job {
+  const shown = (body: MeshRef): MeshRef => (body.texture ? body : { ...body, ...bodyTexture(body) });
+  return { ...job, source_body: shown(job.source_body), target_body: shown(job.target_body) };
 }
 
 function presetView(uri: string): SideContent['view'] {

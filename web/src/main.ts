@@ -619,6 +619,13 @@ for (const radio of document.querySelectorAll<HTMLInputElement>('input[name="hea
 }
 const showScale = element<HTMLInputElement>('#show-scale');
 showScale.addEventListener('change', () => app.setDisplay({ scaleField: showScale.checked }));
+const showWireframe = element<HTMLInputElement>('#show-wireframe');
+const setWireframe = (on: boolean) => {
+  showWireframe.checked = on;
+  for (const side of SIDES) viewports[side].wireframe = on;
+  document.body.dataset.wireframe = String(on);
+};
+showWireframe.addEventListener('change', () => setWireframe(showWireframe.checked));
 const legend = element<HTMLElement>('#legend');
 const dabCount = element<HTMLElement>('#dab-count');
 
@@ -713,6 +720,7 @@ const shortcuts: Shortcut[] = [
     for (const side of SIDES) viewports[side].frame();
   }),
   shortcut('S', 'share: put the job in a link', keys.plain('s'), () => void share()),
+  shortcut('W', 'wireframe: show the triangles\' edges, or the surfaces again', keys.plain('w'), () => setWireframe(!showWireframe.checked)),
   shortcut('?', 'show or hide this help', (e) => e.key === '?', toggleHelp),
 ];
 installShortcuts(shortcuts);

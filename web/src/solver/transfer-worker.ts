@@ -120,7 +120,8 @@ function heapFigures(): HeapFigures | undefined {
 
 /** Every file the job names, by the path `Transferer.transfer` will ask for. */
 async function jobFiles(request: TransferRequest): Promise<Map<string, Uint8Array>> {
-  let job: { source_body?: { uri?: unknown }; target_body?: { uri?: unknown }; garments?: { uri?: unknown }[] };
+  type BodyRef = { uri?: unknown; texture?: unknown };
+  let job: { source_body?: BodyRef; target_body?: BodyRef; garments?: { uri?: unknown }[] };
   try {
     job = JSON.parse(request.jobText);
   } catch {
@@ -144,5 +145,11 @@ async function jobFiles(request: TransferRequest): Promise<Map<string, Uint8Arra
       for (const side of await fetchSideFiles(url, uri, bytes)) files.set(folder + side.reference, side.bytes);
     }),
   );
+  // a body's own image (target_body.texture, issue 23), where it is a file: a data URI or a built-in
+  // name goes as it is
+  const textures = [job.source_body?.texture, job.target_body?.texture].filter(
+    (uri): uri is string => typeof uri === 'string' && ['png', 'jpg', 'jpeg'].includes(extensionOf(uri)) && !uri.startsWith('data:'),
+  );
+  await Promise.all([...new Set(textures)].filter((uri) => !files.has(uri)).map(async (uri) => files.set(uri, await fetchBytes(new URL(uri, request.baseUri).href, uri))));
   return files;
 }

@@ -1,5 +1,5 @@
 // The marker tool: click a point on the source, then its partner on the target; the pair is one
-// command. Drag a marker (on either side) to move it: one command per drag. A click on a marker
+// command. Drag a marker (on either side), by its dot or its label, to move it: one command per drag. A click on a marker
 // selects it (Delete removes it). Camera orbiting works as usual away from the markers.
 import type { JobSide, Vec3 } from '../job/job';
 import type { ToolHost } from './host';
@@ -11,19 +11,25 @@ export class MarkerTool extends Tool {
   pending: Vec3 | null = null;
   selected: number | null = null;
   private side: JobSide = 'source';
-  private grab: { index: number; from: Vec3; to: Vec3 | null } | null = null;
+  /** The marker being dragged; `offset` from the pointer to its dot, in pixels (a label is grabbed
+   * beside its dot: the dot keeps its place under the pointer, it does not jump to it). */
+  private grab: { index: number; from: Vec3; to: Vec3 | null; offset: ToolPointer } | null = null;
 
   constructor(private readonly host: ToolHost) {
     super();
   }
 
-  press(side: JobSide, pointer: ToolPointer): void {
+  /**
+   * A press at `pointer`; `label` when it is on marker `index`'s label, whose dot is `offset` pixels
+   * away (issue 23: dragging a label orbited the camera).
+   */
+  press(side: JobSide, pointer: ToolPointer, label?: { index: number; offset: ToolPointer }): void {
     this.side = side;
-    const handle = this.host.handleAt(side, pointer);
+    const handle = label ? { kind: 'marker' as const, index: label.index } : this.host.handleAt(side, pointer);
     if (handle?.kind === 'marker') {
       const marker = this.host.job.markers[handle.index];
       if (marker) {
-        this.grab = { index: handle.index, from: marker[side], to: null };
+        this.grab = { index: handle.index, from: marker[side], to: null, offset: label?.offset ?? { x: 0, y: 0 } };
         this.host.setOrbit(side, false);
       }
     } else {
@@ -85,7 +91,7 @@ export class MarkerTool extends Tool {
 
   protected override onDrag(pointer: ToolPointer): void {
     if (!this.grab) return;
-    const pick = this.host.pickBody(this.side, pointer);
+    const pick = this.host.pickBody(this.side, { x: pointer.x + this.grab.offset.x, y: pointer.y + this.grab.offset.y });
     if (!pick) return;
     this.grab.to = pick.position;
     this.host.previewMarker(this.grab.index, this.side, pick.position);

@@ -30,6 +30,7 @@ export function renderFigures(container: HTMLElement, meshes: { role: string; in
       block.dataset.mesh = info.name;
       const title = document.createElement('h3');
       title.textContent = `${info.name} (${role})`;
+      title.title = title.textContent;
       const list = document.createElement('dl');
       for (const [label, value] of figureRows(info)) {
         const term = document.createElement('dt');

@@ -2,8 +2,9 @@
 // `animated_glb` (garments and target body bound to the target's skeleton, with its animations) is
 // loaded with three's GLTFLoader; while a clip is chosen its skinned meshes replace the static target
 // body and result, and a timeline (clip list, play/pause, scrub) drives one AnimationMixer.
-import { type AnimationAction, type AnimationClip, AnimationMixer, type Group, type Object3D, SkinnedMesh, Vector3 } from 'three';
+import { type AnimationAction, type AnimationClip, AnimationMixer, type BufferAttribute, type Group, type InterleavedBufferAttribute, type Object3D, SkinnedMesh, Triangle, Vector3 } from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
+import type { PoseOf } from './annotations';
 import type { Viewport } from './viewport';
 
 /** The static objects the animated scene stands in for while a clip is chosen. */
@@ -23,6 +24,12 @@ export class AnimationPlayer {
   private lastTick = 0;
   private frame = 0;
   private loadToken = 0;
+  /** Each rest point's closest point on the body at rest, as its triangle's three render vertices
+   * and their weights, by "x,y,z" (a few dozen: markers, loop points; found once a clip). */
+  private nearest = new Map<string, { corners: [number, number, number]; weights: [number, number, number] }>();
+  /** Called with the body's pose after each change of clip or time (null: at rest); the app moves
+   * the target's markers and loops with it (issue 23). */
+  onPose: (poseOf: PoseOf) => void = () => {};
 
   constructor(
     private readonly viewport: Viewport,
@@ -48,10 +55,11 @@ export class AnimationPlayer {
     this.scrub.step = 'any';
     this.scrub.value = '0';
     this.scrub.style.flex = '1';
+    this.scrub.style.minWidth = '0'; // the time label stays in the panel (it was cut at the right)
     this.scrub.setAttribute('aria-label', 'Animation time');
     this.timeLabel = document.createElement('span');
     this.timeLabel.id = 'animation-time-label';
-    this.timeLabel.style.minWidth = '7em';
+    this.timeLabel.style.cssText = 'min-width:7em;white-space:nowrap;text-align:right';
     const label = document.createElement('span');
     label.textContent = 'Animation';
     this.panel.append(label, this.select, this.playButton, this.scrub, this.timeLabel);
@@ -122,7 +130,49 @@ export class AnimationPlayer {
     this.timeLabel.textContent = this.action ? `${time.toFixed(2)} / ${duration.toFixed(2)} s` : '';
     this.panel.dataset.time = time.toFixed(3);
     this.panel.dataset.garmentCentroid = this.garmentCentroid();
+    this.onPose(this.poseOf());
     this.viewport.requestRender();
+  }
+
+  /** The skinned target body of the chosen clip, or null at rest. */
+  private body(): SkinnedMesh | null {
+    if (!this.action || !this.scene) return null;
+    let body: SkinnedMesh | null = null;
+    this.scene.traverse((o) => {
+      if (!body && o instanceof SkinnedMesh && (o.name === 'target_body' || o.parent?.name === 'target_body')) body = o;
+    });
+    return body;
+  }
+
+  /**
+   * Where a rest point goes in the pose shown: its closest point on the body at rest, a triangle and
+   * barycentric weights, skinned (the triangle's corners posed, the weights kept), so a marker stays
+   * on the skinned surface. Null at rest.
+   */
+  poseOf(): PoseOf {
+    const body = this.body();
+    if (!body) return null;
+    this.scene?.updateMatrixWorld(true);
+    body.skeleton.update();
+    const geometry = body.geometry;
+    const position = geometry.getAttribute('position');
+    const index = geometry.getIndex();
+    const corner = new Vector3();
+    return (rest, out) => {
+      const key = `${rest.x},${rest.y},${rest.z}`;
+      let found = this.nearest.get(key);
+      if (!found) {
+        found = closestOnSurface(position, index, rest);
+        this.nearest.set(key, found);
+      }
+      out.set(0, 0, 0);
+      for (const [c, vertex] of found.corners.entries()) {
+        corner.fromBufferAttribute(position, vertex);
+        body.applyBoneTransform(vertex, corner);
+        out.addScaledVector(corner, found.weights[c] as number);
+      }
+      out.applyMatrix4(body.matrixWorld);
+    };
   }
 
   /** The posed centroid of the first garment (the first skinned mesh that is not the body), as
@@ -177,6 +227,8 @@ export class AnimationPlayer {
     this.mixer?.stopAllAction();
     this.mixer = null;
     this.clips = [];
+    this.nearest.clear();
+    this.onPose(null);
     if (this.scene) {
       this.viewport.scene.remove(this.scene);
       this.scene.traverse((o) => {
@@ -194,4 +246,33 @@ export class AnimationPlayer {
     this.panel.hidden = true;
     this.viewport.requestRender();
   }
+}
+
+/**
+ * The closest point to `point` on the triangles of `position` / `index` (a plain loop over the
+ * triangles: run once a point a clip, for a few dozen points), as its corners and barycentric weights.
+ */
+function closestOnSurface(
+  position: BufferAttribute | InterleavedBufferAttribute,
+  index: BufferAttribute | null,
+  point: Vector3,
+): { corners: [number, number, number]; weights: [number, number, number] } {
+  const triangles = index ? index.count / 3 : position.count / 3;
+  const at = (k: number) => (index ? index.getX(k) : k);
+  const triangle = new Triangle();
+  const closest = new Vector3();
+  const weights = new Vector3();
+  let best = { distance: Infinity, corners: [0, 0, 0] as [number, number, number], weights: [1, 0, 0] as [number, number, number] };
+  for (let t = 0; t < triangles; t++) {
+    const corners: [number, number, number] = [at(3 * t), at(3 * t + 1), at(3 * t + 2)];
+    triangle.a.fromBufferAttribute(position, corners[0]);
+    triangle.b.fromBufferAttribute(position, corners[1]);
+    triangle.c.fromBufferAttribute(position, corners[2]);
+    triangle.closestPointToPoint(point, closest);
+    const distance = closest.distanceToSquared(point);
+    if (distance >= best.distance) continue;
+    if (!triangle.getBarycoord(closest, weights)) continue; // a degenerate triangle
+    best = { distance, corners, weights: [weights.x, weights.y, weights.z] };
+  }
+  return best;
 }

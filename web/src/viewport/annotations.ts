@@ -65,6 +65,12 @@ export interface Highlight {
   loop: number | null;
 }
 
+/**
+ * Where a rest-pose point of the body is in the pose shown (an animation clip, issue 23), written into
+ * `out`; null while the body is at rest.
+ */
+export type PoseOf = ((rest: Vector3, out: Vector3) => void) | null;
+
 /** A handle under the pointer: which marker, or which point of which loop. */
 export type Handle = { kind: 'marker'; index: number } | { kind: 'loop-point'; index: number; at: number };
 
@@ -74,6 +80,10 @@ export class SideAnnotations {
   private readonly sphere = new SphereGeometry(1, 12, 8);
   private handles: { object: Mesh; handle: Handle }[] = [];
   private labelled: { element: HTMLElement; position: Vector3 }[] = [];
+  /** The rest-pose place of each drawn dot and label, and each loop line's rest polyline. */
+  private rest = new Map<Mesh | { position: Vector3 }, Vector3>();
+  private restLines: { line: LineLoop; points: Float32Array }[] = [];
+  private poseOf: PoseOf = null;
   /** Dot radius in model units (set from the body's size). */
   radius = 0.05;
 
@@ -134,6 +144,37 @@ export class SideAnnotations {
         this.handles.push({ object: dot, handle: { kind: 'loop-point', index: loop.index, at } });
       }
     }
+    for (const child of this.group.children) {
+      if (child instanceof Mesh) this.rest.set(child, child.position.clone());
+      if (child instanceof LineLoop) this.restLines.push({ line: child, points: Float32Array.from(child.geometry.getAttribute('position').array) });
+    }
+    for (const label of this.labelled) this.rest.set(label, label.position.clone());
+    if (this.poseOf) this.pose(this.poseOf);
+  }
+
+  /**
+   * Moves every dot, label and loop line with the body's pose (`poseOf`), or back to rest (null): a
+   * rigged target's markers follow its animation (issue 23).
+   */
+  pose(poseOf: PoseOf): void {
+    this.poseOf = poseOf;
+    for (const [object, rest] of this.rest) {
+      if (poseOf) poseOf(rest, object.position);
+      else object.position.copy(rest);
+    }
+    const point = new Vector3();
+    const posed = new Vector3();
+    for (const { line, points } of this.restLines) {
+      const attribute = line.geometry.getAttribute('position') as BufferAttribute;
+      for (let i = 0; i < attribute.count; i++) {
+        point.fromArray(points, 3 * i);
+        if (poseOf) poseOf(point, posed);
+        else posed.copy(point);
+        attribute.setXYZ(i, posed.x, posed.y, posed.z);
+      }
+      attribute.needsUpdate = true;
+      line.geometry.computeBoundingSphere();
+    }
   }
 
   /**
@@ -158,8 +199,10 @@ export class SideAnnotations {
   moveMarker(index: number, position: Vec3): void {
     const entry = this.handles.find((h) => h.handle.kind === 'marker' && h.handle.index === index);
     entry?.object.position.set(...position);
+    if (entry) this.rest.get(entry.object)?.set(...position);
     const label = this.labelled.find((l) => l.element.dataset.marker === String(index));
     label?.position.set(...position);
+    if (label) this.rest.get(label)?.set(...position);
   }
 
   /** Places the labels over their dots; called after each frame. */
@@ -194,6 +237,8 @@ export class SideAnnotations {
     }
     this.handles = [];
     this.labelled = [];
+    this.rest.clear();
+    this.restLines = [];
     this.labels.replaceChildren();
   }
 }

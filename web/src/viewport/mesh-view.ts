@@ -63,6 +63,17 @@ export class MeshView {
     return new MeshStandardMaterial({ ...common, roughness: role === 'garment' ? 0.85 : 0.7, metalness: 0 });
   }
 
+  /** Draws the triangles' edges only (the View panel's wireframe), or the surface. */
+  setWireframe(wireframe: boolean): void {
+    if (this.material.wireframe === wireframe) return;
+    this.material.wireframe = wireframe;
+    this.material.needsUpdate = true;
+  }
+
+  get wireframe(): boolean {
+    return this.material.wireframe;
+  }
+
   /** See-through (so the body under a garment can be picked and its loops seen), or solid. */
   setGhosted(ghosted: boolean): void {
     if (this.material.transparent === ghosted) return;

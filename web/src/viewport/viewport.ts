@@ -38,6 +38,7 @@ export class Viewport {
   private readonly warmMaterials: Material[] = [];
   private warmTarget: WebGLRenderTarget | null = null;
   private frameRequested = 0;
+  private showsWireframe = false;
   private readonly resizeObserver: ResizeObserver;
 
   constructor(
@@ -73,7 +74,19 @@ export class Viewport {
     return [...this.views];
   }
 
+  /** Every mesh view drawn as its edges (the View panel's wireframe), those added later too. */
+  get wireframe(): boolean {
+    return this.showsWireframe;
+  }
+
+  set wireframe(on: boolean) {
+    this.showsWireframe = on;
+    for (const view of this.views) view.setWireframe(on);
+    this.requestRender();
+  }
+
   add(view: MeshView): void {
+    view.setWireframe(this.showsWireframe);
     this.views.add(view);
     this.scene.add(view.object);
     this.requestRender();
