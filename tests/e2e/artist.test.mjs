@@ -234,6 +234,18 @@ describe('the artist\'s smaller needs (issue 23)', { timeout: 900_000 }, () => {
     assert.ok(off < 0.005, `a marker dot is ${(off * 100).toFixed(2)}% of the diagonal off the posed fox`);
     console.log(`# fox Walk 0.4 s: ${moved.length} of ${Object.keys(rest).length} target labels moved; dots at most ${(off * 100).toFixed(3)}% D off the posed body`);
     await page.screenshot({ path: join(SHOTS, 'issue23-6-markers-follow-animation-after.png') });
+    // the wireframe reaches the animated meshes too
+    const skinnedWireframes = () =>
+      page.evaluate(() => {
+        const out = [];
+        window.garmentApp.app.parts.viewports.target.scene.traverse((o) => o.isSkinnedMesh && out.push(o.material.wireframe));
+        return out;
+      });
+    assert.ok((await skinnedWireframes()).every((w) => w === false));
+    await page.keyboard.press('w');
+    const wired = await skinnedWireframes();
+    assert.ok(wired.length >= 2 && wired.every((w) => w === true), `the animated meshes' wireframe: ${wired}`);
+    await page.keyboard.press('w');
     await page.selectOption('#animation-clip', '');
     await page.evaluate(() => window.garmentApp.app.parts.viewports.target.nextFrame());
     const back = await labelPlaces(page);

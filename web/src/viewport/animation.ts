@@ -66,6 +66,7 @@ export class AnimationPlayer {
     if (getComputedStyle(viewport.container).position === 'static') viewport.container.style.position = 'relative';
     viewport.container.append(this.panel);
 
+    viewport.wireframeListeners.add((on) => this.setWireframe(on));
     this.select.addEventListener('change', () => this.choose(this.select.selectedIndex - 1));
     this.playButton.addEventListener('click', () => this.setPlaying(!this.playing));
     this.scrub.addEventListener('input', () => {
@@ -94,6 +95,7 @@ export class AnimationPlayer {
     this.scene.traverse((o) => {
       if (o instanceof SkinnedMesh) o.frustumCulled = false; // the rest pose bounds do not hold the clip
     });
+    this.setWireframe(this.viewport.wireframe);
     this.clips = gltf.animations;
     this.mixer = new AnimationMixer(this.scene);
     this.viewport.scene.add(this.scene);
@@ -132,6 +134,16 @@ export class AnimationPlayer {
     this.panel.dataset.garmentCentroid = this.garmentCentroid();
     this.onPose(this.poseOf());
     this.viewport.requestRender();
+  }
+
+  /** The animated meshes drawn as their edges (the View panel's wireframe), or as surfaces. */
+  private setWireframe(on: boolean): void {
+    this.scene?.traverse((o) => {
+      if (!(o instanceof SkinnedMesh)) return;
+      for (const material of Array.isArray(o.material) ? o.material : [o.material]) {
+        if ('wireframe' in material) (material as { wireframe: boolean }).wireframe = on;
+      }
+    });
   }
 
   /** The skinned target body of the chosen clip, or null at rest. */

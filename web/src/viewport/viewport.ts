@@ -82,8 +82,12 @@ export class Viewport {
   set wireframe(on: boolean) {
     this.showsWireframe = on;
     for (const view of this.views) view.setWireframe(on);
+    for (const listener of this.wireframeListeners) listener(on);
     this.requestRender();
   }
+
+  /** Told when the wireframe is switched (the animated result's meshes follow it). */
+  readonly wireframeListeners = new Set<(on: boolean) => void>();
 
   add(view: MeshView): void {
     view.setWireframe(this.showsWireframe);
