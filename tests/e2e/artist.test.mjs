@@ -124,6 +124,12 @@ describe('the artist\'s smaller needs (issue 23)', { timeout: 900_000 }, () => {
     await page.screenshot({ path: join(SHOTS, 'issue23-6-label-drag-after.png') });
     await page.click('#undo');
     assert.equal(await page.evaluate(() => window.garmentApp.jobJson()), before.job);
+    // the wheel over a label still zooms
+    const distance0 = await page.evaluate(() => { const v = window.garmentApp.app.parts.viewports.target; return v.camera.position.distanceTo(v.controls.target); });
+    const label = await page.locator(`[data-testid="labels-target"] .marker-label[data-marker="${spot.index}"]`).boundingBox();
+    await page.mouse.move(label.x + label.width / 2, label.y + label.height / 2);
+    await page.mouse.wheel(0, 300);
+    await page.waitForFunction((d) => { const v = window.garmentApp.app.parts.viewports.target; return Math.abs(v.camera.position.distanceTo(v.controls.target) - d) > 1e-3; }, distance0, { timeout: 10_000 });
     assert.deepEqual(problems, []);
   });
 

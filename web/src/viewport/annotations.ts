@@ -94,6 +94,16 @@ export class SideAnnotations {
     this.labels.className = 'labels';
     this.labels.dataset.testid = `labels-${side}`;
     container.append(this.labels);
+    // A label takes the pointer (a left drag moves its marker); the wheel and the other buttons still
+    // reach the camera's controls on the canvas under it, so zooming or panning over a label works.
+    const toCanvas = (event: WheelEvent | PointerEvent) => {
+      const canvas = container.querySelector('canvas');
+      if (!canvas || (event instanceof PointerEvent && event.button === 0)) return;
+      event.preventDefault();
+      canvas.dispatchEvent(event instanceof WheelEvent ? new WheelEvent('wheel', event) : new PointerEvent(event.type, event));
+    };
+    this.labels.addEventListener('wheel', toCanvas, { passive: false });
+    this.labels.addEventListener('pointerdown', toCanvas);
   }
 
   /** Redraws everything from scratch (a few dozen objects: cheaper to rebuild than to diff). */
