@@ -378,7 +378,16 @@ fn symmetry_plane(body: &Body) -> Result<(DVec3, DVec3, f64)> {
             // the score: the 80th percentile (a median lets a front-back half-symmetry of a walking
             // quadruped win over its true left-right plane on the zoo)
             residual = r[r.len() * 4 / 5];
-            let keep = 2.0 * residual.max(1e-9 * body.diagonal);
+            // the fit: the pairs within the median residual. A walking quadruped's swung legs and a
+            // turned head are a third or more of its surface; fitting on the pairs within twice the
+            // 80th percentile let them lean the plane. Measured on the zoo (tests/it/suggest.rs,
+            // median marker error in % D, before -> after): dachshund walking 10.6 -> 0.9, cow walking
+            // 15.0 -> 4.7, pig walking 35.9 -> 20.2, horse walking 42.1 -> 34.9, the greyhound walking
+            // found (33%, confidence flagged low) where it was refused; every standing, sitting,
+            // crouching and grazing case the same to 0.05 percentage point; the dog with its head
+            // turned 37.8 -> 36.1 (its worst marker 65 -> 77). The 60th percentile gave the cow walking
+            // 1.8 but the pig 40.6.
+            let keep = r[r.len() / 2].max(1e-9 * body.diagonal);
             let mut scatter = DMat3::ZERO;
             let (mut mid, mut count) = (DVec3::ZERO, 0.0);
             for &(p, q, e) in &pairs {
