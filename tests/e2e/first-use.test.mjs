@@ -296,9 +296,16 @@ describe('the app as a new user meets it (issue 23)', { timeout: 900_000 }, () =
     await waitReady(page);
     await page.click('#annotations-clear-new');
     await page.keyboard.press('m');
+    // Offsets from the view's centre in pixels of a view 550 px high; the camera frames each body to
+    // the view's height, so they are scaled by it (the figures panels under the views change it).
+    // Each point must be on the body (the app's own pick): a miss is named, not a lost marker.
     const at = async (side, dx, dy) => {
       const box = await page.locator(`[data-testid="viewport-${side}"]`).boundingBox();
-      return { x: box.x + box.width / 2 + dx, y: box.y + box.height / 2 + dy };
+      const scale = box.height / 550;
+      const local = { x: box.width / 2 + dx * scale, y: box.height / 2 + dy * scale };
+      const onBody = await page.evaluate(([s, p]) => Boolean(window.garmentApp.app.pickBody(s, p)), [side, local]);
+      assert.ok(onBody, `the click at (${dx}, ${dy}) on the ${side} view misses its body`);
+      return { x: box.x + local.x, y: box.y + local.y };
     };
     // head, chest, belly, hip on the human; head, chest, belly, rump on the fox (its head to the left in this view)
     const pairs = [
