@@ -7,6 +7,7 @@ import assert from 'node:assert/strict';
 import { readFileSync, readdirSync } from 'node:fs';
 import { join } from 'node:path';
 import { describe, test } from 'node:test';
+import validator from 'gltf-validator';
 import { dropFiles, openApp, repoDir, withAppServer } from './harness.mjs';
 
 const jobOf = (page) => page.evaluate(() => JSON.parse(window.garmentApp.jobJson()));
@@ -136,7 +137,7 @@ describe('the app as a new user meets it (issue 23)', { timeout: 900_000 }, () =
     await page.close();
   });
 
-  test('every preset in public/presets/ is in the Demo menu and opens with its markers and loops, and transfers', async () => {
+  test('every preset in public/presets/ is in the Demo menu, opens with its markers and loops, transfers, and downloads what is on screen, valid', async () => {
     const files = readdirSync(PRESET_DIR).filter((name) => name.endsWith('.job.json'));
     const { page, ready, errors, problems } = await openApp(server.browser.context, server.vite.url);
     assert.equal(ready, 'true', errors);
@@ -167,6 +168,15 @@ describe('the app as a new user meets it (issue 23)', { timeout: 900_000 }, () =
         console.log(`# ${id}: transferred in ${Date.now() - started} ms (browser, this machine)`);
         assert.equal(await page.evaluate(() => window.garmentApp.app.hasResult), true);
       }
+      // the download, with the body: the file the view shows (garments, then the body: SPEC 3),
+      // clean by the Khronos validator
+      await page.check('#export-with-body');
+      const shown = await shownVertexCounts(page);
+      const downloaded = await downloadResult(page);
+      assert.deepEqual(glbVertexCounts(downloaded), [...shown.slice(1), shown[0]], `${id}: the download's meshes against the view's ${shown}`);
+      const report = await validator.validateBytes(new Uint8Array(downloaded), { maxIssues: 50 });
+      assert.equal(report.issues.numErrors, 0, `${id}: ${JSON.stringify(report.issues.messages.filter((m) => m.severity === 0))}`);
+      console.log(`# ${id}: download ${glbVertexCounts(downloaded).join(' + ')} vertices, as shown, 0 validator errors`);
     }
     assert.equal(opened.size, files.length, `opened ${[...opened]}`);
     assert.deepEqual(problems, []);
