@@ -1,9 +1,9 @@
 //! The job file (`*.job.json`, SPEC section 2, version 1): parsed strictly, so a typo is an error
 //! that names the key rather than a silently ignored option.
 //!
-//! Defaults of the optional keys: `markers`, `loops`, `texture_weights` empty; `options` all default
-//! (`JobOptions`); a loop's `measure` is `geodesic`; a garment's or a body's `texture` is none (a body
-//! then keeps its file's own).
+//! Defaults of the optional keys: `markers`, `loops`, `texture_weights`, a garment's `seams` empty;
+//! `options` all default (`JobOptions`); a loop's `measure` is `geodesic`; a garment's or a body's
+//! `texture` is none (a body then keeps its file's own).
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -28,13 +28,19 @@ pub struct MeshRef {
     pub texture: Option<String>,
 }
 
-/// A garment: its mesh and optional texture (a file, a data URI, or a built-in name).
+/// A garment: its mesh, optional texture (a file, a data URI, or a built-in name) and the seams the
+/// user marked on it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GarmentRef {
     pub uri: String,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub texture: Option<String>,
+    /// Extra cut lines for the sewing pattern, each a polyline of points in the garment's own
+    /// coordinates (as loaded), snapped to the nearest garment vertex; consecutive points are joined
+    /// by the shortest edge path (`pattern::user_seams`). Default none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub seams: Vec<Vec<[f64; 3]>>,
 }
 
 /// A marker pair in each model's own coordinates. `target` may be left out: the transfer then
@@ -179,6 +185,16 @@ impl Job {
         self.options.fitting.check().map_err(|why| Error::input(format!("{name}: options.fitting.{why}")))?;
         if let Some(units) = self.options.units.filter(|u| !(u.is_finite() && *u > 0.0)) {
             return Err(Error::input(format!("{name}: options.units is {units}: it takes metres per model unit, a number > 0 (0.01 for a model in centimetres)")));
+        }
+        for (g, garment) in self.garments.iter().enumerate() {
+            for (k, seam) in garment.seams.iter().enumerate() {
+                if seam.len() < 2 {
+                    return Err(Error::input(format!("{name}: garment {g} seam {k} has {} point(s); a seam needs at least 2", seam.len())));
+                }
+                if let Some(p) = seam.iter().position(|p| !finite(p)) {
+                    return Err(Error::input(format!("{name}: garment {g} seam {k} point {p} has a non-finite coordinate")));
+                }
+            }
         }
         for (k, d) in self.texture_weights.iter().enumerate() {
             if d.garment >= self.garments.len() {

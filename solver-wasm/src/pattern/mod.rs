@@ -21,6 +21,10 @@
 //!   so every panel ends within the bounds. Halving cuts more than the bounds need (often one half
 //!   was fine), so then neighbouring panels of one chart are joined again, smallest pairs first,
 //!   wherever the joined panel (with its own darts) is within the bounds, until none joins.
+//! - **The user's seams** (`user_seams.rs`, the job's `garments[i].seams`): garment edge paths cut
+//!   like chart boundaries before the panels are formed: no chart, halving piece or join crosses
+//!   them, and a panel's vertices on one are parted into the fans it divides, so a seam across a
+//!   panel makes two panels and one that ends inside a panel is a slit (its banks sewn as a seam).
 //! - **Seams** (`seams.rs`) are the 3D edges whose two triangles lie in different panels (or on both
 //!   sides of a chart's own cut, or a dart's two legs), in chains of edges that meet end to end between the same
 //!   two panels, ended at a dart's point and at a dart's mouth on the other side. Each chain gets a
@@ -71,11 +75,13 @@ mod dart;
 mod layout;
 mod seams;
 mod sheet;
+pub mod user_seams;
 pub use dart::Dart;
 use layout::lay_out;
 pub use layout::Packing;
 use seams::seams;
 pub use sheet::{marks, pdf, svg, Mark, Paper};
+use user_seams::{corner_sides, is_cut, Cuts};
 
 /// What the pattern is made with.
 #[derive(Debug, Clone, PartialEq)]
@@ -106,6 +112,9 @@ pub struct PatternOptions {
     pub max_cut_depth: usize,
     /// How the panels are laid out on the sheet. Default `Packing::Skyline`.
     pub packing: Packing,
+    /// Seams the user marked: garment vertex paths (`user_seams::seam_paths`), cut like the chart
+    /// boundaries before the panels are formed. Default none.
+    pub seams: Vec<Vec<u32>>,
 }
 
 impl PatternOptions {
@@ -122,6 +131,7 @@ impl PatternOptions {
             min_panel_triangles: 2,
             max_cut_depth: 0,
             packing: Packing::Skyline,
+            seams: Vec::new(),
         }
     }
 }
@@ -205,7 +215,8 @@ pub struct Pattern {
 }
 
 /// The panels (UV charts) of `garment`: per triangle its chart, numbered in order of first triangle.
-fn charts(garment: &Mesh) -> Vec<u32> {
+/// Two triangles across one of the user's `cuts` are in different charts unless joined elsewhere.
+fn charts(garment: &Mesh, cuts: &Cuts) -> Vec<u32> {
     let mut parent: Vec<u32> = (0..garment.triangle_count() as u32).collect();
     fn find(parent: &mut [u32], mut a: u32) -> u32 {
         while parent[a as usize] != a {
@@ -220,6 +231,9 @@ fn charts(garment: &Mesh) -> Vec<u32> {
         for k in 0..3 {
             let (a, b) = (w[k], w[(k + 1) % 3]);
             let key = (a.min(b), a.max(b));
+            if is_cut(garment, cuts, a, b) {
+                continue;
+            }
             if let Some(&g) = seen.get(&key) {
                 let (ra, rb) = (find(&mut parent, f as u32), find(&mut parent, g));
                 parent[ra as usize] = rb;
@@ -262,16 +276,17 @@ pub fn make_pattern(garment: &Mesh, positions: &[DVec3], options: &PatternOption
         return Err(Error::input(format!("pattern: {} has {} vertices, the positions given {}", garment.name, garment.vertex_count(), positions.len())));
     }
     let metres: Vec<DVec3> = positions.iter().map(|&p| p * options.metres_per_unit).collect();
-    let chart = charts(garment);
+    let cuts = user_seams::cut_edges(garment, &options.seams)?;
+    let chart = charts(garment, &cuts);
     let count = chart.iter().copied().max().map_or(0, |c| c as usize + 1);
     let mut panels = Vec::with_capacity(count);
     // each chart flattened; a panel the flattening distorts past the bounds cut in two, and again
     let mut work: Vec<(Vec<u32>, usize)> = (0..count).map(|c| ((0..garment.triangle_count() as u32).filter(|&f| chart[f as usize] == c as u32).collect(), 0)).collect();
     while let Some((faces, depth)) = work.pop() {
-        let panel = flatten_panel(garment, &metres, &faces, options)?;
+        let panel = flatten_panel(garment, &metres, &faces, &cuts, options)?;
         let depth_left = options.cut_to_bounds || depth < options.max_cut_depth;
         if excess(&panel.figures, options) > 1.0 && depth_left && faces.len() >= 2 * options.min_panel_triangles {
-            let halves = split(garment, &metres, &faces);
+            let halves = split(garment, &metres, &faces, &cuts);
             if halves.len() > 1 {
                 work.extend(halves.into_iter().map(|h| (h, depth + 1)));
                 continue;
@@ -280,7 +295,7 @@ pub fn make_pattern(garment: &Mesh, positions: &[DVec3], options: &PatternOption
         panels.push(panel);
     }
     if options.cut_to_bounds {
-        panels = merge_within_bounds(garment, &metres, panels, options)?;
+        panels = merge_within_bounds(garment, &metres, panels, &cuts, options)?;
     }
     // names by size: the largest panels first (a stable sort keeps the order of equals)
     panels.sort_by_key(|p| std::cmp::Reverse(p.faces.len()));
@@ -295,7 +310,7 @@ pub fn make_pattern(garment: &Mesh, positions: &[DVec3], options: &PatternOption
 /// Halving cuts where only a part of a panel was past the bounds: neighbouring panels of one chart
 /// (sharing a chart edge) joined again, smallest pairs first, wherever the joined panel (with its own
 /// darts) is within the bounds; until no pair joins.
-fn merge_within_bounds(garment: &Mesh, metres: &[DVec3], mut panels: Vec<Panel>, options: &PatternOptions) -> Result<Vec<Panel>> {
+fn merge_within_bounds(garment: &Mesh, metres: &[DVec3], mut panels: Vec<Panel>, cuts: &Cuts, options: &PatternOptions) -> Result<Vec<Panel>> {
     loop {
         let mut owner: HashMap<u32, usize> = HashMap::new();
         for (k, p) in panels.iter().enumerate() {
@@ -308,7 +323,9 @@ fn merge_within_bounds(garment: &Mesh, metres: &[DVec3], mut panels: Vec<Panel>,
             let w = garment.triangle_uvs[f as usize];
             for e in 0..3 {
                 let (a, b) = (w[e], w[(e + 1) % 3]);
-                by_edge.entry((a.min(b), a.max(b))).or_default().push(k);
+                if !is_cut(garment, cuts, a, b) {
+                    by_edge.entry((a.min(b), a.max(b))).or_default().push(k);
+                }
             }
         }
         let mut pairs: Vec<(usize, usize)> = by_edge.values().filter(|o| o.len() == 2 && o[0] != o[1]).map(|o| (o[0].min(o[1]), o[0].max(o[1]))).collect();
@@ -324,7 +341,7 @@ fn merge_within_bounds(garment: &Mesh, metres: &[DVec3], mut panels: Vec<Panel>,
             let mut faces = panels[a].faces.clone();
             faces.extend_from_slice(&panels[b].faces);
             faces.sort_unstable();
-            let panel = flatten_panel(garment, metres, &faces, options)?;
+            let panel = flatten_panel(garment, metres, &faces, cuts, options)?;
             if excess(&panel.figures, options) <= 1.0 {
                 panels[a] = panel;
                 gone[b] = true;
@@ -344,7 +361,7 @@ fn merge_within_bounds(garment: &Mesh, metres: &[DVec3], mut panels: Vec<Panel>,
 
 /// `faces` cut in two across their longest extent (the plane through the median of the triangles'
 /// centres, across their principal axis), each side in its pieces joined through edges.
-fn split(garment: &Mesh, metres: &[DVec3], faces: &[u32]) -> Vec<Vec<u32>> {
+fn split(garment: &Mesh, metres: &[DVec3], faces: &[u32], cuts: &Cuts) -> Vec<Vec<u32>> {
     let centres: Vec<DVec3> = faces.iter().map(|&f| garment.triangles[f as usize].iter().map(|&v| metres[v as usize]).sum::<DVec3>() / 3.0).collect();
     let mean = centres.iter().sum::<DVec3>() / centres.len().max(1) as f64;
     // principal axis by power iteration on the covariance
@@ -367,20 +384,22 @@ fn split(garment: &Mesh, metres: &[DVec3], faces: &[u32]) -> Vec<Vec<u32>> {
     let mut pieces = Vec::new();
     for side in [false, true] {
         let members: Vec<u32> = faces.iter().zip(&projections).filter(|(_, &t)| (t >= median) == side).map(|(&f, _)| f).collect();
-        pieces.extend(edge_connected(garment, &members));
+        pieces.extend(edge_connected(garment, &members, cuts));
     }
     pieces.retain(|p| !p.is_empty());
     pieces
 }
 
-/// `faces` in the pieces joined through edges of the UV chart (shared wedges).
-fn edge_connected(garment: &Mesh, faces: &[u32]) -> Vec<Vec<u32>> {
+/// `faces` in the pieces joined through edges of the UV chart (shared wedges) that are not cut.
+fn edge_connected(garment: &Mesh, faces: &[u32], cuts: &Cuts) -> Vec<Vec<u32>> {
     let mut by_edge: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
     for (k, &f) in faces.iter().enumerate() {
         let w = garment.triangle_uvs[f as usize];
         for e in 0..3 {
             let (a, b) = (w[e], w[(e + 1) % 3]);
-            by_edge.entry((a.min(b), a.max(b))).or_default().push(k);
+            if !is_cut(garment, cuts, a, b) {
+                by_edge.entry((a.min(b), a.max(b))).or_default().push(k);
+            }
         }
     }
     let mut piece = vec![usize::MAX; faces.len()];
@@ -398,7 +417,7 @@ fn edge_connected(garment: &Mesh, faces: &[u32]) -> Vec<Vec<u32>> {
             let w = garment.triangle_uvs[faces[k] as usize];
             for e in 0..3 {
                 let (a, b) = (w[e], w[(e + 1) % 3]);
-                for &j in &by_edge[&(a.min(b), a.max(b))] {
+                for &j in by_edge.get(&(a.min(b), a.max(b))).into_iter().flatten() {
                     if piece[j] == usize::MAX {
                         piece[j] = id;
                         stack.push(j);
@@ -414,16 +433,19 @@ fn edge_connected(garment: &Mesh, faces: &[u32]) -> Vec<Vec<u32>> {
 
 /// One panel of `faces`, flattened, with the darts it needs (at most `options.max_darts`); named once
 /// all panels are known (`make_pattern`).
-fn flatten_panel(garment: &Mesh, metres: &[DVec3], faces: &[u32], options: &PatternOptions) -> Result<Panel> {
-    // panel vertices: the chart's wedges
-    let mut local: HashMap<u32, u32> = HashMap::new();
+fn flatten_panel(garment: &Mesh, metres: &[DVec3], faces: &[u32], cuts: &Cuts, options: &PatternOptions) -> Result<Panel> {
+    // panel vertices: the chart's wedges, a wedge on a user's cut parted into the fans it divides
+    let sides = corner_sides(garment, faces, cuts);
+    let mut local: HashMap<(u32, u32), u32> = HashMap::new();
     let mut wedges: Vec<u32> = Vec::new();
     let mut triangles: Vec<[u32; 3]> = faces
         .iter()
-        .map(|&f| {
-            garment.triangle_uvs[f as usize].map(|w| {
-                *local.entry(w).or_insert_with(|| {
-                    wedges.push(w);
+        .zip(&sides)
+        .map(|(&f, side)| {
+            let w = garment.triangle_uvs[f as usize];
+            [0, 1, 2].map(|k| {
+                *local.entry((w[k], side[k])).or_insert_with(|| {
+                    wedges.push(w[k]);
                     wedges.len() as u32 - 1
                 })
             })

@@ -11,6 +11,7 @@ use crate::support::shirt_on_the_cow;
 use garment_solver::import::read_mesh;
 use garment_solver::job::Job;
 use garment_solver::mesh::Mesh;
+use garment_solver::pattern::user_seams::seam_paths;
 use garment_solver::pattern::{figures, make_pattern, pdf, svg, Packing, Paper, Pattern, PatternOptions, SeamSide};
 use glam::{DVec2, DVec3};
 
@@ -302,4 +303,123 @@ fn the_panels_scale_with_the_units() {
     for (k, (m, cm)) in metre.iter().zip(&centimetre).enumerate() {
         assert!((cm / m / 0.01 - 1.0).abs() < 1e-3, "panel {}: {cm} m at 0.01 m a unit, {m} m at 1 m", k + 1);
     }
+}
+
+/// A user seam across a flat sheet (the job's `garments[i].seams`) splits its one panel in two,
+/// joined by one seam whose sides are the seam's garment edges at their length; a seam from the rim
+/// to the middle is a slit: one panel, sewn to itself along the slit; a closed one inside it cuts
+/// out a patch. All sew back.
+#[test]
+fn a_user_seam_across_a_panel_splits_it_one_into_it_is_a_slit_a_closed_one_a_patch() {
+    let flat: Shape = |u: f64, v: f64| DVec3::new(u, v, 0.0);
+    let sheet = read_mesh("sheet.obj", sheet_obj(&flat, 16).as_bytes(), &|_| None).expect("sheet");
+    let plain = make_pattern(&sheet, &sheet.positions, &PatternOptions::new(0.5)).expect("pattern");
+    assert_eq!(plain.panels.len(), 1, "a flat sheet is one panel");
+    // across: from the left edge to the right at v = 0 (a grid row: 16 edges), a middle point on the way
+    let across = seam_paths(&sheet, &sheet.positions, 0, &[vec![[-1.0, 0.0, 0.0], [0.1, 0.0, 0.0], [1.0, 0.0, 0.0]]]).expect("seam");
+    assert_eq!(across[0].len(), 17, "the shortest edge path along the row");
+    let cut = make_pattern(&sheet, &sheet.positions, &PatternOptions { seams: across.clone(), ..PatternOptions::new(0.5) }).expect("pattern");
+    assert_eq!(cut.panels.len(), plain.panels.len() + 1, "the seam splits the panel");
+    assert_sews_back("sheet cut across", &cut, &sheet, &sheet.positions, 0.5);
+    assert_eq!(cut.seams.len(), 1);
+    let seam = &cut.seams[0];
+    let garment_chain: Vec<u32> = seam.sides[0].chain.iter().map(|&v| cut.panels[seam.sides[0].panel].vertices[v as usize]).collect();
+    let mut along = across[0].clone();
+    if garment_chain.first() != along.first() {
+        along.reverse();
+    }
+    assert_eq!(garment_chain, along, "the seam is the marked path");
+    for side in &seam.sides {
+        assert!((side.length - 1.0).abs() < 1e-9, "2 model units at 0.5 m: {} m", side.length);
+    }
+    assert!(seam.ease() < 1e-9, "equal lengths: ease {}", seam.ease());
+    // into the middle: a slit, one panel, its two banks sewn to each other
+    let slit = seam_paths(&sheet, &sheet.positions, 0, &[vec![[-1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]]).expect("seam");
+    let slit_pattern = make_pattern(&sheet, &sheet.positions, &PatternOptions { seams: slit, ..PatternOptions::new(0.5) }).expect("pattern");
+    assert_eq!(slit_pattern.panels.len(), 1, "a slit does not part the panel");
+    assert_sews_back("sheet with a slit", &slit_pattern, &sheet, &sheet.positions, 0.5);
+    let banks = slit_pattern.seams.iter().find(|s| s.sides.iter().all(|side| side.panel == 0 && (side.length - 0.5).abs() < 1e-9));
+    assert!(banks.is_some(), "the slit's banks are a seam of 0.5 m a side: {:?}", slit_pattern.seams.iter().map(|s| [s.sides[0].length, s.sides[1].length]).collect::<Vec<_>>());
+    // closed, inside the sheet: the square it rings becomes a panel of its own, its rim sewn all round
+    let ring = seam_paths(&sheet, &sheet.positions, 0, &[vec![[-0.5, -0.5, 0.0], [0.5, -0.5, 0.0], [0.5, 0.5, 0.0], [-0.5, 0.5, 0.0], [-0.5, -0.5, 0.0]]]).expect("seam");
+    let patch = make_pattern(&sheet, &sheet.positions, &PatternOptions { seams: ring, ..PatternOptions::new(0.5) }).expect("pattern");
+    assert_eq!(patch.panels.len(), 2, "a closed seam cuts out a patch");
+    assert_sews_back("sheet with a patch", &patch, &sheet, &sheet.positions, 0.5);
+    let sewn: f64 = patch.seams.iter().map(|s| s.sides[0].length).sum();
+    assert!((sewn - 2.0).abs() < 1e-9, "the patch's rim, 4 x 0.5 m, is sewn: {sewn} m");
+}
+
+/// On the shirt moved onto the cow, its charts as cut: a seam marked across the front (between two
+/// points of its rim) makes five panels of the four, and the seam's edges are sewn between panels.
+#[test]
+fn a_user_seam_across_the_shirt_adds_a_panel() {
+    let (_, shirt, positions) = shirt_on_the_cow::shirt_on_the_cow();
+    let options = PatternOptions { max_darts: 0, cut_to_bounds: false, ..PatternOptions::new(1.0) };
+    let charts = make_pattern(&shirt, &positions, &options).expect("pattern");
+    // two rim points of the largest chart, half its rim apart, on the source garment
+    let panel = &charts.panels[0];
+    let rim = panel.rims.iter().max_by_key(|r| r.len()).expect("a rim");
+    let ends = [rim[0], rim[rim.len() / 2]].map(|v| shirt.positions[panel.vertices[v as usize] as usize].to_array());
+    let paths = seam_paths(&shirt, &shirt.positions, 0, &[ends.to_vec()]).expect("seam");
+    let cut = make_pattern(&shirt, &positions, &PatternOptions { seams: paths.clone(), ..options }).expect("pattern");
+    println!("shirt on cow, a user seam of {} edges: {} panels, {} seams", paths[0].len() - 1, cut.panels.len(), cut.seams.len());
+    assert_eq!(cut.panels.len(), charts.panels.len() + 1, "the seam parts the front");
+    let covered: usize = cut.panels.iter().map(|p| p.triangles.len()).sum();
+    assert_eq!(covered, shirt.triangle_count());
+    // every edge of the marked path is on a seam or an opening of the cut pattern
+    let mut sewn: std::collections::HashSet<(u32, u32)> = std::collections::HashSet::new();
+    for seam in &cut.seams {
+        let side = &seam.sides[0];
+        let chain: Vec<u32> = side.chain.iter().map(|&v| cut.panels[side.panel].vertices[v as usize]).collect();
+        sewn.extend(chain.windows(2).map(|w| (w[0].min(w[1]), w[0].max(w[1]))));
+    }
+    for (p, chain, _) in &cut.openings {
+        let chain: Vec<u32> = chain.iter().map(|&v| cut.panels[*p].vertices[v as usize]).collect();
+        sewn.extend(chain.windows(2).map(|w| (w[0].min(w[1]), w[0].max(w[1]))));
+    }
+    for w in paths[0].windows(2) {
+        assert!(sewn.contains(&(w[0].min(w[1]), w[0].max(w[1]))), "edge {:?} of the user seam is cut", w);
+    }
+}
+
+/// A job's user seams are checked where it is read (fewer than two points, a non-finite point) and
+/// where they meet the garment (a point off it, two points on pieces no path joins), each error
+/// naming the garment, the seam and what is wrong.
+#[test]
+fn bad_user_seams_are_refused_naming_the_garment_and_the_seam() {
+    let job = |seams: &str| {
+        format!(r#"{{"version": 1, "source_body": {{"uri": "b.obj"}}, "garments": [{{"uri": "g.obj"}}, {{"uri": "s.obj", "seams": {seams}}}], "target_body": {{"uri": "t.obj"}}}}"#)
+    };
+    let ok = Job::parse(&job("[[[0, 0, 0], [1, 0, 0]]]"), "j.job.json").expect("a seam of two points");
+    assert_eq!(ok.garments[1].seams, vec![vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]]);
+    let error = Job::parse(&job("[[[0, 0, 0], [1, 0, 0]], [[0, 0, 0]]]"), "j.job.json").unwrap_err().to_string();
+    assert!(error.contains("garment 1 seam 1") && error.contains("at least 2"), "{error}");
+    let error = Job::parse(&job("[[[0, 0, 0], [1, 0, 0, 2]]]"), "j.job.json").unwrap_err().to_string();
+    assert!(error.contains("j.job.json"), "{error}");
+    let unknown = r#"{"version": 1, "source_body": {"uri": "b.obj"}, "garments": [{"uri": "g.obj", "seam": []}], "target_body": {"uri": "t.obj"}}"#;
+    let error = Job::parse(unknown, "j.job.json").unwrap_err().to_string();
+    assert!(error.contains("seam"), "an unknown key is named: {error}");
+    // against the garment: two sheets side by side, apart
+    let flat: Shape = |u: f64, v: f64| DVec3::new(u, v, 0.0);
+    let one = sheet_obj(&flat, 4);
+    let shifted: Shape = |u: f64, v: f64| DVec3::new(u + 3.0, v, 0.0);
+    let mut two = one.clone();
+    let offset = (4 + 1) * (4 + 1);
+    for line in sheet_obj(&shifted, 4).lines() {
+        match line.split_once(' ') {
+            Some(("f", rest)) => {
+                let corners: Vec<String> =
+                    rest.split(' ').map(|c| c.split('/').map(|i| (i.parse::<usize>().unwrap_or(0) + offset).to_string()).collect::<Vec<_>>().join("/")).collect();
+                two.push_str(&format!("f {}\n", corners.join(" ")));
+            }
+            _ => two.push_str(&format!("{line}\n")),
+        }
+    }
+    let sheets = read_mesh("two.obj", two.as_bytes(), &|_| None).expect("two sheets");
+    let error = seam_paths(&sheets, &sheets.positions, 1, &[vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]], vec![[0.0, 0.0, 0.0], [0.0, 0.0, 1.0]]]).unwrap_err().to_string();
+    assert!(error.contains("garment 1") && error.contains("seam 1") && error.contains("point 1") && error.contains("off the garment"), "{error}");
+    let error = seam_paths(&sheets, &sheets.positions, 0, &[vec![[1.0, 0.0, 0.0], [3.0, 0.0, 0.0]]]).unwrap_err().to_string();
+    assert!(error.contains("seam 0") && error.contains("points 0 and 1") && error.contains("not joined"), "{error}");
+    let error = seam_paths(&sheets, &sheets.positions, 0, &[vec![[1.0, 0.0, 0.0], [1.01, 0.0, 0.0]]]).unwrap_err().to_string();
+    assert!(error.contains("snap to vertex"), "{error}");
 }
