@@ -169,14 +169,16 @@ function pattern(args) {
     return value;
   };
   let units = options.units === undefined ? undefined : number(options.units, '--units (metres per model unit)');
-  if (units === undefined && options.job) {
+  let jobFile;
+  if (options.job) {
     let job;
     try {
       job = JSON.parse(fs.readFileSync(options.job, 'utf8'));
     } catch (error) {
       throw new Error(`${options.job}: cannot read the job (${error.code ?? error.message})`);
     }
-    units = job?.options?.units;
+    units ??= job?.options?.units;
+    jobFile = job;
     if (units !== undefined && !(Number.isFinite(units) && units > 0)) throw new Error(`${options.job}: options.units is ${JSON.stringify(units)}; give metres per model unit, a number > 0`);
   }
   if (units === undefined) throw new UsageError('pattern: the size of a model unit is not known; pass --units M (metres per model unit, 0.01 for centimetres) or a --job whose options.units says it');
@@ -187,8 +189,15 @@ function pattern(args) {
   const { Session } = loadSolver();
   const session = new Session();
   const id = loadMesh(session, positional[0]);
-  const result = JSON.parse(session.pattern(id, units, allowance, depth));
-  const pdf = options.pdf ? session.pattern_pdf(id, units, allowance, depth, paper) : undefined;
+  // the job's user seams (garments[i].seams) are on its garments as loaded: each garment read too
+  const garments = Array.isArray(jobFile?.garments) ? jobFile.garments : [];
+  let seams = '';
+  if (garments.some((g) => Array.isArray(g?.seams) && g.seams.length > 0)) {
+    const ids = garments.map((g) => loadMesh(session, path.resolve(path.dirname(options.job), String(g.uri))));
+    seams = JSON.stringify({ garments: ids, seams: garments.map((g) => g.seams ?? []) });
+  }
+  const result = JSON.parse(session.pattern(id, units, allowance, depth, seams));
+  const pdf = options.pdf ? session.pattern_pdf(id, units, allowance, depth, seams, paper) : undefined;
   writeAtomically(options.svg, result.svg);
   if (pdf) writeAtomically(options.pdf, pdf);
   if (options.report) writeAtomically(options.report, JSON.stringify(result.figures, null, 2));

@@ -78,3 +78,31 @@ test('pattern refuses what it cannot size or read, saying what is wrong', () => 
   assert.match(fromJob.stderr, /options\.units is -1/);
   assert.ok(!fs.existsSync(svg), 'nothing written on a refusal');
 });
+
+test("the job's user seams (garments[i].seams) are cut too; a bad one is refused naming the garment and the seam", () => {
+  if (!fs.existsSync(glb)) assert.equal(cli('transfer', PRESET, '--out', glb).status, 0);
+  const preset = JSON.parse(fs.readFileSync(PRESET, 'utf8'));
+  const shirt = path.resolve(path.dirname(PRESET), preset.garments[0].uri);
+  // a closed seam of four shirt vertices, on its front (as the Seams tool marks one in the app)
+  const vertices = fs.readFileSync(shirt, 'utf8').split('\n').filter((l) => l.startsWith('v ')).map((l) => l.split(/\s+/).slice(1, 4).map(Number));
+  const ring = [[-0.87, 2.72, -0.26], [0.87, 2.72, -0.26], [0.66, 3.92, 1.63], [-0.66, 3.92, 1.63]].map((p) => vertices.reduce((a, v) => (Math.hypot(...v.map((x, k) => x - p[k])) < Math.hypot(...a.map((x, k) => x - p[k])) ? v : a)));
+  const job = (seams) => {
+    const file = path.join(work, `seams-${seams.length}-${seams[0]?.length ?? 0}.job.json`);
+    const garments = [{ ...preset.garments[0], uri: shirt, seams }];
+    fs.writeFileSync(file, JSON.stringify({ ...preset, source_body: { uri: path.resolve(path.dirname(PRESET), preset.source_body.uri) }, target_body: { uri: path.resolve(path.dirname(PRESET), preset.target_body.uri) }, garments }));
+    return file;
+  };
+  const panels = (...extra) => {
+    const report = path.join(work, 'seams.json');
+    const run = cli('pattern', glb, '--svg', path.join(work, 'seams.svg'), '--units', '1', '--report', report, ...extra);
+    assert.equal(run.status, 0, run.stderr);
+    return JSON.parse(fs.readFileSync(report, 'utf8')).panels.length;
+  };
+  const plain = panels();
+  const cut = panels('--job', job([[...ring, ring[0]]]));
+  console.log(`# shirt on the cow: ${plain} panels, ${cut} with a closed seam of 4 points`);
+  assert.ok(cut > plain, `${plain} -> ${cut} panels`);
+  const off = cli('pattern', glb, '--svg', path.join(work, 'off.svg'), '--units', '1', '--job', job([[ring[0], [100, 100, 100]]]));
+  assert.equal(off.status, 1);
+  assert.match(off.stderr, /garment 0 \(shirt\) seam 0: point 1 .* is off the garment/);
+});

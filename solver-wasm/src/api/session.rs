@@ -98,20 +98,21 @@ impl Session {
 
     /// The sewing pattern of a loaded garment (issue 22, `pattern.rs`) at `metres_per_unit`, with a
     /// seam allowance in metres, each chart cut in two up to `cut_depth` times where it flattens
-    /// badly: JSON `{ "svg": sheet, "figures": per panel and seam }`.
-    pub fn pattern(&self, id: u32, metres_per_unit: f64, seam_allowance: f64, cut_depth: u32) -> Result<String, JsError> {
-        let pattern = self.pattern_of(id, metres_per_unit, seam_allowance, cut_depth)?;
+    /// badly: JSON `{ "svg": sheet, "figures": per panel and seam }`. `seams`: the user's seams, JSON
+    /// `pattern::user_seams::SeamRequest` (the source garments' mesh ids and their seams), or "".
+    pub fn pattern(&self, id: u32, metres_per_unit: f64, seam_allowance: f64, cut_depth: u32, seams: &str) -> Result<String, JsError> {
+        let pattern = self.pattern_of(id, metres_per_unit, seam_allowance, cut_depth, seams)?;
         serde_json::to_string(&serde_json::json!({ "svg": crate::pattern::svg(&pattern), "figures": crate::pattern::figures(&pattern) })).map_err(|e| JsError::new(&e.to_string()))
     }
 
     /// The sewing pattern of `pattern` tiled on `paper` ("a4" or "letter") as PDF bytes.
-    pub fn pattern_pdf(&self, id: u32, metres_per_unit: f64, seam_allowance: f64, cut_depth: u32, paper: &str) -> Result<Vec<u8>, JsError> {
+    pub fn pattern_pdf(&self, id: u32, metres_per_unit: f64, seam_allowance: f64, cut_depth: u32, seams: &str, paper: &str) -> Result<Vec<u8>, JsError> {
         let paper = match paper {
             "a4" => crate::pattern::Paper::A4,
             "letter" => crate::pattern::Paper::Letter,
             other => return Err(to_js(Error::input(format!("pattern: the paper '{other}' is not known; give a4 or letter")))),
         };
-        Ok(crate::pattern::pdf(&self.pattern_of(id, metres_per_unit, seam_allowance, cut_depth)?, paper))
+        Ok(crate::pattern::pdf(&self.pattern_of(id, metres_per_unit, seam_allowance, cut_depth, seams)?, paper))
     }
 
     /// The mesh's figures as JSON (see `inspect::MeshFigures`).
@@ -196,14 +197,19 @@ impl Session {
 
 impl Session {
     /// The sewing pattern of loaded mesh `id` (for `pattern` and `pattern_pdf`).
-    fn pattern_of(&self, id: u32, metres_per_unit: f64, seam_allowance: f64, cut_depth: u32) -> Result<crate::pattern::Pattern, JsError> {
+    fn pattern_of(&self, id: u32, metres_per_unit: f64, seam_allowance: f64, cut_depth: u32, seams: &str) -> Result<crate::pattern::Pattern, JsError> {
+        use crate::pattern::user_seams::{seams_on_result, SeamRequest};
         let mesh = &self.loaded(id)?.mesh;
+        let request = SeamRequest::parse(seams).map_err(to_js)?;
+        let sources = request.garments.iter().map(|&g| self.loaded(g).map(|l| &l.mesh)).collect::<Result<Vec<_>, _>>()?;
+        let seams = if request.seams.iter().all(Vec::is_empty) { Vec::new() } else { seams_on_result(mesh, &sources, &request.seams).map_err(to_js)? };
         // cut depth 0: darts and cuts until every panel meets the bounds (the default); 1 to 3: the
         // charts halved that many times at most, without darts (what the pattern did before darts)
         let options = crate::pattern::PatternOptions {
             seam_allowance,
             max_cut_depth: cut_depth as usize,
             cut_to_bounds: cut_depth == 0,
+            seams,
             ..crate::pattern::PatternOptions::new(metres_per_unit)
         };
         crate::pattern::make_pattern(mesh, &mesh.positions, &options).map_err(to_js)

@@ -95,6 +95,15 @@ export interface PatternSettings {
   seamAllowanceM: number;
   /** How many times a badly flattening panel may be cut in two (0: the UV charts as they are). */
   cutDepth: number;
+  /** The user's seams (the job's `garments[i].seams`) and the worker's ids of the source garments they
+   * were marked on, in job order (the core's `user_seams::SeamRequest`); none where left out. */
+  seams?: SeamRequest;
+}
+
+/** User seams with the garments they are on: per garment (job order) its mesh id and its seams. */
+export interface SeamRequest {
+  garments: number[];
+  seams: [number, number, number][][][];
 }
 
 export type Paper = 'a4' | 'letter';

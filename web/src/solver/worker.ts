@@ -71,13 +71,15 @@ async function handle(envelope: Envelope): Promise<void> {
         break;
       }
       case 'pattern': {
-        const { metresPerUnit, seamAllowanceM, cutDepth } = envelope.settings;
-        result = JSON.parse(callCore(await session(), (s) => s.pattern(envelope.id, metresPerUnit, seamAllowanceM, cutDepth), 'input')) as Pattern;
+        const { metresPerUnit, seamAllowanceM, cutDepth, seams } = envelope.settings;
+        const request = seams ? JSON.stringify(seams) : '';
+        result = JSON.parse(callCore(await session(), (s) => s.pattern(envelope.id, metresPerUnit, seamAllowanceM, cutDepth, request), 'input')) as Pattern;
         break;
       }
       case 'patternPdf': {
-        const { metresPerUnit, seamAllowanceM, cutDepth } = envelope.settings;
-        const pdf = callCore(await session(), (s) => s.pattern_pdf(envelope.id, metresPerUnit, seamAllowanceM, cutDepth, envelope.paper), 'input');
+        const { metresPerUnit, seamAllowanceM, cutDepth, seams } = envelope.settings;
+        const request = seams ? JSON.stringify(seams) : '';
+        const pdf = callCore(await session(), (s) => s.pattern_pdf(envelope.id, metresPerUnit, seamAllowanceM, cutDepth, request, envelope.paper), 'input');
         transfer.push(pdf.buffer);
         result = pdf;
         break;
