@@ -54,7 +54,8 @@ const USAGES = {
   the garment of OUT.glb (written without --with-body) as sewing pattern panels on one SVG sheet,
   and tiled on pages in a PDF; M: metres per model unit (or the job's options.units), the seam
   allowance in metres (default 0.01); N: cut a panel that flattens badly in two, up to N times
-  (default 0). One of --svg, --pdf, --report may be '-' (standard output)`,
+  (default 0). The job's user seams (garments[i].seams) are cut too. One of --svg, --pdf, --report
+  may be '-' (standard output)`,
 };
 const USAGE = `usage:
 ${Object.values(USAGES).map((u) => `  ${u.split('\n')[0]}`).join('\n')}
@@ -196,7 +197,14 @@ function pattern(args) {
     const ids = garments.map((g) => loadMesh(session, path.resolve(path.dirname(options.job), String(g.uri))));
     seams = JSON.stringify({ garments: ids, seams: garments.map((g) => g.seams ?? []) });
   }
-  const result = JSON.parse(session.pattern(id, units, allowance, depth, seams));
+  let result;
+  try {
+    result = JSON.parse(session.pattern(id, units, allowance, depth, seams));
+  } catch (error) {
+    // a bad seam is the job's: say which file
+    if (seams && error instanceof Error && / seam \d+/.test(error.message)) error.message = `${options.job}: ${error.message}`;
+    throw error;
+  }
   const pdf = options.pdf ? session.pattern_pdf(id, units, allowance, depth, seams, paper) : undefined;
   writeAtomically(options.svg, result.svg);
   if (pdf) writeAtomically(options.pdf, pdf);

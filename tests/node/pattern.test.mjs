@@ -104,5 +104,5 @@ test("the job's user seams (garments[i].seams) are cut too; a bad one is refused
   assert.ok(cut > plain, `${plain} -> ${cut} panels`);
   const off = cli('pattern', glb, '--svg', path.join(work, 'off.svg'), '--units', '1', '--job', job([[ring[0], [100, 100, 100]]]));
   assert.equal(off.status, 1);
-  assert.match(off.stderr, /garment 0 \(shirt\) seam 0: point 1 .* is off the garment/);
+  assert.match(off.stderr, /seams-1-2\.job\.json: garment 0 \(shirt\) seam 0: point 1 .* is off the garment/);
 });
