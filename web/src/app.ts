@@ -21,6 +21,7 @@ import { NoTextureEditor, type TextureSolve, TextureEdits } from './solver/textu
 import { TransferClient, type TransferResult, isCancelled } from './solver/transfer-client';
 import { type AppState, SIDES, type SideId } from './state';
 import { BrushTool, vertexWeights } from './tools/brush-tool';
+import { type GarmentVertexPick, SeamTool } from './tools/seam-tool';
 import { LoopTool } from './tools/loop-tool';
 import { MarkerTool } from './tools/marker-tool';
 import type { ToolHost } from './tools/host';
@@ -28,7 +29,7 @@ import type { ToolPointer } from './tools/tool';
 import type { ErrorList } from './ui/errors';
 import { renderFigures } from './ui/figures';
 import { type StageProgress, advanceStages, plannedStages } from './ui/progress';
-import { type Handle, type Highlight, type LoopDrawing, type MarkerDot, SideAnnotations, markerColor, markerKey } from './viewport/annotations';
+import { type Handle, type Highlight, type LoopDrawing, type MarkerDot, type SeamDrawing, SideAnnotations, markerColor, markerKey } from './viewport/annotations';
 import { resultToSourceCorners, triangleAnisotropy } from './viewport/heat-map';
 import { MeshView } from './viewport/mesh-view';
 import { AnimationPlayer } from './viewport/animation'; // rigging (issue 9)
@@ -57,7 +58,7 @@ export interface AppParts {
 /** The name the job goes to the solver under (its messages may start with it). */
 const TRANSFER_JOB_NAME = 'job.json';
 
-export type ToolId = 'orbit' | 'marker' | 'loop' | 'brush';
+export type ToolId = 'orbit' | 'marker' | 'loop' | 'brush' | 'seam';
 
 /** What the views show beside the plain result: the toggles of the View panel. */
 export interface DisplayOptions {
@@ -99,6 +100,9 @@ export class App implements ToolHost {
   readonly markerTool: MarkerTool;
   readonly loopTool: LoopTool;
   readonly brushTool: BrushTool;
+  readonly seamTool: SeamTool;
+  /** The seam being drawn, as the seam tool last showed it (garment, points), or null. */
+  private seamPreview: { garment: number; points: Vec3[] } | null = null;
   /** Suggest and Mirror (issue 17): run in the transfer worker, each one undo step. */
   readonly suggestions: SuggestController;
   tool: ToolId = 'orbit';
@@ -188,6 +192,7 @@ export class App implements ToolHost {
     this.markerTool = new MarkerTool(this);
     this.loopTool = new LoopTool(this);
     this.brushTool = new BrushTool(this);
+    this.seamTool = new SeamTool(this);
     this.annotations = {
       source: new SideAnnotations(parts.viewports.source.container, 'source'),
       target: new SideAnnotations(parts.viewports.target.container, 'target'),
@@ -310,10 +315,12 @@ export class App implements ToolHost {
     this.markerTool.reset();
     this.loopTool.finish();
     this.brushTool.reset();
+    this.seamTool.reset();
     this.tool = tool;
     if (tool !== 'brush') this.showBrushCursor(null);
     // Picking is on the body: while a marker or loop is placed, the source garments are see-through.
     for (const view of this.parts.viewports.source.contents) if (view.role === 'garment') view.setGhosted(ghostsGarments(tool));
+    if (tool === 'seam') this.hint('Seam: click points on a source garment along the cut; Enter or a double click ends the seam');
     if (tool === 'brush') this.hint(this.shown?.corners ? 'Brush: paint on the transferred garment (target); the UVs re-solve when a stroke ends' : 'Brush: run Transfer first; the brush paints the transferred garment');
     this.applyTint();
     this.redraw();
@@ -653,6 +660,39 @@ export class App implements ToolHost {
     return point as Vec3;
   }
 
+  /** The source garment vertex nearest the garment surface under the pointer (the seam tool's pick). */
+  pickGarmentVertex(pointer: ToolPointer): GarmentVertexPick | null {
+    const ray = this.rayAt('source', pointer);
+    const garments = this.parts.viewports.source.contents.filter((view) => view.role === 'garment');
+    let best: (GarmentVertexPick & { distance: number }) | null = null;
+    for (const [garment, view] of garments.entries()) {
+      const pick = pickSurface(view.object, ray, DoubleSide);
+      if (!pick) continue;
+      const distance = ray.ray.origin.distanceTo(new Vector3(...pick.position));
+      if (best && best.distance <= distance) continue;
+      const corner = pick.barycentric.indexOf(Math.max(...pick.barycentric));
+      const index = view.object.geometry.getIndex()?.getX(3 * pick.face + corner) ?? 0;
+      const at = view.object.geometry.getAttribute('position');
+      best = { garment, position: [at.getX(index), at.getY(index), at.getZ(index)], distance };
+    }
+    return best ? { garment: best.garment, position: best.position } : null;
+  }
+
+  previewSeam(garment: number, points: Vec3[] | null): void {
+    this.seamPreview = points ? { garment, points: [...points] } : null;
+    this.drawSide('source');
+  }
+
+  /** The user's seams for a pattern request: the source garments' solver ids and their seams, or
+   * undefined when no garment has one (or the garments are not loaded). */
+  seamRequest(): { garments: number[]; seams: Vec3[][][] } | undefined {
+    const seams = this.job.garments.map((garment) => garment.seams ?? []);
+    if (seams.every((list) => list.length === 0)) return undefined;
+    const ids = this.job.garments.map((_, k) => this.sourceGarmentId(k));
+    if (ids.some((id) => id === null)) return undefined;
+    return { garments: ids as number[], seams };
+  }
+
   garmentDiagonal(): number | null {
     return this.parts.viewports.source.contents.find((view) => view.role === 'garment')?.info.diagonal ?? null;
   }
@@ -863,7 +903,12 @@ export class App implements ToolHost {
     });
     const selected = this.tool === 'marker' ? this.markerTool.selected : null;
     const highlight = { ...this.highlight, loop: this.highlight.loop ?? (this.tool === 'loop' ? this.loopTool.active : null) };
-    this.annotations[side].draw(markers, loops, highlight, selected);
+    const seams: SeamDrawing[] = [];
+    if (side === 'source') {
+      for (const garment of job.garments) for (const points of garment.seams ?? []) seams.push({ points });
+      if (this.seamPreview) seams.push({ points: this.seamPreview.points, pending: true });
+    }
+    this.annotations[side].draw(markers, loops, highlight, selected, seams);
     this.parts.viewports[side].requestRender();
   }
 
@@ -877,7 +922,15 @@ export class App implements ToolHost {
     // A marker's label is a handle with any tool: its drag is the marker tool's while it lasts.
     let labelGrab = false;
     const activeTool = () =>
-      labelGrab || this.tool === 'marker' ? this.markerTool : this.tool === 'loop' ? this.loopTool : this.tool === 'brush' ? this.brushTool : null;
+      labelGrab || this.tool === 'marker'
+        ? this.markerTool
+        : this.tool === 'loop'
+          ? this.loopTool
+          : this.tool === 'brush'
+            ? this.brushTool
+            : this.tool === 'seam'
+              ? this.seamTool
+              : null;
     // Capture phase: the tool sees the press before OrbitControls, so grabbing a handle can stop
     // the camera from orbiting.
     container.addEventListener(

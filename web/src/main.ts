@@ -3,7 +3,7 @@
 // the default preset. `document.body.dataset.ready` becomes "true" once both sides are loaded and
 // drawn ("error" if one failed); `dataset.transfer` follows the transfer: the e2e tests wait on both.
 import { inBackground } from './background';
-import { App, type SideDom, type ToolId } from './app';
+import { App, type SideDom, type ToolId, stemOf } from './app';
 import { readZip, relativeNames } from './zip';
 import { pruneFiles, saveFile, saveHistory, saveJob, savedFiles, savedHistory, savedJob } from './autosave';
 import { assignDrop, filesNeeded, type Slot } from './files';
@@ -552,6 +552,31 @@ element('#loop-finish').addEventListener('click', () => {
   app.loopTool.finish();
 });
 
+// ---- seams (issue 22): the user's cut lines on the source garments, each deleted as one undo step
+
+const seamList = element<HTMLOListElement>('#seam-list');
+let seamListKey = '';
+function renderSeams(): void {
+  const rows = app.job.garments.flatMap((garment, g) => (garment.seams ?? []).map((seam, index) => ({ g, index, points: seam.length, name: stemOf(garment.uri) })));
+  const key = JSON.stringify(rows);
+  if (key === seamListKey) return;
+  seamListKey = key;
+  seamList.replaceChildren(
+    ...rows.map(({ g, index, points, name }) => {
+      const item = document.createElement('li');
+      item.dataset.seam = `${g}:${index}`;
+      item.textContent = `${name} seam ${index + 1} (${points} points) `;
+      const remove = document.createElement('button');
+      remove.type = 'button';
+      remove.textContent = '✕';
+      remove.title = 'Delete this seam';
+      remove.addEventListener('click', () => app.seamTool.deleteSeam(g, index));
+      item.append(remove);
+      return item;
+    }),
+  );
+}
+
 // ---- solver backend (issue 7): auto / CPU / GPU in the job's options.backend --------------------
 
 const reflectBackend = mountBackendSetting(element<HTMLSelectElement>('#backend-select'), element('#backend-note'), app);
@@ -672,6 +697,7 @@ function reflect(): void {
   renderSlots(panel, app);
   renderMarkers(panel, app);
   renderLoops(panel, app);
+  renderSeams();
   renderSuggest(panel, app);
   renderTransfer(panel, app);
   reflectTexturePanel();
@@ -697,6 +723,8 @@ const shortcuts: Shortcut[] = [
   shortcut('M', 'marker tool: click the source, then the target', keys.plain('m'), () => app.setTool('marker')),
   shortcut('L', 'loop tool: click round a body part', keys.plain('l'), () => app.setTool('loop')),
   shortcut('B', 'brush: paint texture weights on the transferred garment', keys.plain('b'), () => app.setTool('brush')),
+  shortcut('X', 'seam tool: click points on a source garment, Enter ends the seam', keys.plain('x'), () => app.setTool('seam')),
+  shortcut('Enter', 'end the seam being drawn (one undo step)', (e) => e.key === 'Enter' && app.tool === 'seam', () => app.seamTool.finish()),
   shortcut('N', 'end the loop: the next click starts a new one', keys.plain('n'), () => {
     app.setTool('loop');
     app.loopTool.finish();
@@ -714,6 +742,7 @@ const shortcuts: Shortcut[] = [
       app.markerTool.reset();
       app.loopTool.finish();
       app.brushTool.reset();
+      app.seamTool.reset();
     }
   }),
   shortcut('F', 'frame both cameras on their models', keys.plain('f'), () => {

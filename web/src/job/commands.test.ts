@@ -22,6 +22,7 @@ const commands: Command[] = [
   { type: 'mesh.set', slot: 'target_body', from: { uri: 'cow.obj' }, to: { uri: 'fox.glb' } },
   { type: 'garments.set', from: [{ uri: 'shirt.obj', texture: 'checker' }], to: [{ uri: 'pants.obj' }] },
   { type: 'marker.rename', index: 0, from: undefined, to: 'left elbow' },
+  { type: 'seam.add', garment: 0, index: 0, seam: [[0, 0, 0], [1, 0, 0], [1, 1, 0]] },
 ];
 
 describe('clearAnnotations', () => {
@@ -93,5 +94,20 @@ describe('JobHistory', () => {
     history.reset(job());
     expect(history.canUndo).toBe(false);
     expect(seen).toEqual(['marker.move', 'loop.rename', 'loop.rename', 'loop.rename', 'loop.rename', 'marker.add', null]);
+  });
+});
+
+describe('seams', () => {
+  it('a seam is added to its garment and deleted again, the garment as it was', () => {
+    const start = job();
+    const seam: [number, number, number][] = [[0, 0, 0], [1, 0, 0]];
+    const added = applyCommand(start, { type: 'seam.add', garment: 0, index: 0, seam });
+    expect(added.garments[0]?.seams).toEqual([seam]);
+    const second = applyCommand(added, { type: 'seam.add', garment: 0, index: 1, seam: [[2, 2, 2], [3, 3, 3]] });
+    const deleted = applyCommand(second, { type: 'seam.delete', garment: 0, index: 0, seam });
+    expect(deleted.garments[0]?.seams).toEqual([[[2, 2, 2], [3, 3, 3]]]);
+    expect(applyCommand(added, { type: 'seam.delete', garment: 0, index: 0, seam })).toEqual(start);
+    expect(() => applyCommand(start, { type: 'seam.delete', garment: 0, index: 0, seam })).toThrow(RangeError);
+    expect(() => applyCommand(start, { type: 'seam.add', garment: 3, index: 0, seam })).toThrow(RangeError);
   });
 });

@@ -22,6 +22,9 @@ export type Command =
   | { type: 'job.replace'; from: Job; to: Job }
   /** The texture-weight dabs after a brush stroke (paint, erase, or moving the logo): one per stroke. */
   | { type: 'weights.set'; label: string; from: WeightDab[]; to: WeightDab[] }
+  /** A seam the user marked on garment `garment` (a polyline of its vertices), one undo step a seam. */
+  | { type: 'seam.add'; garment: number; index: number; seam: Vec3[] }
+  | { type: 'seam.delete'; garment: number; index: number; seam: Vec3[] }
   /** Several commands as one undo step (a drop of several files). */
   | { type: 'batch'; label: string; commands: Command[] };
 
@@ -58,6 +61,10 @@ export function describeCommand(command: Command): string {
       return 'open a job';
     case 'weights.set':
       return command.label;
+    case 'seam.add':
+      return `add seam ${command.index + 1}`;
+    case 'seam.delete':
+      return `delete seam ${command.index + 1}`;
     case 'batch':
       return command.label;
   }
@@ -78,6 +85,10 @@ export function inverse(command: Command): Command {
       return { ...command, type: 'loop.point.delete' };
     case 'loop.point.delete':
       return { ...command, type: 'loop.point.add' };
+    case 'seam.add':
+      return { ...command, type: 'seam.delete' };
+    case 'seam.delete':
+      return { ...command, type: 'seam.add' };
     case 'batch':
       return { ...command, commands: command.commands.map(inverse).reverse() };
     case 'marker.move':
@@ -169,6 +180,22 @@ export function applyCommand(job: Job, command: Command): Job {
       return structuredClone(command.to);
     case 'weights.set':
       return { ...job, texture_weights: structuredClone(command.to) };
+    case 'seam.add':
+    case 'seam.delete': {
+      const garment = job.garments[command.garment];
+      if (!garment) throw new RangeError(`the job has ${job.garments.length} garments; there is no garment ${command.garment + 1}`);
+      const seams = garment.seams ?? [];
+      let next: Vec3[][];
+      if (command.type === 'seam.add') {
+        next = insert(seams, command.index, command.seam.map(copy));
+      } else {
+        if (!seams[command.index]) throw new RangeError(`garment ${command.garment + 1} has ${seams.length} seams; there is no seam ${command.index + 1}`);
+        next = seams.filter((_, k) => k !== command.index);
+      }
+      const { seams: _, ...rest } = garment;
+      const changed: GarmentRef = next.length > 0 ? { ...rest, seams: next } : rest;
+      return { ...job, garments: job.garments.map((g, k) => (k === command.garment ? changed : g)) };
+    }
     case 'batch':
       return command.commands.reduce(applyCommand, job);
   }

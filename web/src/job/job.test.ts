@@ -9,6 +9,16 @@ const minimal = {
 };
 
 describe('parseJob', () => {
+  it("reads a garment's seams and refuses a seam of fewer than 2 points or a bad point", () => {
+    const withSeams = (seams: unknown) => JSON.stringify({ ...minimal, garments: [{ uri: 'shirt.obj', seams }] });
+    expect(parseJob(withSeams([[[0, 0, 0], [1, 2, 3]]]), 'a.job.json').garments[0]?.seams).toEqual([[[0, 0, 0], [1, 2, 3]]]);
+    expect(() => parseJob(withSeams([[[0, 0, 0]]]), 'a.job.json')).toThrow(/garments\[0\]\.seams\[0\] needs at least 2 points/);
+    expect(() => parseJob(withSeams([[[0, 0, 0], [1, 'x', 3]]]), 'a.job.json')).toThrow(/garments\[0\]\.seams\[0\]\[1\] is not a point/);
+    expect(() => parseJob(withSeams({}), 'a.job.json')).toThrow(/garments\[0\]\.seams is not a list/);
+    const job = parseJob(withSeams([[[0, 0, 0], [1, 2, 3]]]), 'a.job.json');
+    expect(JSON.parse(serialiseJob(job)).garments[0].seams).toEqual([[[0, 0, 0], [1, 2, 3]]]);
+  });
+
   it('reads a job and fills the optional keys', () => {
     const job = parseJob(JSON.stringify(minimal), 'a.job.json');
     expect(job.markers).toEqual([]);

@@ -14,7 +14,13 @@ export interface MeshRef {
 export interface GarmentRef {
   uri: string;
   texture?: string;
+  /** Seams the user marked (extra cut lines for the sewing pattern): each a polyline of garment
+   * vertices' positions in the garment's own coordinates, 2 points or more. */
+  seams?: Vec3[][];
 }
+
+/** Fewest points of a seam (the core's `user_seams`). */
+export const MIN_SEAM_POINTS = 2;
 
 export interface MarkerPair {
   source: Vec3;
@@ -132,6 +138,14 @@ export function checkJob(raw: unknown, fileName: string): Job {
       if (typeof texture !== 'string') fail(`garments[${k}].texture is not a string`);
       ref.texture = texture as string;
     }
+    const seams = (value as { seams?: unknown }).seams;
+    if (seams !== undefined) {
+      if (!Array.isArray(seams)) fail(`garments[${k}].seams is not a list`);
+      ref.seams = (seams as unknown[]).map((seam, s) => {
+        if (!Array.isArray(seam) || seam.length < MIN_SEAM_POINTS) fail(`garments[${k}].seams[${s}] needs at least ${MIN_SEAM_POINTS} points`);
+        return (seam as unknown[]).map((p, i) => point(p, `garments[${k}].seams[${s}][${i}]`));
+      });
+    }
     return ref;
   });
   const markers = list('markers').map((value, k) => {
@@ -212,6 +226,7 @@ export function rebaseJob(job: Job, jobUrl: string, appBase: string, builtinText
     garments: job.garments.map((garment) => {
       const out: GarmentRef = { uri: rebase(garment.uri) };
       if (garment.texture !== undefined) out.texture = rebaseTexture(garment.texture);
+      if (garment.seams !== undefined) out.seams = structuredClone(garment.seams);
       return out;
     }),
   };

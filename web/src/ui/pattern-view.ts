@@ -11,7 +11,7 @@
 // written into the job: a job edit (`job.replace`) would take the result off the view.
 import { stemOf } from '../app';
 import type { Job } from '../job/job';
-import type { Paper, Pattern, PatternFigures, PatternSettings } from '../solver/protocol';
+import type { Paper, Pattern, PatternFigures, PatternSettings, SeamRequest } from '../solver/protocol';
 
 /** The unit presets offered beside the number: metres per model unit. */
 export const UNIT_PRESETS = [
@@ -72,6 +72,8 @@ export interface PatternHost {
   readonly job: Job;
   readonly resultOnScreen: { glb: Uint8Array } | null;
   subscribe(listener: () => void): () => void;
+  /** The user's seams with the worker's ids of the source garments they are on (none: undefined). */
+  seamRequest(): SeamRequest | undefined;
 }
 
 /** The part of the solver client the view uses (its worker runs the pattern). */
@@ -176,7 +178,10 @@ export function mountPatternView(open: HTMLButtonElement, root: HTMLElement, hos
     return meshId;
   };
 
-  const same = (a: PatternSettings, b: PatternSettings) => a.metresPerUnit === b.metresPerUnit && a.seamAllowanceM === b.seamAllowanceM && a.cutDepth === b.cutDepth;
+  /** The seams the last pattern was asked with (JSON), so that only a change of them asks again. */
+  let triedSeams = 'null';
+  const same = (a: PatternSettings, b: PatternSettings) =>
+    a.metresPerUnit === b.metresPerUnit && a.seamAllowanceM === b.seamAllowanceM && a.cutDepth === b.cutDepth && JSON.stringify(a.seams?.seams) === JSON.stringify(b.seams?.seams);
 
   /** Draws the sheet for the fields as they are; one pattern in flight, the latest fields waiting. */
   const onSettings = () => {
@@ -189,7 +194,11 @@ export function mountPatternView(open: HTMLButtonElement, root: HTMLElement, hos
       return;
     }
     unitsFor = host.job.target_body.uri;
-    if (drawn && same(drawn.settings, read.settings)) {
+    // the user's seams (Seams tool) are cut too: a seam marked or deleted makes the pattern again
+    const seams = host.seamRequest();
+    triedSeams = JSON.stringify(seams?.seams ?? null);
+    const settings: PatternSettings = seams ? { ...read.settings, seams } : read.settings;
+    if (drawn && same(drawn.settings, settings)) {
       setMessage('');
       return;
     }
@@ -203,11 +212,11 @@ export function mountPatternView(open: HTMLButtonElement, root: HTMLElement, hos
     root.dataset.pattern = 'working';
     const id = resultMesh();
     void (id ?? Promise.reject(new Error('no result')))
-      .then((n) => solver.pattern(n, read.settings))
+      .then((n) => solver.pattern(n, settings))
       .then(
         (pattern) => {
           if (glb !== forGlb) return;
-          showSheet({ settings: read.settings, pattern });
+          showSheet({ settings, pattern });
           setMessage('');
           root.dataset.pattern = 'shown';
         },
@@ -230,7 +239,11 @@ export function mountPatternView(open: HTMLButtonElement, root: HTMLElement, hos
   const reflect = () => {
     const result = host.resultOnScreen;
     open.disabled = result === null;
-    if (result?.glb === glb) return;
+    if (result?.glb === glb) {
+      // the same result: a seam marked or deleted cuts it again
+      if (result && !root.hidden && JSON.stringify(host.seamRequest()?.seams ?? null) !== triedSeams) onSettings();
+      return;
+    }
     dropResult();
     if (!result) {
       root.hidden = true;

@@ -6,6 +6,7 @@ import {
   BufferGeometry,
   Color,
   Group,
+  Line,
   LineBasicMaterial,
   LineLoop,
   Mesh,
@@ -60,6 +61,16 @@ export interface LoopDrawing {
   path: number[] | null;
 }
 
+/** A seam marked on a garment (source side): its clicked points, joined by straight lines here (the
+ * pattern follows the garment's edges between them). */
+export interface SeamDrawing {
+  points: Vec3[];
+  /** The seam being drawn (not yet in the job). */
+  pending?: boolean;
+}
+
+export const SEAM_COLOR = '#ff2d95';
+
 export interface Highlight {
   marker: number | null;
   loop: number | null;
@@ -107,8 +118,26 @@ export class SideAnnotations {
   }
 
   /** Redraws everything from scratch (a few dozen objects: cheaper to rebuild than to diff). */
-  draw(markers: MarkerDot[], loops: LoopDrawing[], highlight: Highlight, selectedMarker: number | null): void {
+  draw(markers: MarkerDot[], loops: LoopDrawing[], highlight: Highlight, selectedMarker: number | null, seams: SeamDrawing[] = []): void {
     this.clearObjects();
+    for (const seam of seams) {
+      const color = new Color(seam.pending ? '#ffffff' : SEAM_COLOR);
+      if (seam.points.length >= 2) {
+        const geometry = new BufferGeometry();
+        geometry.setAttribute('position', new BufferAttribute(Float32Array.from(seam.points.flat()), 3));
+        // drawn over the garment: a straight segment between two vertices may pass under its surface
+        const line = new Line(geometry, new LineBasicMaterial({ color, depthTest: false }));
+        line.renderOrder = 12;
+        this.group.add(line);
+      }
+      for (const point of seam.points) {
+        const dot = new Mesh(this.sphere, new MeshBasicMaterial({ color, depthTest: false }));
+        dot.position.set(...point);
+        dot.scale.setScalar(this.radius * 0.4);
+        dot.renderOrder = 12;
+        this.group.add(dot);
+      }
+    }
     for (const marker of markers) {
       const hot = highlight.marker === marker.index || selectedMarker === marker.index;
       const material = new MeshBasicMaterial({ color: new Color(marker.color), depthTest: true });
@@ -240,7 +269,7 @@ export class SideAnnotations {
     for (const child of [...this.group.children]) {
       child.removeFromParent();
       if (child instanceof Mesh) (child.material as MeshBasicMaterial).dispose();
-      if (child instanceof LineLoop) {
+      if (child instanceof Line) {
         child.geometry.dispose();
         (child.material as LineBasicMaterial).dispose();
       }
