@@ -1,8 +1,9 @@
 // End to end, seams the user marks (issue 22): after a transfer of the cow demo, the Seams tool
 // (X) clicks a closed seam on the front of the source shirt (four points and the first again, Enter
 // ends it: one undo step); the Pattern view cuts along it, so the sheet holds more panels; undo takes
-// the seam away and the sheet goes back to its panel count. Writes docs/pattern/user-seam.png (the seam on the
-// shirt) and user-seam-pattern.png (the sheet cut along it).
+// the seam away and the sheet goes back to its panel count; redone, the Seams list's ✕ deletes it.
+// Writes docs/pattern/user-seam.png (the seam on the shirt) and user-seam-pattern.png (the sheet cut
+// along it).
 import assert from 'node:assert/strict';
 import { mkdirSync } from 'node:fs';
 import { join } from 'node:path';
@@ -97,6 +98,12 @@ describe('seams the user marks (issue 22)', { timeout: 600_000 }, () => {
     assert.equal(await page.locator('#seam-list li').count(), 0);
     await openSheet(page);
     assert.equal(await panels(page), before, 'undo brought the panel count back');
+    // Redo brings it back; its ✕ in the Seams list deletes it, one undo step again
+    await page.keyboard.press('Control+Shift+z');
+    assert.equal(await page.locator('#seam-list li').count(), 1);
+    await page.locator('#seam-list li button').click();
+    assert.equal(JSON.parse(await page.evaluate(() => window.garmentApp.jobJson())).garments[0].seams, undefined);
+    assert.equal(await page.evaluate(() => window.garmentApp.app.history.undoLabel), 'delete seam 1');
     assert.deepEqual(problems, []);
     await page.close();
   });
