@@ -11,7 +11,7 @@ use crate::support::shirt_on_the_cow;
 use garment_solver::import::read_mesh;
 use garment_solver::job::Job;
 use garment_solver::mesh::Mesh;
-use garment_solver::pattern::user_seams::seam_paths;
+use garment_solver::pattern::user_seams::{seam_paths, seams_on_result};
 use garment_solver::pattern::{figures, make_pattern, pdf, svg, Packing, Paper, Pattern, PatternOptions, SeamSide};
 use glam::{DVec2, DVec3};
 
@@ -400,12 +400,23 @@ fn bad_user_seams_are_refused_naming_the_garment_and_the_seam() {
     let error = Job::parse(unknown, "j.job.json").unwrap_err().to_string();
     assert!(error.contains("seam"), "an unknown key is named: {error}");
     // against the garment: two sheets side by side, apart
+    let sheets = read_mesh("two.obj", two_sheets(4).as_bytes(), &|_| None).expect("two sheets");
+    let error = seam_paths(&sheets, &sheets.positions, 1, &[vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]], vec![[0.0, 0.0, 0.0], [0.0, 0.0, 1.0]]]).unwrap_err().to_string();
+    assert!(error.contains("garment 1") && error.contains("seam 1") && error.contains("point 1") && error.contains("off the garment"), "{error}");
+    let error = seam_paths(&sheets, &sheets.positions, 0, &[vec![[1.0, 0.0, 0.0], [3.0, 0.0, 0.0]]]).unwrap_err().to_string();
+    assert!(error.contains("seam 0") && error.contains("points 0 and 1") && error.contains("not joined"), "{error}");
+    let error = seam_paths(&sheets, &sheets.positions, 0, &[vec![[1.0, 0.0, 0.0], [1.01, 0.0, 0.0]]]).unwrap_err().to_string();
+    assert!(error.contains("snap to vertex"), "{error}");
+}
+
+/// Two flat sheets of `cells` x `cells`, the second 3 units along x, as one OBJ (the first's lines,
+/// then the second's with its indices moved on): a layered result as its glb holds it.
+fn two_sheets(cells: usize) -> String {
     let flat: Shape = |u: f64, v: f64| DVec3::new(u, v, 0.0);
-    let one = sheet_obj(&flat, 4);
     let shifted: Shape = |u: f64, v: f64| DVec3::new(u + 3.0, v, 0.0);
-    let mut two = one.clone();
-    let offset = (4 + 1) * (4 + 1);
-    for line in sheet_obj(&shifted, 4).lines() {
+    let mut two = sheet_obj(&flat, cells);
+    let offset = (cells + 1) * (cells + 1);
+    for line in sheet_obj(&shifted, cells).lines() {
         match line.split_once(' ') {
             Some(("f", rest)) => {
                 let corners: Vec<String> =
@@ -415,11 +426,24 @@ fn bad_user_seams_are_refused_naming_the_garment_and_the_seam() {
             _ => two.push_str(&format!("{line}\n")),
         }
     }
-    let sheets = read_mesh("two.obj", two.as_bytes(), &|_| None).expect("two sheets");
-    let error = seam_paths(&sheets, &sheets.positions, 1, &[vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]], vec![[0.0, 0.0, 0.0], [0.0, 0.0, 1.0]]]).unwrap_err().to_string();
-    assert!(error.contains("garment 1") && error.contains("seam 1") && error.contains("point 1") && error.contains("off the garment"), "{error}");
-    let error = seam_paths(&sheets, &sheets.positions, 0, &[vec![[1.0, 0.0, 0.0], [3.0, 0.0, 0.0]]]).unwrap_err().to_string();
-    assert!(error.contains("seam 0") && error.contains("points 0 and 1") && error.contains("not joined"), "{error}");
-    let error = seam_paths(&sheets, &sheets.positions, 0, &[vec![[1.0, 0.0, 0.0], [1.01, 0.0, 0.0]]]).unwrap_err().to_string();
-    assert!(error.contains("snap to vertex"), "{error}");
+    two
+}
+
+/// A layered result (two garments in one mesh, in job order): a seam marked on the second garment,
+/// in its own coordinates, is carried onto the result's triangles and cuts the second garment only.
+#[test]
+fn user_seams_of_the_second_garment_cut_it_in_a_layered_result() {
+    let flat: Shape = |u: f64, v: f64| DVec3::new(u, v, 0.0);
+    let first = read_mesh("inner.obj", sheet_obj(&flat, 8).as_bytes(), &|_| None).expect("sheet");
+    let second = read_mesh("outer.obj", sheet_obj(&flat, 8).as_bytes(), &|_| None).expect("sheet");
+    let result = read_mesh("result.obj", two_sheets(8).as_bytes(), &|_| None).expect("two sheets");
+    let across = vec![[0.0, -1.0, 0.0], [0.0, 1.0, 0.0]];
+    let paths = seams_on_result(&result, &[&first, &second], &[vec![], vec![across.clone()]]).expect("seams");
+    assert_eq!(paths.len(), 1);
+    assert!(paths[0].iter().all(|&v| (result.positions[v as usize].x - 3.0).abs() < 1e-12), "on the second sheet, at x = 3");
+    let pattern = make_pattern(&result, &result.positions, &PatternOptions { seams: paths, ..PatternOptions::new(0.5) }).expect("pattern");
+    assert_eq!(pattern.panels.len(), 3, "the first sheet whole, the second in two");
+    assert_sews_back("layered, a seam on the outer garment", &pattern, &result, &result.positions, 0.5);
+    let error = seams_on_result(&result, &[&first], &[vec![across]]).unwrap_err().to_string();
+    assert!(error.contains("mark the seams on the garments of this result"), "{error}");
 }
