@@ -22,6 +22,7 @@ import { TransferClient, type TransferResult, isCancelled } from './solver/trans
 import { type AppState, SIDES, type SideId } from './state';
 import { BrushTool, vertexWeights } from './tools/brush-tool';
 import { type GarmentVertexPick, SeamTool } from './tools/seam-tool';
+import { SeamPaths } from './viewport/seam-path';
 import { LoopTool } from './tools/loop-tool';
 import { MarkerTool } from './tools/marker-tool';
 import type { ToolHost } from './tools/host';
@@ -103,6 +104,8 @@ export class App implements ToolHost {
   readonly seamTool: SeamTool;
   /** The seam being drawn, as the seam tool last showed it (garment, points), or null. */
   private seamPreview: { garment: number; points: Vec3[] } | null = null;
+  /** Per source garment view, its edge graph, and the seams' drawn paths (by garment and points). */
+  private readonly seamGraphs = new WeakMap<object, { graph: SeamPaths; lines: Map<string, Vec3[]> }>();
   /** Suggest and Mirror (issue 17): run in the transfer worker, each one undo step. */
   readonly suggestions: SuggestController;
   tool: ToolId = 'orbit';
@@ -683,6 +686,27 @@ export class App implements ToolHost {
     this.drawSide('source');
   }
 
+  /** Seam `points` on source garment `garment` as the pattern cuts it (along the garment's edges). */
+  private seamLine(garment: number, points: Vec3[]): Vec3[] {
+    const view = this.parts.viewports.source.contents.filter((v) => v.role === 'garment')[garment];
+    if (!view || points.length < 2) return points;
+    let entry = this.seamGraphs.get(view);
+    if (!entry) {
+      const geometry = view.object.geometry;
+      const index = geometry.getIndex();
+      if (!index) return points;
+      entry = { graph: new SeamPaths({ positions: geometry.getAttribute('position').array, indices: index.array, renderToVertex: view.renderToVertex }), lines: new Map() };
+      this.seamGraphs.set(view, entry);
+    }
+    const key = JSON.stringify(points);
+    let line = entry.lines.get(key);
+    if (!line) {
+      line = entry.graph.polyline(points);
+      entry.lines.set(key, line);
+    }
+    return line;
+  }
+
   /** The user's seams for a pattern request: the source garments' solver ids and their seams, or
    * undefined when no garment has one (or the garments are not loaded). */
   seamRequest(): { garments: number[]; seams: Vec3[][][] } | undefined {
@@ -905,8 +929,8 @@ export class App implements ToolHost {
     const highlight = { ...this.highlight, loop: this.highlight.loop ?? (this.tool === 'loop' ? this.loopTool.active : null) };
     const seams: SeamDrawing[] = [];
     if (side === 'source') {
-      for (const garment of job.garments) for (const points of garment.seams ?? []) seams.push({ points });
-      if (this.seamPreview) seams.push({ points: this.seamPreview.points, pending: true });
+      for (const [g, garment] of job.garments.entries()) for (const points of garment.seams ?? []) seams.push({ points, path: this.seamLine(g, points) });
+      if (this.seamPreview) seams.push({ points: this.seamPreview.points, path: this.seamLine(this.seamPreview.garment, this.seamPreview.points), pending: true });
     }
     this.annotations[side].draw(markers, loops, highlight, selected, seams);
     this.parts.viewports[side].requestRender();

@@ -61,10 +61,11 @@ export interface LoopDrawing {
   path: number[] | null;
 }
 
-/** A seam marked on a garment (source side): its clicked points, joined by straight lines here (the
- * pattern follows the garment's edges between them). */
+/** A seam marked on a garment (source side): its clicked points (dots) and the line the pattern cuts
+ * along between them (the garment's shortest edge paths, `seam-path.ts`). */
 export interface SeamDrawing {
   points: Vec3[];
+  path: Vec3[];
   /** The seam being drawn (not yet in the job). */
   pending?: boolean;
 }
@@ -122,10 +123,10 @@ export class SideAnnotations {
     this.clearObjects();
     for (const seam of seams) {
       const color = new Color(seam.pending ? '#ffffff' : SEAM_COLOR);
-      if (seam.points.length >= 2) {
+      if (seam.path.length >= 2) {
         const geometry = new BufferGeometry();
-        geometry.setAttribute('position', new BufferAttribute(Float32Array.from(seam.points.flat()), 3));
-        // drawn over the garment: a straight segment between two vertices may pass under its surface
+        geometry.setAttribute('position', new BufferAttribute(Float32Array.from(seam.path.flat()), 3));
+        // drawn over the garment, whose surface it lies on (depth-tested, it would flicker in and out)
         const line = new Line(geometry, new LineBasicMaterial({ color, depthTest: false }));
         line.renderOrder = 12;
         this.group.add(line);
