@@ -19,7 +19,9 @@ export class SeamPaths {
   private readonly neighbours: { to: number; length: number }[][] = [];
 
   constructor(geometry: GarmentGeometry) {
-    const count = Math.max(0, ...Array.from(geometry.renderToVertex)) + 1;
+    // a loop, not Math.max(...): a big garment's vertices are too many arguments
+    let count = 0;
+    for (let r = 0; r < geometry.renderToVertex.length; r++) count = Math.max(count, (geometry.renderToVertex[r] as number) + 1);
     for (let r = 0; r < geometry.renderToVertex.length; r++) {
       const v = geometry.renderToVertex[r] as number;
       this.positions[v] ??= [geometry.positions[3 * r] as number, geometry.positions[3 * r + 1] as number, geometry.positions[3 * r + 2] as number];
