@@ -36,8 +36,9 @@
 //! - The heat method or fast marching give distances with O(h) error and paths only by tracing a
 //!   gradient, which zig-zags less but is still approximate, and costs a linear solve per source.
 
-use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
+
+use crate::nearest_first::NearestFirst;
 
 use glam::{DVec2, DVec3};
 
@@ -99,20 +100,6 @@ struct End {
     vertex: Option<u32>,
     edge: Option<(u32, u32, f64)>,
     faces: Vec<u32>,
-}
-
-#[derive(Clone, Copy, PartialEq)]
-struct HeapItem(f64, u32);
-impl Eq for HeapItem {}
-impl PartialOrd for HeapItem {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for HeapItem {
-    fn cmp(&self, other: &Self) -> Ordering {
-        other.0.total_cmp(&self.0).then(other.1.cmp(&self.1)) // min-heap on the key
-    }
 }
 
 impl GeodesicSolver {
@@ -263,10 +250,10 @@ impl GeodesicSolver {
             let d = (self.positions[v as usize] - pa).length();
             if d < dist[v as usize] {
                 dist[v as usize] = d;
-                heap.push(HeapItem(d + h(v), v));
+                heap.push(NearestFirst(d + h(v), v));
             }
         }
-        while let Some(HeapItem(key, v)) = heap.pop() {
+        while let Some(NearestFirst(key, v)) = heap.pop() {
             if key > dist[v as usize] + h(v) {
                 continue; // stale entry
             }
@@ -287,7 +274,7 @@ impl GeodesicSolver {
                 if d < dist[w as usize] {
                     dist[w as usize] = d;
                     prev[w as usize] = v;
-                    heap.push(HeapItem(d + h(w), w));
+                    heap.push(NearestFirst(d + h(w), w));
                 }
             }
         }

@@ -35,6 +35,7 @@
 
 pub mod error;
 pub mod mesh;
+pub(crate) mod nearest_first;
 
 pub use error::{Error, Result};
 #[cfg(target_arch = "wasm32")]

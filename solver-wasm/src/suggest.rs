@@ -50,8 +50,9 @@
 //! Every constant below was chosen on the generated zoo (tests/it/suggest.rs prints its figures), none
 //! to make a preset's figure pass.
 
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
+
+use crate::nearest_first::NearestFirst;
 
 use glam::{DMat3, DVec3};
 
@@ -253,9 +254,10 @@ impl<'a> Body<'a> {
         let mut heap = BinaryHeap::new();
         for &s in sources {
             dist[s] = 0.0;
-            heap.push(Entry(0.0, s));
+            heap.push(NearestFirst(0.0, s as u32));
         }
-        while let Some(Entry(d, v)) = heap.pop() {
+        while let Some(NearestFirst(d, v)) = heap.pop() {
+            let v = v as usize;
             if d > dist[v] {
                 continue;
             }
@@ -264,7 +266,7 @@ impl<'a> Body<'a> {
                 let nd = d + self.p(v).distance(self.p(u));
                 if nd < dist[u] && nd <= limit {
                     dist[u] = nd;
-                    heap.push(Entry(nd, u));
+                    heap.push(NearestFirst(nd, u as u32));
                 }
             }
         }
@@ -295,20 +297,6 @@ impl<'a> Body<'a> {
 
     fn closest(&self, p: DVec3) -> DVec3 {
         self.bvh.closest_point(p).map_or(p, |c| c.position)
-    }
-}
-
-#[derive(PartialEq)]
-struct Entry(f64, usize);
-impl Eq for Entry {}
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Entry {
-    fn cmp(&self, other: &Self) -> Ordering {
-        other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
     }
 }
 

@@ -164,6 +164,7 @@ pub fn untangle_on_surface(
     let touching: Vec<usize> = (0..triangles.len()).filter(|&f| triangles[f].iter().any(|&v| in_region[v as usize])).collect();
     let shapes = rest_shapes(positions, rest, triangles, topology, &touching, &flipped, &in_region);
     let shape_of: std::collections::HashMap<usize, &Shape> = touching.iter().copied().zip(shapes.iter()).collect();
+    let vertex_faces = super::fold_relaxation::faces_around_vertices(n, triangles);
     let mut seen = vec![false; n];
     for seed in 0..n {
         if !in_region[seed] || seen[seed] {
@@ -182,7 +183,7 @@ pub fn untangle_on_surface(
             k += 1;
         }
         let free: Vec<u32> = part.into_iter().filter(|&v| !fixed[v as usize]).collect();
-        untangle_part(positions, triangles, &free, &shape_of, target, options, &mut report);
+        untangle_part(positions, triangles, &vertex_faces, &free, &shape_of, target, options, &mut report);
     }
     report.flipped_after = (0..triangles.len()).filter(|&f| (target.flipped)(positions, f)).count();
     report
@@ -190,9 +191,11 @@ pub fn untangle_on_surface(
 
 /// One connected part of the region: its `free` vertices slid on the target, round after round; the
 /// best round kept where it counts fewer flipped triangles than the start.
+#[allow(clippy::too_many_arguments)]
 fn untangle_part(
     positions: &mut [DVec3],
     triangles: &[[u32; 3]],
+    vertex_faces: &[Vec<u32>],
     free: &[u32],
     shape_of: &std::collections::HashMap<usize, &Shape>,
     target: &Target,
@@ -203,7 +206,7 @@ fn untangle_part(
         return;
     }
     let slot: std::collections::HashMap<u32, usize> = free.iter().enumerate().map(|(k, &v)| (v, k)).collect();
-    let mut active: Vec<usize> = free.iter().flat_map(|&v| shape_of.keys().copied().filter(move |&f| triangles[f].contains(&v))).collect();
+    let mut active: Vec<usize> = free.iter().flat_map(|&v| vertex_faces[v as usize].iter().map(|&f| f as usize)).collect();
     active.sort_unstable();
     active.dedup();
     let shapes: Vec<&Shape> = active.iter().map(|f| shape_of[f]).collect();
@@ -250,7 +253,7 @@ fn untangle_part(
             positions[v as usize] = target.surface_at(slid).map_or(slid, |(p, _)| p);
         }
         let now = count_flipped(positions);
-        // A round that carried a vertex farther than `MAX_SLIDE` mean edges from where the pass found
+        // A round that carried a vertex farther than `options.max_slide_edges` mean edges from where the pass found
         // it has moved the body map, not unfolded it (on the fox an armpit slid a quarter of the body
         // and took the sleeve's opening with it): not kept.
         let slid_far = free.iter().enumerate().any(|(k, &v)| positions[v as usize].distance_squared(start[k]) > max_slide * max_slide);

@@ -5,6 +5,8 @@
 
 use std::collections::{BinaryHeap, HashMap, HashSet};
 
+use crate::nearest_first::NearestFirst;
+
 use glam::DVec2;
 
 /// A dart of a panel: its point (a panel vertex) and its mouth (the two panel vertices where its
@@ -83,24 +85,11 @@ pub(super) fn path_to_rim(point: u32, triangles: &[[u32; 3]], rest: &[[DVec2; 3]
         }
     }
     // Dijkstra from the point; a rim vertex ends a path, no path goes through one
-    #[derive(PartialEq)]
-    struct Reached(f64, u32);
-    impl Eq for Reached {}
-    impl PartialOrd for Reached {
-        fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
-            Some(self.cmp(other))
-        }
-    }
-    impl Ord for Reached {
-        fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-            other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
-        }
-    }
     let mut distance: HashMap<u32, f64> = HashMap::from([(point, 0.0)]);
     let mut from: HashMap<u32, u32> = HashMap::new();
-    let mut heap = BinaryHeap::from([Reached(0.0, point)]);
+    let mut heap = BinaryHeap::from([NearestFirst(0.0, point)]);
     let mut done: HashSet<u32> = HashSet::new();
-    while let Some(Reached(d, v)) = heap.pop() {
+    while let Some(NearestFirst(d, v)) = heap.pop() {
         if !done.insert(v) {
             continue;
         }
@@ -116,7 +105,7 @@ pub(super) fn path_to_rim(point: u32, triangles: &[[u32; 3]], rest: &[[DVec2; 3]
             if distance.get(&w).is_none_or(|&old| next < old) {
                 distance.insert(w, next);
                 from.insert(w, v);
-                heap.push(Reached(next, w));
+                heap.push(NearestFirst(next, w));
             }
         }
     }

@@ -5,8 +5,9 @@
 //! (`PatternOptions::seams`). Positions rather than vertex indices, so a seam survives a re-export or
 //! a re-welding of the same garment.
 
-use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap, HashSet};
+
+use crate::nearest_first::NearestFirst;
 
 use glam::DVec3;
 
@@ -174,10 +175,8 @@ fn shortest_path(neighbours: &[Vec<(u32, f64)>], from: u32, to: u32) -> Option<V
     let mut distance = vec![f64::INFINITY; neighbours.len()];
     let mut previous = vec![u32::MAX; neighbours.len()];
     distance[from as usize] = 0.0;
-    // distances as their bits: the order of non-negative floats
-    let mut heap = BinaryHeap::from([Reverse((0u64, from))]);
-    while let Some(Reverse((bits, v))) = heap.pop() {
-        let d = f64::from_bits(bits);
+    let mut heap = BinaryHeap::from([NearestFirst(0.0, from)]);
+    while let Some(NearestFirst(d, v)) = heap.pop() {
         if d > distance[v as usize] {
             continue;
         }
@@ -194,7 +193,7 @@ fn shortest_path(neighbours: &[Vec<(u32, f64)>], from: u32, to: u32) -> Option<V
             if through < distance[w as usize] {
                 distance[w as usize] = through;
                 previous[w as usize] = v;
-                heap.push(Reverse((through.to_bits(), w)));
+                heap.push(NearestFirst(through, w));
             }
         }
     }
