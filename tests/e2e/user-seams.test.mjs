@@ -104,6 +104,26 @@ describe('seams the user marks (issue 22)', { timeout: 600_000 }, () => {
     await page.locator('#seam-list li button').click();
     assert.equal(JSON.parse(await page.evaluate(() => window.garmentApp.jobJson())).garments[0].seams, undefined);
     assert.equal(await page.evaluate(() => window.garmentApp.app.history.undoLabel), 'delete seam 1');
+
+    // A marker's label over the shirt does not swallow a seam point: under the seam tool a press on
+    // it is the tool's (CI once lost a corner of the square above under label 8), and the marker stays
+    await view(page).locator('[data-pattern="close"]').click();
+    const onLabel = await page.evaluate(() => {
+      const app = window.garmentApp.app;
+      for (const label of document.querySelectorAll('.marker-label[data-side="source"]')) {
+        const r = label.getBoundingClientRect();
+        const frame = app.parts.viewports.source.container.getBoundingClientRect();
+        const at = { x: (r.left + r.right) / 2, y: (r.top + r.bottom) / 2 };
+        if (app.pickGarmentVertex({ x: at.x - frame.x, y: at.y - frame.y })) return { ...at, marker: Number(label.dataset.marker) };
+      }
+      return null;
+    });
+    assert.ok(onLabel, 'no marker label lies over the shirt in the source view');
+    const markersBefore = JSON.parse(await page.evaluate(() => window.garmentApp.jobJson())).markers;
+    await page.mouse.click(onLabel.x, onLabel.y);
+    assert.equal(await page.evaluate(() => window.garmentApp.app.seamTool.drawing?.points.length ?? 0), 1, `the press on label ${onLabel.marker + 1} was not a seam point`);
+    assert.deepEqual(JSON.parse(await page.evaluate(() => window.garmentApp.jobJson())).markers, markersBefore, 'the press moved a marker');
+    await page.keyboard.press('Escape');
     assert.deepEqual(problems, []);
     await page.close();
   });

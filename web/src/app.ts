@@ -961,7 +961,7 @@ export class App implements ToolHost {
       'pointerdown',
       (event) => {
         const label = event.target instanceof HTMLElement ? event.target.closest<HTMLElement>('.marker-label[data-marker]:not(.pending)') : null;
-        if (label && event.button === 0 && !this.transferring) {
+        if (label && event.button === 0 && !this.transferring && labelsAreHandles(this.tool)) {
           const index = Number(label.dataset.marker);
           const pointer = pointerOf(event);
           const dot = this.markerOnScreen(side, index);
@@ -1149,6 +1149,13 @@ function viewOf(loaded: LoadedMesh, asset: SideAsset, texture: Texture | null): 
 
 
 /** Marker and loop picks are on the body: the source garments are see-through while they are placed. */
+/** A marker's label is a handle (a press on it moves the marker) while orbiting or placing markers;
+ * under the loop, brush and seam tools a press on it is the tool's, so a label over the surface never
+ * swallows a loop point, a stroke or a seam point. */
+function labelsAreHandles(tool: ToolId): boolean {
+  return tool === 'orbit' || tool === 'marker';
+}
+
 function ghostsGarments(tool: ToolId): boolean {
   return tool === 'marker' || tool === 'loop';
 }
