@@ -285,6 +285,31 @@ pub fn keep_hems_flat(positions: &[DVec3], triangles: &[[u32; 3]], offsets: &mut
     }
 }
 
+/// Shortens the offsets of the garment vertices `which` that move into the rest body: `keep_hems_flat`
+/// gives an opening's vertex the loop's mean offset along the loop's plane normal, which can take it
+/// back under the body that its own offset kept it out of (a shirt's sleeve on the Fox, 0.0075 D
+/// inside, once the crumple under it was untangled). Halved while inside, up to 30 times, then
+/// dropped: the fitted position itself is outside.
+///
+/// # Errors
+/// As `signed_distances`.
+pub fn keep_outside(body: &Mesh, positions: &[DVec3], which: &[usize], offsets: &mut [DVec3]) -> Result<()> {
+    if which.is_empty() {
+        return Ok(());
+    }
+    let bvh = Bvh::new(body);
+    for &v in which {
+        for halving in 0..=30 {
+            let at = positions[v] + offsets[v];
+            if signed_distances(&[at], body, &bvh)?[0] >= 0.0 {
+                break;
+            }
+            offsets[v] = if halving == 30 { DVec3::ZERO } else { offsets[v] * 0.5 };
+        }
+    }
+    Ok(())
+}
+
 /// Shortens `offsets` (#Vg) until no triangle of the garment `positions` / `triangles` turns over or
 /// collapses when its corners move by them: the offsets of a turned triangle's corners are halved,
 /// and again while any triangle is turned; after 30 halvings (a billionth) a corner's offset is
@@ -460,7 +485,10 @@ pub fn rest_offsets(body: &Mesh, body_rig: &BodyRig, positions: &[DVec3], triang
             }
         }
     }
+    let flat = offset.clone();
     keep_hems_flat(positions, triangles, &mut offset);
+    let changed: Vec<usize> = (0..n).filter(|&v| offset[v] != flat[v]).collect();
+    keep_outside(body, positions, &changed, &mut offset)?;
     let held_back = keep_orientation(positions, triangles, &mut offset);
     let moved: Vec<DVec3> = positions.iter().zip(&offset).map(|(p, o)| *p + *o).collect();
     let lengths: Vec<f64> = offset.iter().map(|o| o.length()).collect();
