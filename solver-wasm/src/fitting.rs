@@ -91,11 +91,30 @@ pub struct FittingOptions {
     /// turned to fit (and to face their side of the body). Off, they are the shape-transferred edges
     /// `yhat_a - yhat_b` of eq. 3 as the paper has it, and `drape_sweeps` is ignored.
     pub drape: bool,
+    /// Rings of vertices around the fitted garment's triangles turned over against the body that the
+    /// untangling over the body (`garment_untangle`) moves with them; 0 turns it off. Default 0
+    /// (off): at 2 it left 32 of the 35 zoo characters with `garment_turned` <= 1% (15 without; 1
+    /// and 3 rings: 24 and 34) and the fox preset at 0.39% (2.81% without), but the unfolded
+    /// material sheared the print under a chest dab on the cow past the texture issue's 1.05
+    /// (1.047 -> 1.068) and the cow preset's edge stretch spread past 2 (1.95 -> 2.00); the figures
+    /// are in `garment_untangle`'s note. 2 is the rings to ask for.
+    pub untangle_rings: usize,
 }
 
 impl Default for FittingOptions {
     fn default() -> Self {
-        Self { iterations: 5, damping: 0.05, hem_weight: 10.0, smoothness: 1.0, min_clearance: 1e-3, push_out_rounds: 3, push_out_weight: 100.0, drape_sweeps: 2, drape: true }
+        Self {
+            iterations: 5,
+            damping: 0.05,
+            hem_weight: 10.0,
+            smoothness: 1.0,
+            min_clearance: 1e-3,
+            push_out_rounds: 3,
+            push_out_weight: 100.0,
+            drape_sweeps: 2,
+            drape: true,
+            untangle_rings: 0,
+        }
     }
 }
 
@@ -117,6 +136,9 @@ impl FittingOptions {
         }
         if !(self.damping > 0.0) {
             return Err("damping is 0: it is what keeps the fitting's system definite; give it a weight > 0".into());
+        }
+        if self.untangle_rings > 8 {
+            return Err(format!("untangle_rings is {}: it takes 0 (off) to 8 rings around the turned triangles", self.untangle_rings));
         }
         if self.drape_sweeps > 20 {
             return Err(format!("drape_sweeps is {}: it takes 0 to 20 (each is one more solve per round)", self.drape_sweeps));

@@ -49,6 +49,7 @@ pub mod correspondence;
 pub mod deformation_gradient;
 pub mod fitting;
 pub mod garment_metrics;
+pub mod garment_untangle;
 pub mod geodesic;
 pub mod geodesic_path;
 pub mod geodesic_strip;

@@ -147,6 +147,7 @@ fn transfer_in(
         )));
     }
     let target_body = PreparedBody::new(target);
+    let target_vertex_normals = if job.options.fitting.untangle_rings > 0 { target.vertex_normals() } else { Vec::new() };
     lap("prepare", &mut timings);
 
     for warning in job.loop_warnings() {
@@ -194,7 +195,14 @@ fn transfer_in(
         let surface = CollisionSurface::with_layers((&target.positions, &target.triangles), &inner)?;
         let source_cosines = body_cosines(&garment.positions, &garment.triangles, source, &source_body.bvh);
         let mut fitting = Fitting::new(&garment.positions, &garment.triangles, &job.options.fitting)?.with_source_facing(&source_cosines)?.routed(context);
-        let result = fitting.fit(&transferred.positions, &clearances, &surface)?;
+        let mut result = fitting.fit(&transferred.positions, &clearances, &surface)?;
+        let untangling = if job.options.fitting.untangle_rings > 0 {
+            let on = crate::garment_untangle::Body { mesh: target, bvh: &target_body.bvh, vertex_normals: &target_vertex_normals };
+            let min_height = job.options.fitting.min_clearance * surface.extent();
+            Some(crate::garment_untangle::untangle_garment(&mut result.positions, garment, &source_cosines, &on, &surface, job.options.fitting.untangle_rings, min_height))
+        } else {
+            None
+        };
         crate::error::check_finite_points("fitting", &format!("{} vertex", garment.name), &result.positions)?; // robustness (issue 8)
         lap("fitting", &mut timings);
 
@@ -207,6 +215,9 @@ fn transfer_in(
         let mut entry = garment_figures(garment, &result.positions, &measure, &surface, &target_body)?;
         entry["pushed_out"] = json!(result.pushed_out);
         entry["projected"] = json!(result.projected);
+        if let Some(u) = untangling {
+            entry["untangling"] = json!(u);
+        }
         metrics.push(entry);
         // the SPEC section 5 figures of the fitted garment are timed apart from the stages (at a
         // 1.7M-triangle target they take seconds: penetration and clearance against the whole body)

@@ -7,6 +7,7 @@
 mod support;
 
 mod body_texture;
+mod garment_untangle;
 mod geodesic;
 mod job_scale;
 mod mesh_io;
