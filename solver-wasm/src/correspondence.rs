@@ -466,7 +466,10 @@ pub fn correspondence(
             collapsed(triangle_area(corners), rest_areas[f], area_scale) || triangle_turned(corners, &target_bvh, &target_normals)
         };
         let surface_untangling = if options.surface_untangle_rings > 0 {
-            let on = surface_untangle::Target { mesh: &work_target, bvh: &target_bvh, vertex_normals: &target_vertex_normals, flipped: &report_flipped };
+            let on = surface_untangle::Target {
+                surface: surface_untangle::Surface { mesh: &work_target, bvh: &target_bvh, vertex_normals: &target_vertex_normals },
+                flipped: &report_flipped,
+            };
             untangle_on_surface(
                 &mut x[..n],
                 &rest,

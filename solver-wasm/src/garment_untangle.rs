@@ -67,8 +67,7 @@
 
 use glam::DVec3;
 
-use crate::bvh::Bvh;
-use crate::correspondence::surface_untangle::{self, SurfaceUntangleOptions};
+use crate::correspondence::surface_untangle::{self, Surface, SurfaceUntangleOptions};
 use crate::fitting::CollisionSurface;
 use crate::garment_metrics::turned_triangles;
 use crate::mesh::Mesh;
@@ -90,14 +89,6 @@ pub struct GarmentUntangling {
     pub kept: bool,
 }
 
-/// The body the garment is untangled over: the target as the fitting saw it.
-pub struct Body<'a> {
-    pub mesh: &'a Mesh,
-    pub bvh: &'a Bvh,
-    /// #V of the body, unit length.
-    pub vertex_normals: &'a [DVec3],
-}
-
 /// Untangles `positions`, the fitted `garment` (its source shape and triangles), over `body`; see
 /// the module's note. `source_cosines` are the garment's `body_cosines` on the source body,
 /// `surface` the fitting's collision surface (the body and the inner garments) and `min_height`
@@ -106,7 +97,7 @@ pub fn untangle_garment(
     positions: &mut [DVec3],
     garment: &Mesh,
     source_cosines: &[f64],
-    body: &Body,
+    body: &Surface,
     surface: &CollisionSurface,
     rings: usize,
     min_height: f64,
@@ -119,13 +110,7 @@ pub fn untangle_garment(
         return report;
     }
     let topology = Topology::new(garment);
-    let surface_at = |p: DVec3| -> Option<(DVec3, DVec3)> {
-        let hit = body.bvh.closest_point(p)?;
-        let corners = body.mesh.triangles[hit.point.face as usize];
-        let normal: DVec3 = (0..3).map(|k| hit.point.barycentric[k] * body.vertex_normals[corners[k] as usize]).sum();
-        Some((hit.position, normal.normalize_or_zero()))
-    };
-    let (mut feet, heights): (Vec<DVec3>, Vec<f64>) = positions.iter().map(|&p| surface_at(p).map_or((p, 0.0), |(foot, normal)| (foot, (p - foot).dot(normal)))).unzip();
+    let (mut feet, heights): (Vec<DVec3>, Vec<f64>) = positions.iter().map(|&p| body.at(p).map_or((p, 0.0), |(foot, normal)| (foot, (p - foot).dot(normal)))).unzip();
 
     // Turned as the report counts it (the cosine against the nearest body face), on the feet.
     let face_normals = body.mesh.face_normals();
@@ -153,7 +138,7 @@ pub fn untangle_garment(
         }
     }
     let start = feet.clone();
-    let on = surface_untangle::Target { mesh: body.mesh, bvh: body.bvh, vertex_normals: body.vertex_normals, flipped: &counts };
+    let on = surface_untangle::Target { surface: Surface { mesh: body.mesh, bvh: body.bvh, vertex_normals: body.vertex_normals }, flipped: &counts };
     surface_untangle::untangle_on_surface(
         &mut feet,
         &garment.positions,
@@ -174,7 +159,7 @@ pub fn untangle_garment(
     }
     let mut untangled = positions.to_vec();
     for &v in &moved {
-        untangled[v] = surface_at(feet[v]).map_or(feet[v], |(foot, normal)| foot + normal * heights[v].max(min_height));
+        untangled[v] = body.at(feet[v]).map_or(feet[v], |(foot, normal)| foot + normal * heights[v].max(min_height));
     }
     // Lifted into the body or an inner garment (a foot slid round a thin leg, lifted into the torso
     // beside it): out along the surface's normal.

@@ -197,7 +197,7 @@ fn transfer_in(
         let mut fitting = Fitting::new(&garment.positions, &garment.triangles, &job.options.fitting)?.with_source_facing(&source_cosines)?.routed(context);
         let mut result = fitting.fit(&transferred.positions, &clearances, &surface)?;
         let untangling = if job.options.fitting.untangle_rings > 0 {
-            let on = crate::garment_untangle::Body { mesh: target, bvh: &target_body.bvh, vertex_normals: &target_vertex_normals };
+            let on = crate::correspondence::surface_untangle::Surface { mesh: target, bvh: &target_body.bvh, vertex_normals: &target_vertex_normals };
             let min_height = job.options.fitting.min_clearance * surface.extent();
             Some(crate::garment_untangle::untangle_garment(&mut result.positions, garment, &source_cosines, &on, &surface, job.options.fitting.untangle_rings, min_height))
         } else {

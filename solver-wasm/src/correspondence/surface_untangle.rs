@@ -95,24 +95,29 @@ pub struct SurfaceUntangling {
     pub evaluations: usize,
 }
 
-/// The target surface, as the pass measures it.
-pub struct Target<'a> {
+/// A surface to untangle on: its mesh, the mesh's BVH and unit vertex normals.
+pub struct Surface<'a> {
     pub mesh: &'a Mesh,
     pub bvh: &'a Bvh,
-    /// #V of the target, unit length.
+    /// #V of the mesh, unit length.
     pub vertex_normals: &'a [DVec3],
-    /// Triangle `f` of the deformed body counts as flipped in the report (turned or collapsed).
-    pub flipped: &'a dyn Fn(&[DVec3], usize) -> bool,
 }
 
-impl Target<'_> {
-    /// The closest point of the target to `p` and the target's (interpolated) normal there.
-    fn surface_at(&self, p: DVec3) -> Option<(DVec3, DVec3)> {
+impl Surface<'_> {
+    /// The closest point of the surface to `p` and the surface's (interpolated, unit) normal there.
+    pub fn at(&self, p: DVec3) -> Option<(DVec3, DVec3)> {
         let hit = self.bvh.closest_point(p)?;
         let corners = self.mesh.triangles[hit.point.face as usize];
         let normal: DVec3 = (0..3).map(|k| hit.point.barycentric[k] * self.vertex_normals[corners[k] as usize]).sum();
         Some((hit.position, normal.normalize_or_zero()))
     }
+}
+
+/// The target surface, as the pass measures it.
+pub struct Target<'a> {
+    pub surface: Surface<'a>,
+    /// Triangle `f` of the deformed body counts as flipped in the report (turned or collapsed).
+    pub flipped: &'a dyn Fn(&[DVec3], usize) -> bool,
 }
 
 /// Untangles `positions` (the deformed body in the target's frame, triangles `triangles` with rest
@@ -229,7 +234,7 @@ fn untangle_part(
         let mut normal_at = std::collections::HashMap::with_capacity(active.len());
         for &f in &active {
             for v in triangles[f] {
-                normal_at.entry(v).or_insert_with(|| match target.surface_at(positions[v as usize]) {
+                normal_at.entry(v).or_insert_with(|| match target.surface.at(positions[v as usize]) {
                     Some((p, normal)) => {
                         if slot.contains_key(&v) {
                             positions[v as usize] = p;
@@ -250,7 +255,7 @@ fn untangle_part(
         for (k, &v) in free.iter().enumerate() {
             let (e1, e2) = bases[k];
             let slid = positions[v as usize] + e1 * x[k].x + e2 * x[k].y;
-            positions[v as usize] = target.surface_at(slid).map_or(slid, |(p, _)| p);
+            positions[v as usize] = target.surface.at(slid).map_or(slid, |(p, _)| p);
         }
         let now = count_flipped(positions);
         // A round that carried a vertex farther than `options.max_slide_edges` mean edges from where the pass found
@@ -500,7 +505,7 @@ mod tests {
             let n = (b - a).cross(c - a);
             n.z <= 0.01 * 2.0 * 0.5
         };
-        let target = Target { mesh: &plane, bvh: &bvh, vertex_normals: &normals, flipped: &flipped };
+        let target = Target { surface: Surface { mesh: &plane, bvh: &bvh, vertex_normals: &normals }, flipped: &flipped };
         let before = positions.clone();
         let report = untangle_on_surface(&mut positions, &rest, &triangles, &topology, &fixed, &target, &SurfaceUntangleOptions::default());
         assert!(report.flipped_before > 0, "{report:?}");

@@ -5,9 +5,10 @@
 
 use crate::support::meshes::sphere_obj;
 
+use garment_solver::correspondence::surface_untangle::Surface;
 use garment_solver::fitting::CollisionSurface;
 use garment_solver::garment_metrics::{body_cosines, turned_triangles};
-use garment_solver::garment_untangle::{untangle_garment, Body};
+use garment_solver::garment_untangle::untangle_garment;
 use garment_solver::import::read_mesh;
 use garment_solver::mesh::Mesh;
 use glam::DVec3;
@@ -89,7 +90,7 @@ fn a_z_fold_over_a_sphere_comes_out_untangled_with_its_rim_held() {
     let surface = CollisionSurface::new(&body.positions, &body.triangles).expect("surface");
     let min_height = 1e-3 * surface.extent();
     let mut positions = folded.positions.clone();
-    let report = untangle_garment(&mut positions, &source, &source_cosines, &Body { mesh: &body, bvh: &bvh, vertex_normals: &normals }, &surface, 2, min_height);
+    let report = untangle_garment(&mut positions, &source, &source_cosines, &Surface { mesh: &body, bvh: &bvh, vertex_normals: &normals }, &surface, 2, min_height);
     let after = turned(&positions);
     println!("# Z-fold over a sphere: {before} -> {after} triangles turned, {} vertices moved", report.moved);
     assert!(report.kept, "{report:?}");
@@ -109,7 +110,7 @@ fn a_z_fold_over_a_sphere_comes_out_untangled_with_its_rim_held() {
 
     // Nothing turned: nothing to do, nothing moved
     let mut smooth = source.positions.clone();
-    let report = untangle_garment(&mut smooth, &source, &source_cosines, &Body { mesh: &body, bvh: &bvh, vertex_normals: &normals }, &surface, 2, min_height);
+    let report = untangle_garment(&mut smooth, &source, &source_cosines, &Surface { mesh: &body, bvh: &bvh, vertex_normals: &normals }, &surface, 2, min_height);
     assert!(!report.kept && report.moved == 0 && report.turned_before == 0, "{report:?}");
     assert_eq!(smooth, source.positions);
 }
