@@ -298,12 +298,15 @@ pub fn keep_outside(body: &Mesh, positions: &[DVec3], which: &[usize], offsets: 
         return Ok(());
     }
     let bvh = Bvh::new(body);
-    for &v in which {
-        for halving in 0..=30 {
-            let at = positions[v] + offsets[v];
-            if signed_distances(&[at], body, &bvh)?[0] >= 0.0 {
-                break;
-            }
+    let mut inside: Vec<usize> = which.to_vec();
+    for halving in 0..=30 {
+        let at: Vec<DVec3> = inside.iter().map(|&v| positions[v] + offsets[v]).collect();
+        let distances = signed_distances(&at, body, &bvh)?;
+        inside = inside.into_iter().zip(distances).filter(|&(_, d)| d < 0.0).map(|(v, _)| v).collect();
+        if inside.is_empty() {
+            break;
+        }
+        for &v in &inside {
             offsets[v] = if halving == 30 { DVec3::ZERO } else { offsets[v] * 0.5 };
         }
     }
