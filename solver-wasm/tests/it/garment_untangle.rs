@@ -32,23 +32,36 @@ fn body() -> Mesh {
     ball
 }
 
-/// The grid's vertices over the sphere's top at `HEIGHT`, row by row, the column coordinate passed
-/// through `fold`.
-fn patch_positions(fold: &dyn Fn(f64) -> f64) -> Vec<DVec3> {
+/// The grid's vertices over the sphere's top at `HEIGHT`, row by row, the column coordinate `u`
+/// passed through `fold(u, v)`.
+fn patch_positions(fold: &dyn Fn(f64, f64) -> f64) -> Vec<DVec3> {
     let mut positions = Vec::new();
     for i in 0..=CELLS {
         for j in 0..=CELLS {
             let (u, v) = (-SPAN + 2.0 * SPAN * i as f64 / CELLS as f64, -SPAN + 2.0 * SPAN * j as f64 / CELLS as f64);
-            positions.push(DVec3::new(fold(u), 1.0, v).normalize() * (RADIUS + HEIGHT));
+            positions.push(DVec3::new(fold(u, v), 1.0, v).normalize() * (RADIUS + HEIGHT));
         }
     }
     positions
 }
 
+/// A Z-fold of depth 0.08 across the middle of the patch, fading to nothing 0.3 from the middle (the
+/// rim is 0.5 from it).
+fn z_fold(u: f64, v: f64) -> f64 {
+    let a = 0.08 * (1.0 - (v / 0.3).powi(2)).max(0.0);
+    if u <= 0.0 {
+        u
+    } else if u <= a {
+        -u
+    } else {
+        u - 2.0 * a
+    }
+}
+
 /// The smooth grid patch (the source garment).
 fn patch() -> Mesh {
     let mut text = String::new();
-    for p in patch_positions(&|u| u) {
+    for p in patch_positions(&|u, _| u) {
         text.push_str(&format!("v {} {} {}\n", p.x, p.y, p.z));
     }
     let at = |i: usize, j: usize| 1 + i * (CELLS + 1) + j;
@@ -65,20 +78,9 @@ fn patch() -> Mesh {
 fn a_z_fold_over_a_sphere_comes_out_untangled_with_its_rim_held() {
     let body = body();
     let source = patch();
-    // Z-fold: columns in (0, a] run backwards, the rest of the patch shifted back by 2a to meet them
-    let a = 0.08;
-    let folded = Mesh {
-        positions: patch_positions(&|u: f64| {
-            if u <= 0.0 {
-                u
-            } else if u <= a {
-                -u
-            } else {
-                u - 2.0 * a
-            }
-        }),
-        ..source.clone()
-    };
+    // Z-fold: columns in (0, a] run backwards, the rest of the row shifted back by 2a to meet them;
+    // `a` fades out towards the rim (the rim is held, so a fold through it could not be undone)
+    let folded = Mesh { positions: patch_positions(&z_fold), ..source.clone() };
     let bvh = garment_solver::bvh::Bvh::new(&body);
     let normals = body.vertex_normals();
     let source_cosines = body_cosines(&source.positions, &source.triangles, &body, &bvh);
