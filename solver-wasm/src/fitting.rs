@@ -93,11 +93,13 @@ pub struct FittingOptions {
     pub drape: bool,
     /// Rings of vertices around the fitted garment's triangles turned over against the body that the
     /// untangling over the body (`garment_untangle`) moves with them; 0 turns it off. Default 0
-    /// (off): at 2 it left 32 of the 35 zoo characters with `garment_turned` <= 1% (15 without; 1
-    /// and 3 rings: 24 and 34) and the fox preset at 0.39% (2.81% without), but the unfolded
-    /// material sheared the print under a chest dab on the cow past the texture issue's 1.05
-    /// (1.047 -> 1.068) and the cow preset's edge stretch spread past 2 (1.95 -> 2.00); the figures
-    /// are in `garment_untangle`'s note. 2 is the rings to ask for.
+    /// (off). The rings to ask for, 2, were chosen on the 35 zoo characters alone: 1, 2 and 3 rings
+    /// left 24, 32 and 34 of them with `garment_turned` <= 1% (15 without) and the print's worst
+    /// anisotropy at 1.75, 1.58 and 1.81. No preset chose a number here; it stays off because, where
+    /// a print is brushed over an untangled crumple, the spread material shears it past the texture
+    /// issue's 1.05 (its test, a chest dab on the cow, 1.047 -> 1.068); the zoo has no brushed
+    /// print, so that is measured on the one case that has. The figures are in `garment_untangle`'s
+    /// note.
     pub untangle_rings: usize,
 }
 

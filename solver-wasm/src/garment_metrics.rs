@@ -145,7 +145,13 @@ pub fn body_cosines(positions: &[DVec3], triangles: &[[u32; 3]], body: &Mesh, bv
 /// `before` are the source garment's `body_cosines` on the source body.
 pub fn turned_triangles(before: &[f64], result: &[DVec3], triangles: &[[u32; 3]], (target_body, target_bvh): (&Mesh, &Bvh)) -> Vec<bool> {
     let after = body_cosines(result, triangles, target_body, target_bvh);
-    before.iter().zip(&after).map(|(&s, &o)| (s > 0.5 && o < -0.5) || (s < -0.5 && o > 0.5)).collect()
+    before.iter().zip(&after).map(|(&s, &o)| turned_over(s, o)).collect()
+}
+
+/// SPEC section 5's test for one garment triangle: its `body_cosines` on the source (`source`) and
+/// on the result (`result`) face opposite sides of the body.
+pub fn turned_over(source: f64, result: f64) -> bool {
+    (source > 0.5 && result < -0.5) || (source < -0.5 && result > 0.5)
 }
 
 /// Signed distances (#P) of `points` to `body` (negative inside): by the closest point's outward

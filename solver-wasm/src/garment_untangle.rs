@@ -69,7 +69,7 @@ use glam::DVec3;
 
 use crate::correspondence::surface_untangle::{self, Surface, SurfaceUntangleOptions};
 use crate::fitting::CollisionSurface;
-use crate::garment_metrics::turned_triangles;
+use crate::garment_metrics::{turned_over, turned_triangles};
 use crate::mesh::Mesh;
 use crate::topology::Topology;
 
@@ -115,11 +115,10 @@ pub fn untangle_garment(
     // Turned as the report counts it (the cosine against the nearest body face), on the feet.
     let face_normals = body.mesh.face_normals();
     let turned_on_feet = |p: &[DVec3], f: usize| -> bool {
-        let s = source_cosines[f];
         let [a, b, c] = triangles[f].map(|v| p[v as usize]);
         let normal = (b - a).cross(c - a).normalize_or_zero();
         let cosine = body.bvh.closest_point((a + b + c) / 3.0).map_or(0.0, |hit| normal.dot(face_normals[hit.point.face as usize]));
-        (s > 0.5 && cosine < -0.5) || (s < -0.5 && cosine > 0.5)
+        turned_over(source_cosines[f], cosine)
     };
     let bridged: Vec<bool> = (0..triangles.len()).map(|f| !turned[f] && turned_on_feet(&feet, f)).collect();
     let counts = |p: &[DVec3], f: usize| !bridged[f] && turned_on_feet(p, f);
@@ -138,7 +137,7 @@ pub fn untangle_garment(
         }
     }
     let start = feet.clone();
-    let on = surface_untangle::Target { surface: Surface { mesh: body.mesh, bvh: body.bvh, vertex_normals: body.vertex_normals }, flipped: &counts };
+    let on = surface_untangle::Target { surface: *body, flipped: &counts };
     surface_untangle::untangle_on_surface(
         &mut feet,
         &garment.positions,

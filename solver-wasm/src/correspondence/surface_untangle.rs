@@ -96,6 +96,7 @@ pub struct SurfaceUntangling {
 }
 
 /// A surface to untangle on: its mesh, the mesh's BVH and unit vertex normals.
+#[derive(Clone, Copy)]
 pub struct Surface<'a> {
     pub mesh: &'a Mesh,
     pub bvh: &'a Bvh,
