@@ -131,6 +131,15 @@ const SUITES = [
           WASM_BINDGEN_TEST_TIMEOUT: process.env.WASM_BINDGEN_TEST_TIMEOUT || '900' } })();
     },
   },
+  // ---- the app's TypeScript checked as web/tsconfig.json says (strict; vitest and Vite only strip types)
+  {
+    id: 'h', name: 'types', title: 'TypeScript type check (tsc --noEmit)',
+    plan: () => {
+      if (!exists('node_modules/typescript/bin/tsc')) return { fail: 'node_modules/typescript missing (run node scripts/setup.mjs)' };
+      return needs(['web/tsconfig.json'], { cmd: process.execPath, args: ['node_modules/typescript/bin/tsc', '-p', 'web/tsconfig.json'],
+        show: 'node node_modules/typescript/bin/tsc -p web/tsconfig.json' })();
+    },
+  },
   {
     id: 'c', name: 'unit', title: 'TypeScript unit tests (vitest)',
     plan: () => {
