@@ -1,26 +1,34 @@
 // The app: the job (with its undo history) is the state; the app keeps the two viewports, the
-// solver's meshes, the tools' drawings and the transfer's result in step with it. Loading a side asks
-// the solver worker for each mesh, builds its view, and frames the camera on the result; a change of
-// the job's meshes reloads only the side it touches.
+// solver's meshes, the tools' drawings and the transfer's result in step with it, and hosts the tools.
+// Each responsibility lives in its own module under app/, with a narrow host interface:
+// - side-loader.ts: loading what each side shows (only the side a change touches);
+// - result-view.ts: the result on the target view, the View panel's toggles, the brush's tint and picks;
+// - texture-resolves.ts: the UVs re-solved live while brushing, and the stroke's final solve;
+// - loop-lengths.ts: the loops' lengths on each body; suggest.ts: Suggest and Mirror;
+// - pointer-input.ts: the pointer routed to the tool in use.
+// What stays here: the job's commands and what each change sets going, the transfer's run, drawing the
+// annotations, and the tool host.
 import { LoopLengths } from './app/loop-lengths';
 import { SuggestController } from './app/suggest';
-import { builtInPrint, textureFor } from './app/textures';
-import { distortionColours, gatherPositions, gatherUvs, glbOrderOf, penetratingRenderVertices, penetrationColours, scaleFieldColours, withTextureFigures } from './app/result-math';
-import { inBackground } from './background';
-import { DoubleSide, type Texture, Vector3 } from 'three';
+import { listenToPointer, type PointerTool } from './app/pointer-input';
+import { type DisplayOptions, ResultView, sourceGarmentId } from './app/result-view';
+import { SideLoader } from './app/side-loader';
+import { stemOf, withShownBodyTextures } from './app/side-content';
+import { TextureResolves } from './app/texture-resolves';
+import { builtInPrint } from './app/textures';
+import { withTextureFigures } from './app/result-math';
+import { DoubleSide, Vector3 } from 'three';
 import type { Command } from './job/commands';
 import { JobHistory } from './job/history';
-import { type Job, type JobSide, type MeshRef, type Vec3, type WeightDab, jobProblem, serialiseJob } from './job/job';
+import { type Job, type JobSide, type Vec3, type WeightDab, jobProblem, serialiseJob } from './job/job';
 import { LocalFiles } from './files';
-import { PRESETS, type SideContent, resolveUri } from './presets';
 import type { SolverClient } from './solver/client';
 import { SolverInternalError, transferFailure } from './solver/errors';
-import type { LoadedMesh, RenderBuffers } from './solver/protocol';
-import { sceneMeshes, withOnlyMesh, withTexcoords } from './solver/glb';
+import { withTexcoords } from './solver/glb';
 import { NoTextureEditor, type TextureSolve, TextureEdits } from './solver/texture-edits';
 import { TransferClient, type TransferResult, isCancelled } from './solver/transfer-client';
 import { type AppState, SIDES, type SideId } from './state';
-import { BrushTool, vertexWeights } from './tools/brush-tool';
+import { BrushTool } from './tools/brush-tool';
 import { type GarmentVertexPick, SeamTool } from './tools/seam-tool';
 import { SeamPaths } from './viewport/seam-path';
 import { LoopTool } from './tools/loop-tool';
@@ -31,14 +39,12 @@ import type { ErrorList } from './ui/errors';
 import { renderFigures } from './ui/figures';
 import { type StageProgress, advanceStages, plannedStages } from './ui/progress';
 import { type Handle, type Highlight, type LoopDrawing, type MarkerDot, type SeamDrawing, SideAnnotations, markerColor, markerKey } from './viewport/annotations';
-import { resultToSourceCorners, triangleAnisotropy } from './viewport/heat-map';
 import { MeshView } from './viewport/mesh-view';
 import { AnimationPlayer } from './viewport/animation'; // rigging (issue 9)
-import { BrushCursor, triangleGrowth } from './viewport/brush-cursor';
-import { type SurfacePick, isOccluded, pickSurface, preparePicking, rayThrough, verticesInside } from './viewport/picking';
+import { BrushCursor } from './viewport/brush-cursor';
+import { type SurfacePick, isOccluded, pickSurface, rayThrough } from './viewport/picking';
 import { isProcedural } from './viewport/procedural';
-import { decodeTexture, pixelsTexture } from './viewport/texture';
-import { DEFAULT_VIEW_DIRECTION, type Viewport } from './viewport/viewport';
+import type { Viewport } from './viewport/viewport';
 
 export interface SideDom {
   section: HTMLElement;
@@ -61,34 +67,8 @@ const TRANSFER_JOB_NAME = 'job.json';
 
 export type ToolId = 'orbit' | 'marker' | 'loop' | 'brush' | 'seam';
 
-/** What the views show beside the plain result: the toggles of the View panel. */
-export interface DisplayOptions {
-  /** The result with its re-solved UVs ("after") or the source UVs carried along ("before"). */
-  uvs: 'after' | 'before';
-  /** A heat map on the result: texture anisotropy per triangle, or garment vertices inside the body. */
-  heat: 'none' | 'distortion' | 'penetration';
-  /** The transfer's scale field as a heat map on the source body. */
-  scaleField: boolean;
-}
-
-/** The transferred first garment as drawn, with what the toggles and the brush need. */
-interface ShownResult {
-  view: MeshView;
-  buffers: RenderBuffers;
-  /** The source garment's render buffers, and result render vertex -> source render vertex. */
-  source: RenderBuffers | null;
-  corners: Uint32Array | null;
-  afterUvs: Float32Array;
-  beforeUvs: Float32Array | null;
-  /** Result render vertex -> vertex of the glb's first primitive (the texture editor's order), or null. */
-  glbOrder: Uint32Array | null;
-  /** Computed when first shown. */
-  anisotropy: { after?: Float32Array; before?: Float32Array };
-  inside?: Uint8Array;
-  scaleValues: number[] | null;
-}
-
-type SideAsset = SideContent['assets'][number];
+export type { DisplayOptions } from './app/result-view';
+export { stemOf, withShownBodyTextures } from './app/side-content';
 
 /** A loop side's measurement: the solver's answer for exactly these points, or why there is none. */
 
@@ -109,9 +89,6 @@ export class App implements ToolHost {
   /** Suggest and Mirror (issue 17): run in the transfer worker, each one undo step. */
   readonly suggestions: SuggestController;
   tool: ToolId = 'orbit';
-  display: DisplayOptions = { uvs: 'after', heat: 'none', scaleField: false };
-  /** One line per shown heat map: what its colours span (for the View panel). */
-  legend: string[] = [];
   highlight: Highlight = { marker: null, loop: null };
   stages: StageProgress[] = [];
   transferState: 'idle' | 'running' | 'done' | 'failed' | 'cancelled' = 'idle';
@@ -126,20 +103,19 @@ export class App implements ToolHost {
   private readonly solver: SolverClient;
   private readonly transferClient: TransferClient;
   private readonly textureEdits = new TextureEdits();
-  /** Live re-solves during a stroke: one in flight, the latest dabs waiting; off when solves are slow. */
-  private liveTexture = { busy: false, queued: null as WeightDab[] | null, lastMs: 0, liveMs: 0, liveSolves: 0, seq: 0, applied: 0 };
+  /** The UVs re-solved while brushing (app/texture-resolves.ts). */
+  private readonly resolves: TextureResolves;
   private readonly annotations: Record<SideId, SideAnnotations>;
-  private readonly loadedKey: Record<SideId, string | null> = { source: null, target: null };
-  private readonly sideLoads: Record<SideId, Promise<void>> = { source: Promise.resolve(), target: Promise.resolve() };
+  /** Loads what each side shows (app/side-loader.ts). */
+  private readonly loader: SideLoader;
   /** The loops' lengths on each body, kept current (app/loop-lengths.ts). */
   private readonly loopLengths: LoopLengths;
-  private resultView: MeshView | null = null;
-  /** A layered result's further garments (the first is `resultView`), each with its own texture. */
-  private resultLayers: { view: MeshView; solverId: number }[] = [];
+  /** The transfer's result on the target view, with the View panel's toggles (app/result-view.ts). */
+  private readonly result: ResultView;
   // ---- rigging (issue 9): the animation timeline of a skinned target (viewport/animation.ts) ----
   private animation: AnimationPlayer | null = null;
   private animationPlayer(): AnimationPlayer {
-    const shown = () => [this.bodyView('target')?.object, this.resultView?.object, ...this.resultLayers.map((l) => l.view.object)].filter((o): o is NonNullable<typeof o> => o !== undefined);
+    const shown = () => [this.bodyView('target')?.object, ...this.result.objects].filter((o): o is NonNullable<typeof o> => o !== undefined);
     if (!this.animation) {
       this.animation = new AnimationPlayer(this.parts.viewports.target, shown);
       this.animation.onPose = (poseOf) => this.annotations.target.pose(poseOf); // markers follow the clip (issue 23)
@@ -147,21 +123,45 @@ export class App implements ToolHost {
     return this.animation;
   }
   // ---- end rigging ----
-  private resultSolverId: number | null = null;
-  private shown: ShownResult | null = null;
   /** The dabs a stroke in progress would leave (drawn as a tint), or null. */
   private brushPreview: WeightDab[] | null = null;
   /** The brush's footprint on the result, under the pointer (issue 23). */
   readonly brushCursor = new BrushCursor();
   private transferRun = 0;
-  /** A 1-pixel image with which the garment shader is compiled in the target view ahead of the first result. */
-  private prewarmed: Texture | null = null;
 
   constructor(private readonly parts: AppParts, job: Job) {
     this.state = parts.state;
     this.solver = parts.solver;
     this.transferClient = parts.transfer ?? new TransferClient(this.textureEdits.createWorker);
     this.history = new JobHistory(job);
+    this.loader = new SideLoader({
+      state: this.state,
+      solver: this.solver,
+      viewports: parts.viewports,
+      files: this.files,
+      baseUri: parts.baseUri,
+      textureSources: this.textureSources,
+      job: () => this.job,
+      garmentsGhosted: () => ghostsGarments(this.tool),
+      clearing: (side) => {
+        this.loopLengths.forgetSide(side);
+        if (side === 'target') this.clearResult();
+      },
+      loaded: (side, body) => {
+        if (body) this.annotations[side].radius = body.info.diagonal * 0.006;
+        this.loopLengths.measureAll();
+        this.drawSide(side);
+      },
+      showError: (error) => this.parts.errors.show(error),
+    });
+    this.result = new ResultView({
+      solver: this.solver,
+      viewports: parts.viewports,
+      textureSources: this.textureSources,
+      job: () => this.job,
+      bodyView: (side) => this.bodyView(side),
+      showError: (error) => this.parts.errors.show(error),
+    });
     this.loopLengths = new LoopLengths({
       job: () => this.job,
       bodySolverId: (side) => this.bodyView(side)?.solverId,
@@ -170,6 +170,17 @@ export class App implements ToolHost {
         this.drawSide(side);
         this.emit();
       },
+    });
+    this.resolves = new TextureResolves({
+      available: () => this.textureEdits.available,
+      solve: (dabs) => this.textureEdits.solve(dabs),
+      apply: (solved, final, ms) => this.applySolvedUvs(solved, final, ms),
+      failedFinal: (error) => {
+        // the stroke's result from a whole transfer, which starts from scratch
+        if (!(error instanceof NoTextureEditor)) this.hint(`The quick re-solve failed (${error instanceof Error ? error.message : String(error)}); transferring again`);
+        void this.transfer();
+      },
+      stroking: () => this.brushTool.stroking,
     });
     this.suggestions = new SuggestController(
       {
@@ -210,7 +221,20 @@ export class App implements ToolHost {
         const tolerance = this.annotations[side].radius * 1.5;
         this.annotations[side].placeLabels(viewport.camera, width, height, body ? (point) => isOccluded(body.object, eye, point, tolerance) : undefined);
       });
-      this.listenToPointer(side);
+      listenToPointer(viewport.container, side, {
+        activeTool: () => this.activeTool(),
+        markerTool: this.markerTool,
+        labelsAreHandles: () => !this.transferring && labelsAreHandles(this.tool),
+        markerOnScreen: (index) => this.markerOnScreen(side, index),
+        dragged: (tool, pointer) => {
+          if (side === 'target' && tool === this.brushTool) this.showBrushCursor(pointer);
+        },
+        hovered: (pointer) => this.hoverAt(side, pointer),
+        left: () => {
+          if (this.highlight.marker !== null) this.setHighlight({ marker: null });
+          if (side === 'target') this.showBrushCursor(null);
+        },
+      });
     }
     parts.viewports.target.scene.add(this.brushCursor.object);
     this.state.subscribe(() => this.reflectState());
@@ -223,7 +247,7 @@ export class App implements ToolHost {
           this.parts.viewports[side].clear();
           this.state.clear(side);
         }
-        this.loadedKey[side] = null;
+        this.loader.forget(side);
       }
       this.parts.errors.show(new SolverInternalError('the solver restarted after a crash; your markers, loops, weights and files are kept and the meshes are loading again'));
       // The result's views went with the target's: so does its download.
@@ -271,15 +295,8 @@ export class App implements ToolHost {
   }
 
   /** Resolves when both sides show what the job names (loaded or failed). */
-  async loadMeshes(): Promise<void> {
-    for (const side of SIDES) {
-      const content = this.sideContentOf(side);
-      const key = contentKey(content);
-      if (this.loadedKey[side] === key) continue;
-      this.loadedKey[side] = key;
-      this.sideLoads[side] = this.loadSide(side, content);
-    }
-    await Promise.all(SIDES.map((side) => this.sideLoads[side]));
+  loadMeshes(): Promise<void> {
+    return this.loader.loadMeshes();
   }
 
   /**
@@ -305,12 +322,8 @@ export class App implements ToolHost {
   }
 
   /** Reloads the sides that use any of `names` (files just dropped that the job already named). */
-  async reloadFiles(names: string[]): Promise<void> {
-    for (const side of SIDES) {
-      const uses = this.sideContentOf(side).assets.some((asset) => names.includes(asset.ref.uri) || names.includes(asset.ref.texture ?? ''));
-      if (uses) this.loadedKey[side] = null;
-    }
-    await this.loadMeshes();
+  reloadFiles(names: string[]): Promise<void> {
+    return this.loader.reloadFiles(names);
   }
 
   setTool(tool: ToolId): void {
@@ -324,7 +337,7 @@ export class App implements ToolHost {
     // Picking is on the body: while a marker or loop is placed, the source garments are see-through.
     for (const view of this.parts.viewports.source.contents) if (view.role === 'garment') view.setGhosted(ghostsGarments(tool));
     if (tool === 'seam') this.hint('Seam: click points on a source garment along the cut; Enter or a double click ends the seam');
-    if (tool === 'brush') this.hint(this.shown?.corners ? 'Brush: paint on the transferred garment (target); the UVs re-solve when a stroke ends' : 'Brush: run Transfer first; the brush paints the transferred garment');
+    if (tool === 'brush') this.hint(this.result.mapsOntoSource ? 'Brush: paint on the transferred garment (target); the UVs re-solve when a stroke ends' : 'Brush: run Transfer first; the brush paints the transferred garment');
     this.applyTint();
     this.redraw();
   }
@@ -420,79 +433,15 @@ export class App implements ToolHost {
   }
 
   private async showResult(job: Job, result: TransferResult): Promise<void> {
-    await Promise.all([this.sideLoads.source, this.sideLoads.target]);
-    // The glb is parsed in the session worker; here only its buffers are wrapped (no copy). A layered
-    // result holds one mesh per garment: each is loaded and drawn on its own, with its own texture;
-    // the first (the innermost) is the one the brush and the toggles work on.
-    const meshes = sceneMeshes(result.glb);
-    const layers = meshes.length > 1 ? meshes.map((mesh) => withOnlyMesh(result.glb, mesh)) : [result.glb.slice()];
-    const loaded = await this.solver.loadMesh('result.glb', layers[0] ?? result.glb.slice());
-    const garment = job.garments[0] ?? { uri: 'result.glb' };
-    const source = this.sourceGarmentBuffers();
-    let corners: Uint32Array | null = null;
-    try {
-      corners = source ? resultToSourceCorners(loaded.buffers, source) : null;
-    } catch {
-      corners = null; // a result whose garment does not match the source's first: no brush, no before/after
-    }
-    const texture = await this.resultTexture(garment, loaded, source, job);
-    const view = new MeshView(loaded, 'garment', texture);
-    view.object.name = 'result';
-    const further: { view: MeshView; solverId: number }[] = [];
-    for (let k = 1; k < layers.length; k++) {
-      const layer = await this.solver.loadMesh(`result-${k}.glb`, layers[k] as Uint8Array);
-      const layerTexture = await this.resultTexture(job.garments[k] ?? { uri: `result-${k}.glb` }, layer, null, job, k);
-      const layerView = new MeshView(layer, 'garment', layerTexture);
-      layerView.object.name = `result ${k}`;
-      further.push({ view: layerView, solverId: layer.id });
-    }
-    this.clearResult();
-    this.resultView = view;
-    this.resultLayers = further;
-    this.resultSolverId = loaded.id;
-    const scale = (result.report.scale ?? {}) as { values?: unknown };
-    this.shown = {
-      view,
-      buffers: loaded.buffers,
-      source,
-      corners,
-      afterUvs: loaded.buffers.uvs,
-      beforeUvs: source && corners && source.uvs.length > 0 ? gatherUvs(source.uvs, corners) : null,
-      glbOrder: corners ? glbOrderOf(result.glb, loaded.buffers) : null,
-      anisotropy: {},
-      scaleValues: Array.isArray(scale.values) ? (scale.values as number[]) : null,
-    };
-    // The penetration view shows the vertices the report counts (SPEC's signed distance, on the
-    // garment as written); the view's own test only where the result does not map onto the source.
-    const counted = penetratingRenderVertices(result.report, corners, source?.renderToVertex ?? null);
-    if (counted) this.shown.inside = counted;
-    this.liveTexture.liveSolves = 0;
+    await this.loader.settled();
+    await this.result.show(job, result); // the views it drew go once the new ones are built
+    this.lastResult = null;
+    this.lastResultWithBody = null;
+    this.animation?.clear(); // rigging (issue 9)
+    this.resolves.reset();
     this.applyDisplay();
-    await this.parts.viewports.target.addPrepared(view);
-    for (const layer of further) await this.parts.viewports.target.addPrepared(layer.view);
+    await this.result.addToViewport();
   }
-
-  /**
-   * The result's texture: the image the export embeds, so the view shows the print the download has,
-   * at its density (issue 23: the preview drew the checker 3.85 times denser on the cow, 13 on a
-   * lion). Only a result whose glb carries no image falls back to the app's built-in.
-   */
-  private async resultTexture(garment: Job['garments'][number], loaded: LoadedMesh, source: RenderBuffers | null, job: Job, index = 0): Promise<Texture | null> {
-    if (!loaded.info.has_uvs) return null;
-    if (loaded.texture) {
-      const texture = await decodeTexture(new Blob([loaded.texture.bytes as BlobPart], { type: loaded.texture.mime }), garment.texture ?? 'image');
-      return texture;
-    }
-    const sourceGarment = this.sourceGarmentId(index);
-    if (isProcedural(garment.texture) && sourceGarment !== null) return builtInPrint(this.textureSources, sourceGarment, garment.texture, job, index);
-    try {
-      return await textureFor({ uri: garment.uri, texture: garment.texture }, loaded, this.job, this.textureSources);
-    } catch (error) {
-      this.parts.errors.show(error);
-      return null;
-    }
-  }
-
 
   /**
    * The result stops being the current job's (another demo, an opened job, a new body or garment):
@@ -517,42 +466,18 @@ export class App implements ToolHost {
     this.lastResult = null;
     this.lastResultWithBody = null;
     this.animation?.clear(); // rigging (issue 9)
-    if (this.resultView) this.parts.viewports.target.remove(this.resultView);
-    if (this.resultSolverId !== null) inBackground(this.solver.freeMesh(this.resultSolverId), 'freeing a mesh in the solver');
-    for (const layer of this.resultLayers) {
-      this.parts.viewports.target.remove(layer.view);
-      inBackground(this.solver.freeMesh(layer.solverId), 'freeing a mesh in the solver');
-    }
-    this.resultLayers = [];
-    this.resultView = null;
-    this.resultSolverId = null;
-    this.shown = null;
+    this.result.clear();
   }
 
   /** The solver id of source garment `index` (job order) as loaded, or null. */
   private sourceGarmentId(index: number): number | null {
-    return this.parts.viewports.source.contents.filter((v) => v.role === 'garment')[index]?.solverId ?? null;
-  }
-
-  /** The first source garment's render buffers, read back from its drawn geometry. */
-  private sourceGarmentBuffers(): RenderBuffers | null {
-    const view = this.parts.viewports.source.contents.find((v) => v.role === 'garment');
-    if (!view) return null;
-    const geometry = view.object.geometry;
-    const uv = geometry.getAttribute('uv');
-    return {
-      positions: geometry.getAttribute('position').array as Float32Array,
-      normals: geometry.getAttribute('normal').array as Float32Array,
-      uvs: uv ? (uv.array as Float32Array) : new Float32Array(0),
-      indices: geometry.getIndex()?.array as Uint32Array,
-      renderToVertex: view.renderToVertex,
-    };
+    return sourceGarmentId(this.parts.viewports.source, index);
   }
 
   // ---- display toggles and the brush ----------------------------------------------------------
 
   get hasResult(): boolean {
-    return this.shown !== null;
+    return this.result.present;
   }
 
   /** The result on screen, which Result ↓ downloads and the Pattern view cuts; null once it left the view. */
@@ -562,105 +487,42 @@ export class App implements ToolHost {
 
   /** The print each garment of the result is drawn with, in the job's order (null: none). */
   get resultPrints(): (string | null)[] {
-    return this.resultView ? [this.resultView, ...this.resultLayers.map((l) => l.view)].map((v) => v.currentTexture?.name ?? null) : [];
+    return this.result.prints;
   }
 
   /** The result's UVs as drawn now (#R x 2), or null without a result. */
   get resultUvs(): Float32Array | null {
-    return this.shown ? (this.shown.view.object.geometry.getAttribute('uv')?.array as Float32Array | undefined) ?? null : null;
+    return this.result.drawnUvs;
+  }
+
+  get display(): DisplayOptions {
+    return this.result.display;
+  }
+
+  /** One line per shown heat map: what its colours span (for the View panel). */
+  get legend(): string[] {
+    return this.result.legend;
   }
 
   setDisplay(change: Partial<DisplayOptions>): void {
-    this.display = { ...this.display, ...change };
+    this.result.display = { ...this.result.display, ...change };
     this.applyDisplay();
     this.emit();
   }
 
-  /** Puts the toggles on the views: the result's UVs and heat map, the scale field on the source. */
+  /** Puts the toggles on the views, and the brush's tint on the result. */
   private applyDisplay(): void {
-    const legend: string[] = [];
-    const shown = this.shown;
-    const { uvs, heat, scaleField } = this.display;
-    if (shown) {
-      const before = uvs === 'before' && shown.beforeUvs !== null;
-      shown.view.setUvs(before ? (shown.beforeUvs as Float32Array) : shown.afterUvs);
-      // The print is drawn as exported (resultTexture): the same image at the same density.
-      let colours: Float32Array | null = null;
-      let per: 'triangle' | 'vertex' = 'triangle';
-      if (heat === 'distortion' && shown.source && shown.corners) {
-        const key = before ? 'before' : 'after';
-        const values = (shown.anisotropy[key] ??= triangleAnisotropy(shown.buffers, shown.source, shown.corners, before ? (shown.beforeUvs as Float32Array) : shown.afterUvs));
-        const map = distortionColours(values, shown.buffers, key);
-        colours = map.colours;
-        legend.push(map.legend);
-      } else if (heat === 'penetration') {
-        const body = this.bodyView('target');
-        if (body) {
-          // The vertices the report counts (SPEC's signed distance, on the garment as written), where
-          // the result maps onto the source garment; the view's own test only where it does not.
-          shown.inside ??= verticesInside(shown.buffers.positions, body.object, 0.001 * body.info.diagonal);
-          const map = penetrationColours(shown.inside);
-          colours = map.colours;
-          per = 'vertex';
-          legend.push(map.legend);
-        }
-      }
-      shown.view.setHeatMap(colours, per);
-    }
-    const body = this.bodyView('source');
-    // Only a view that changed is drawn again: on a software GL a frame of each view in one task is
-    // what the long-task test catches at the end of a transfer.
-    const sourceChanged = body !== undefined && (body.showsHeatMap || scaleField);
-    if (body) {
-      const values = scaleField ? shown?.scaleValues : null;
-      if (values && values.length > 0) {
-        const map = scaleFieldColours(values, body.renderToVertex);
-        body.setHeatMap(map.colours, 'vertex');
-        legend.push(map.legend);
-      } else {
-        body.setHeatMap(null, 'vertex');
-        if (scaleField) legend.push('scale field: run Transfer first (the scale stage computes it)');
-      }
-    }
-    if (heat !== 'none' && !shown) legend.push(`${heat}: run Transfer first`);
-    else if (heat === 'distortion' && !shown?.corners) legend.push('distortion: shown for a single garment only');
-    this.legend = legend;
+    this.result.applyDisplay();
     this.applyTint();
-    if (shown) this.parts.viewports.target.requestRender();
-    if (sourceChanged) this.parts.viewports.source.requestRender();
   }
 
   /** While the brush is on, the result is tinted by its weights (1 = untinted). */
   private applyTint(): void {
-    const shown = this.shown;
-    if (!shown) return;
-    if (this.tool !== 'brush' || !shown.source || !shown.corners) {
-      shown.view.setTint(null);
-      return;
-    }
-    const positions = gatherPositions(shown.source.positions, shown.corners);
-    const weights = vertexWeights(positions, this.brushPreview ?? this.job.texture_weights, this.brushTool.garment);
-    const tint = new Float32Array(weights.length * 3);
-    for (const [k, w] of weights.entries()) {
-      const t = Math.min(1, (w - 1) / 20);
-      tint.set([1, 1 - 0.45 * t, 1 - 0.8 * t], 3 * k);
-    }
-    shown.view.setTint(tint);
-    this.parts.viewports.target.requestRender();
+    this.result.tint(this.tool === 'brush' ? { dabs: this.brushPreview ?? this.job.texture_weights, garment: this.brushTool.garment } : null);
   }
 
   pickGarment(pointer: ToolPointer): Vec3 | null {
-    const shown = this.shown;
-    if (!shown?.source || !shown.corners) return null;
-    const pick = pickSurface(shown.view.object, this.rayAt('target', pointer), DoubleSide);
-    if (!pick) return null;
-    const point = [0, 0, 0];
-    for (let c = 0; c < 3; c++) {
-      const corner = shown.corners[shown.buffers.indices[3 * pick.face + c] as number] as number;
-      const weight = pick.barycentric[c] as number;
-      for (let axis = 0; axis < 3; axis++) point[axis] = (point[axis] as number) + weight * (shown.source.positions[3 * corner + axis] as number);
-    }
-    return point as Vec3;
+    return this.result.pickOnSource(this.rayAt('target', pointer));
   }
 
   /** The source garment vertex nearest the garment surface under the pointer (the seam tool's pick). */
@@ -724,7 +586,7 @@ export class App implements ToolHost {
   previewWeights(dabs: WeightDab[] | null): void {
     this.brushPreview = dabs;
     this.applyTint();
-    if (dabs) this.solveLive(dabs);
+    if (dabs && this.job.garments[0]?.texture !== 'logo') this.resolves.live(dabs);
   }
 
   /** The texture weights changed: the logo follows its dab, and the UVs are solved again. */
@@ -740,7 +602,7 @@ export class App implements ToolHost {
             if (this.job !== job) return texture.dispose();
             sourceView.setTexture(texture);
             // the source view owns it (disposing closes its bitmap); the result is drawn again by the transfer below
-            this.shown?.view.setTexture(texture, false);
+            this.result.setPrint(texture);
             this.parts.viewports.source.requestRender();
             this.parts.viewports.target.requestRender();
           },
@@ -748,75 +610,30 @@ export class App implements ToolHost {
         );
       }
     }
-    if (!this.shown && !this.transferring) return;
+    if (!this.result.present && !this.transferring) return;
     // The logo's image moves with the first dab: only a new transfer re-bakes the export's texture.
     if (garment?.texture === 'logo' || !this.textureEdits.available || this.transferring) {
       void this.transfer();
       return;
     }
-    void this.solveTexture(this.job.texture_weights, true);
+    void this.resolves.solve(this.job.texture_weights, true);
   }
 
   /**
-   * Re-solves the UVs with `dabs` in the transfer worker's texture editor and shows them. `final`:
-   * the stroke is committed, so the download and the report follow too. Falls back to a whole
-   * transfer when the editor is gone.
+   * A re-solve of the UVs (texture-resolves.ts) on screen; `final`: the stroke is committed, so the
+   * download and the report follow too. False when no result takes it.
    */
-  private async solveTexture(dabs: WeightDab[], final: boolean): Promise<void> {
-    const live = this.liveTexture;
-    const seq = ++live.seq;
-    const started = performance.now();
-    let solved: TextureSolve;
-    try {
-      solved = await this.textureEdits.solve(dabs);
-    } catch (error) {
-      // The editor is gone, or its solve failed (it can, after many warm re-solves: see
-      // docs/texture/README.md): no more live solves for this result, and the stroke's
-      // result comes from a whole transfer, which starts from scratch.
-      live.liveMs = Infinity;
-      if (!final) return;
-      if (!(error instanceof NoTextureEditor)) this.hint(`The quick re-solve failed (${error instanceof Error ? error.message : String(error)}); transferring again`);
-      void this.transfer();
-      return;
-    }
-    live.lastMs = performance.now() - started;
-    if (!final) {
-      live.liveMs = live.lastMs;
-      live.liveSolves++;
-    }
-    const shown = this.shown;
-    if (seq < live.applied || !shown?.glbOrder || !this.lastResult) return;
-    live.applied = seq;
-    shown.afterUvs = gatherUvs(solved.uvs, shown.glbOrder);
-    shown.anisotropy = {};
+  private applySolvedUvs(solved: TextureSolve, final: boolean, ms: number): boolean {
+    if (!this.lastResult || !this.result.setSolvedUvs(solved.uvs)) return false;
     this.applyDisplay();
     if (final) {
       this.lastResult = { ...this.lastResult, glb: withTexcoords(this.lastResult.glb, solved.uvs), report: withTextureFigures(this.lastResult.report, solved.figures) };
       if (this.lastResultWithBody) this.lastResultWithBody = withTexcoords(this.lastResultWithBody, solved.uvs);
-      this.statusLine = `UVs re-solved in ${Math.round(live.lastMs)} ms (${String(solved.figures.iterations ?? '?')} iterations)`;
+      this.statusLine = `UVs re-solved in ${Math.round(ms)} ms (${String(solved.figures.iterations ?? '?')} iterations)`;
     }
     document.body.dataset.texture = final ? 'solved' : 'live';
     this.emit();
-  }
-
-  /** During a stroke: re-solve live while solves are quick, one at a time. */
-  private solveLive(dabs: WeightDab[]): void {
-    const live = this.liveTexture;
-    // Live re-solves during a stroke took 30-40 ms each here (the first after a transfer ~140 ms; a
-    // stroke's final solve, to convergence, 0.5-0.7 s): live while they stay under 300 ms, one in flight.
-    const quick = live.liveSolves < 2 || live.liveMs <= 300;
-    if (!this.textureEdits.available || !quick || this.job.garments[0]?.texture === 'logo') return;
-    if (live.busy) {
-      live.queued = dabs;
-      return;
-    }
-    live.busy = true;
-    void this.solveTexture(dabs, false).finally(() => {
-      live.busy = false;
-      const next = live.queued;
-      live.queued = null;
-      if (next && this.brushTool.stroking) this.solveLive(next);
-    });
+    return true;
   }
 
   // ---- tool host ------------------------------------------------------------------------------
@@ -881,7 +698,7 @@ export class App implements ToolHost {
     const weightsChange = (c: Command): boolean => c.type === 'weights.set' || (c.type === 'batch' && c.commands.some(weightsChange));
     if (command && weightsChange(command)) this.onWeightsChange();
     // A new print for the garment: the result is made again with it (the export carries the texture).
-    if (printOnly && this.shown) {
+    if (printOnly && this.result.present) {
       void this.loadMeshes().then(() => this.transfer());
     }
     if (this.markerTool.selected !== null && this.markerTool.selected >= this.job.markers.length) this.markerTool.selected = null;
@@ -936,70 +753,9 @@ export class App implements ToolHost {
     this.parts.viewports[side].requestRender();
   }
 
-  private listenToPointer(side: SideId): void {
-    const container = this.parts.viewports[side].container;
-    const pointerOf = (event: PointerEvent): ToolPointer => {
-      const box = container.getBoundingClientRect();
-      return { x: event.clientX - box.left, y: event.clientY - box.top };
-    };
-    let pressing = false;
-    // A marker's label is a handle with any tool: its drag is the marker tool's while it lasts.
-    let labelGrab = false;
-    const activeTool = () =>
-      labelGrab || this.tool === 'marker'
-        ? this.markerTool
-        : this.tool === 'loop'
-          ? this.loopTool
-          : this.tool === 'brush'
-            ? this.brushTool
-            : this.tool === 'seam'
-              ? this.seamTool
-              : null;
-    // Capture phase: the tool sees the press before OrbitControls, so grabbing a handle can stop
-    // the camera from orbiting.
-    container.addEventListener(
-      'pointerdown',
-      (event) => {
-        const label = event.target instanceof HTMLElement ? event.target.closest<HTMLElement>('.marker-label[data-marker]:not(.pending)') : null;
-        if (label && event.button === 0 && !this.transferring && labelsAreHandles(this.tool)) {
-          const index = Number(label.dataset.marker);
-          const pointer = pointerOf(event);
-          const dot = this.markerOnScreen(side, index);
-          if (dot) {
-            event.preventDefault();
-            labelGrab = true;
-            pressing = true;
-            this.markerTool.press(side, pointer, { index, offset: { x: dot.x - pointer.x, y: dot.y - pointer.y } });
-            return;
-          }
-        }
-        const tool = activeTool();
-        if (!tool || event.button !== 0) return;
-        pressing = true;
-        tool.press(side, pointerOf(event));
-      },
-      { capture: true },
-    );
-    window.addEventListener('pointermove', (event) => {
-      const tool = activeTool();
-      if (pressing && tool) {
-        tool.pointerMove(pointerOf(event));
-        if (side === 'target' && tool === this.brushTool) this.showBrushCursor(pointerOf(event));
-        return;
-      }
-      if (event.target instanceof Node && container.contains(event.target)) this.hoverAt(side, pointerOf(event));
-    });
-    window.addEventListener('pointerup', (event) => {
-      const tool = activeTool();
-      if (!pressing || !tool) return;
-      pressing = false;
-      tool.release(pointerOf(event));
-      labelGrab = false;
-    });
-    container.addEventListener('pointerleave', () => {
-      if (!pressing && this.highlight.marker !== null) this.setHighlight({ marker: null });
-      if (!pressing && side === 'target') this.showBrushCursor(null);
-    });
+  /** The tool the buttons chose, or null while orbiting. */
+  private activeTool(): PointerTool | null {
+    return this.tool === 'marker' ? this.markerTool : this.tool === 'loop' ? this.loopTool : this.tool === 'brush' ? this.brushTool : this.tool === 'seam' ? this.seamTool : null;
   }
 
   /**
@@ -1007,20 +763,12 @@ export class App implements ToolHost {
    * tool, or off the garment: hidden): a dab's radius, scaled by how much the triangle there grew.
    */
   private showBrushCursor(pointer: ToolPointer | null): void {
-    const shown = this.shown;
     const diagonal = this.garmentDiagonal();
     const was = this.brushCursor.radius;
-    const pick = pointer && this.tool === 'brush' && shown?.source && shown.corners && diagonal !== null ? pickSurface(shown.view.object, this.rayAt('target', pointer), DoubleSide) : null;
-    if (!pick || !shown?.source || !shown.corners || diagonal === null) {
-      this.brushCursor.hide();
-    } else {
-      const after = [0, 1, 2].map((c) => new Vector3().fromArray(shown.buffers.positions, 3 * (shown.buffers.indices[3 * pick.face + c] as number))) as [Vector3, Vector3, Vector3];
-      const before = [0, 1, 2].map((c) => new Vector3().fromArray(shown.source!.positions, 3 * (shown.corners![shown.buffers.indices[3 * pick.face + c] as number] as number))) as [Vector3, Vector3, Vector3];
-      const normal = after[1].clone().sub(after[0]).cross(after[2].clone().sub(after[0]));
-      // the side of the garment the eye is on
-      if (normal.dot(this.parts.viewports.target.camera.position.clone().sub(after[0])) < 0) normal.negate();
-      this.brushCursor.show(new Vector3(...pick.position), normal, this.brushTool.settings.radiusShare * diagonal * triangleGrowth(after, before));
-    }
+    const camera = this.parts.viewports.target.camera;
+    const footprint = pointer && this.tool === 'brush' && diagonal !== null ? this.result.footprintAt(this.rayAt('target', pointer), camera.position, this.brushTool.settings.radiusShare * diagonal) : null;
+    if (!footprint) this.brushCursor.hide();
+    else this.brushCursor.show(footprint.position, footprint.normal, footprint.radius);
     document.body.dataset.brushCursor = this.brushCursor.radius === null ? '' : this.brushCursor.radius.toFixed(5);
     if (was !== null || this.brushCursor.radius !== null) this.parts.viewports.target.requestRender();
   }
@@ -1042,85 +790,6 @@ export class App implements ToolHost {
     this.parts.viewports[side].container.style.cursor = handle ? 'grab' : this.tool === 'orbit' ? '' : 'crosshair';
   }
 
-  private sideContentOf(side: SideId): SideContent {
-    const job = this.job;
-    if (side === 'target') {
-      return { assets: [{ role: 'body', ref: { uri: job.target_body.uri, ...bodyTexture(job.target_body) } }], view: presetView(job.target_body.uri) };
-    }
-    return {
-      assets: [
-        { role: 'body', ref: { uri: job.source_body.uri, ...bodyTexture(job.source_body) } },
-        ...job.garments.map((garment) => ({ role: 'garment' as const, ref: { ...garment } })),
-      ],
-    };
-  }
-
-  private clearSide(side: SideId): void {
-    for (const asset of this.state.sides[side].assets) inBackground(this.solver.freeMesh(asset.solverId), 'freeing a mesh in the solver');
-    this.loopLengths.forgetSide(side);
-    if (side === 'target') this.clearResult();
-    this.parts.viewports[side].clear();
-    this.state.clear(side);
-  }
-
-  private async loadSide(side: SideId, { assets, view }: SideContent): Promise<void> {
-    this.clearSide(side);
-    const generation = this.state.beginLoad(side);
-    const viewport = this.parts.viewports[side];
-    // All meshes of a side load at once (the worker queues them); the side shows when all are in.
-    const settled = await Promise.allSettled(assets.map((asset) => this.loadAsset(asset)));
-    if (performance.getEntriesByName(`app:${side}-meshes`).length === 0) performance.mark(`app:${side}-meshes`);
-    const failure = settled.find((result): result is PromiseRejectedResult => result.status === 'rejected');
-    const loaded = settled.flatMap((result) => (result.status === 'fulfilled' ? [result.value] : []));
-    if (failure || !this.state.isCurrent(side, generation)) {
-      for (const { loaded: mesh, view: meshView } of loaded) {
-        meshView.dispose();
-        inBackground(this.solver.freeMesh(mesh.id), 'freeing a mesh in the solver');
-      }
-      if (failure && this.state.failLoad(side, generation, String(failure.reason))) {
-        this.parts.errors.show(failure.reason);
-      }
-      return;
-    }
-    for (const [index, { loaded: mesh, view: meshView }] of loaded.entries()) {
-      const asset = assets[index] as SideAsset;
-      this.state.addAsset(side, generation, { role: asset.role, uri: asset.ref.uri, solverId: mesh.id, info: mesh.info });
-      if (asset.role === 'garment') meshView.setGhosted(ghostsGarments(this.tool));
-      viewport.add(meshView);
-    }
-    const body = viewport.contents.find((meshView) => meshView.role === 'body');
-    if (body) {
-      preparePicking(body.object);
-      this.annotations[side].radius = body.info.diagonal * 0.006;
-    }
-    viewport.frame(viewport.contentBounds(), view ? new Vector3(...view) : DEFAULT_VIEW_DIRECTION);
-    if (side === 'target' && !this.prewarmed) {
-      // a 1-pixel image: the garment shader with a map compiles here, not at the result's first frame
-      this.prewarmed = pixelsTexture(new Uint8ClampedArray([255, 255, 255, 255]), 'prewarm');
-      viewport.prewarm(MeshView.materialFor('garment', this.prewarmed));
-    }
-    this.state.finishLoad(side, generation);
-    this.loopLengths.measureAll();
-    this.drawSide(side);
-  }
-
-  private async loadAsset(asset: SideAsset): Promise<{ loaded: LoadedMesh; view: MeshView }> {
-    const local = this.files.get(asset.ref.uri);
-    const loaded = local
-      ? await this.solver.loadMesh(asset.ref.uri, local, this.files.othersThan(asset.ref.uri))
-      : await this.solver.loadMeshFromUrl(resolveUri(asset.ref.uri, this.parts.baseUri));
-    let texture: Texture | null = null;
-    try {
-      texture = await textureFor(asset.ref, loaded, this.job, this.textureSources);
-      return { loaded, view: viewOf(loaded, asset, texture) };
-    } catch (error) {
-      texture?.dispose();
-      inBackground(this.solver.freeMesh(loaded.id), 'freeing a mesh in the solver');
-      throw error;
-    }
-  }
-
-
   private reflectState(): void {
     for (const side of SIDES) {
       const sideState = this.state.sides[side];
@@ -1134,21 +803,6 @@ export class App implements ToolHost {
   }
 }
 
-/** The view of a loaded mesh; buffers that disagree are the solver's bug, reported as such. */
-function viewOf(loaded: LoadedMesh, asset: SideAsset, texture: Texture | null): MeshView {
-  try {
-    return new MeshView(loaded, asset.role, texture);
-  } catch (error) {
-    if (error instanceof RangeError) {
-      throw new SolverInternalError(`the solver's render buffers disagree: ${error.message}`, asset.ref.uri);
-    }
-    throw error;
-  }
-}
-
-
-
-/** Marker and loop picks are on the body: the source garments are see-through while they are placed. */
 /** A marker's label is a handle (a press on it moves the marker) while orbiting or placing markers;
  * under the loop, brush and seam tools a press on it is the tool's, so a label over the surface never
  * swallows a loop point, a stroke or a seam point. */
@@ -1156,44 +810,7 @@ function labelsAreHandles(tool: ToolId): boolean {
   return tool === 'orbit' || tool === 'marker';
 }
 
+/** Marker and loop picks are on the body: the source garments are see-through while they are placed. */
 function ghostsGarments(tool: ToolId): boolean {
   return tool === 'marker' || tool === 'loop';
-}
-
-
-
-function contentKey(content: SideContent): string {
-  return JSON.stringify([content.assets.map(({ role, ref }) => [role, ref.uri, ref.texture ?? null]), content.view ?? null]);
-}
-
-/**
- * A body's display texture: the job's (`target_body.texture`), else a preset's for the same file
- * (spot.obj names no material: its preset gives the image).
- */
-function bodyTexture({ uri, texture }: MeshRef): { texture?: string } {
-  if (texture) return { texture };
-  for (const preset of PRESETS) {
-    for (const body of [preset.source.body, preset.target.body]) {
-      if (body.uri === uri && body.texture) return { texture: body.texture };
-    }
-  }
-  return {};
-}
-
-/**
- * `job` with each body's texture as the view shows it where the job names none (a preset's image for
- * its file), so the +body download wears what is on screen (issue 23: the cow lost spot.png).
- */
-export function withShownBodyTextures(job: Job): Job {
-  const shown = (body: MeshRef): MeshRef => (body.texture ? body : { ...body, ...bodyTexture(body) });
-  return { ...job, source_body: shown(job.source_body), target_body: shown(job.target_body) };
-}
-
-function presetView(uri: string): SideContent['view'] {
-  return PRESETS.find((preset) => preset.target.body.uri === uri)?.target.view;
-}
-
-export function stemOf(uri: string): string {
-  const name = uri.slice(uri.lastIndexOf('/') + 1).split(/[?#]/, 1)[0] ?? uri;
-  return name.replace(/\.[^.]*$/, '');
 }
