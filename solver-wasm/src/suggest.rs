@@ -73,8 +73,16 @@ const SUPPORT_MARGIN: f64 = 0.03;
 /// extent along the level axis of the symmetry plane): the zoo's flattest case, the crouching cat, is
 /// about 0.4; the demo human's hands and feet, a plane in front of its body, give 0.2.
 const STANCE_HEIGHT: f64 = 0.3;
-/// Geodesic disc radius (x D) of the thickness test: below the zoo's thinnest head radius.
+/// Geodesic disc radius (x D) of the thickness test: below the zoo's thinnest head radius. The head is
+/// the tip thickest at this radius and at twice it together: at this radius alone a walking horse's
+/// tail tip (0.77) beat its nose (0.70), at twice it the nose wins (0.61 against 0.41); at three times
+/// it the fox's bushy tail beats its head (0.58 against 0.46), so the sum stops at twice.
 const THICKNESS_RADIUS: f64 = 0.03;
+/// Each foot of a stance stands off the symmetry plane by at least this share of the widest one's
+/// offset. Measured (25 Dec 2026, the frames found): the zoo's quadruped stances 0.51 (the dachshund
+/// walking) to 0.99, the shipped cow 0.53 and fox 0.79; the walking cow's tail, hanging to the ground,
+/// 0.17 (0.04 against its hooves' 0.24), which was taken for a hind foot. Between the two.
+const FOOT_SPREAD: f64 = 0.3;
 /// Suggestions under this confidence are flagged for the user to check.
 pub const LOW_CONFIDENCE: f64 = 0.5;
 /// Vertices sampled for the reflection-ICP.
@@ -515,6 +523,11 @@ fn analyse(body: &Body) -> Result<BodyFrame> {
                     if positive != 2 || ids.iter().any(|&i| side(tip_p[i]).abs() < 0.01 * body.diagonal) {
                         continue;
                     }
+                    // and they stand off it alike: a tail hanging to the ground lies near the plane
+                    let widest = ids.iter().map(|&i| side(tip_p[i]).abs()).fold(0.0, f64::max);
+                    if ids.iter().any(|&i| side(tip_p[i]).abs() < FOOT_SPREAD * widest) {
+                        continue;
+                    }
                     let pts: Vec<DVec3> = ids.iter().map(|&i| tip_p[i]).collect();
                     let mean = pts.iter().sum::<DVec3>() / 4.0;
                     let cov = pts.iter().fold(DMat3::ZERO, |m, &p| m + outer(p - mean));
@@ -549,10 +562,15 @@ fn analyse(body: &Body) -> Result<BodyFrame> {
             let feet: Vec<usize> = ids.iter().map(|&i| tip_ids[i]).collect();
             let others: Vec<usize> = tip_ids.iter().copied().filter(|v| !feet.contains(v)).collect();
             let r = THICKNESS_RADIUS * body.diagonal;
+            let thick = |v: usize| body.thickness(v, r) + body.thickness(v, 2.0 * r);
+            // among the two most persistent other tips (the tips come most persistent first): a head
+            // and a tail; a lower bump (a grazing giraffe's withers, 0.83 thick at twice the radius)
+            // is broad, not an extremity
             let head = others
                 .iter()
+                .take(2)
                 .copied()
-                .max_by(|&a, &b| body.thickness(a, r).total_cmp(&body.thickness(b, r)))
+                .max_by(|&a, &b| thick(a).total_cmp(&thick(b)))
                 .ok_or_else(|| Error::input("the target body has four legs but no head found (no fifth extremity): place the markers by hand"))?;
             let from_head = body.dijkstra(&[head], f64::INFINITY);
             // front feet: the two nearer the head, one each side

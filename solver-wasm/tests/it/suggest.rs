@@ -47,12 +47,14 @@ fn random(state: &mut u64) -> f64 {
 /// - the worst marker of the standing cases is a head marker (nape, head top, chin: 8-19% D): the
 ///   skull is found where the section profile from the nose stops widening, and on the zoo's snouts
 ///   (tapered capsules) that happens in the snout, not at the skull; or a hind knee/hip (3-5% D);
-/// - walking and head-turned poses but the dachshund walking (median 0.9% D, asserted): the symmetry
-///   plane still leans to the swung legs or the turned neck, and the stance or the forward direction
-///   is then wrong (median 5-36% D) or refused;
+/// - walking and head-turned poses but the dachshund and the cow walking (median 0.9% and 1.85% D,
+///   asserted; the horse walking 2.06%, its head and stance right since the head is judged at two
+///   radii and a stance's feet must stand off the plane alike: 34.9% before): the symmetry plane
+///   still leans to the swung legs or the turned neck of the dog, greyhound and pig, and the stance
+///   is then not found (the body read as a biped: median 20-36% D) or refused;
 /// - sitting, crouching, grazing: the stations are taken along the level axis, not along the tilted
 ///   spine (median 2-5% D); a crouching greyhound's head is taken for a foot.
-const MEDIAN_ASSERTED: &[&str] = &["_rest_", "dachshund_walk_"];
+const MEDIAN_ASSERTED: &[&str] = &["_rest_", "dachshund_walk_", "cow_walk_"];
 const WORST_ASSERTED: &[&str] = &["lion_rest_"];
 
 #[test]
