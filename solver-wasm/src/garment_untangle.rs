@@ -62,6 +62,15 @@
 //! - Fitting again from the untangled garment brought crumples back and sheared the print (the cow
 //!   preset's anisotropy 2.66).
 //!
+//! - (25 Dec, session 11, same zoo and build) Untangling the shape-transferred garment before the
+//!   fitting as well, so the fitting's reference is unfolded: within 1% on 34 of 35 (median 0.33%,
+//!   worst 1.05%), but openings within 1.5 on 26 (worst 3.60) and anisotropy worst 1.903; before the
+//!   fitting only: 24 (worst 3.01%). Lifting the moved vertices by heights smoothed from the region's
+//!   rim (harmonic, 200 Jacobi sweeps) instead of their own: 30 within 1% (worst 1.90%), anisotropy
+//!   the same. Keeping the untangling only where the moved triangles' mean 3D anisotropy against the
+//!   source does not grow: 17 within 1% (a crumple is a near-isometric fold, so unfolding it into the
+//!   room the body gives it always stretches it).
+//!
 //! Next: let the fitting's drape take the untangled garment as its start and its rest, with the
 //! material spread over a wider region (a pleat that stays outside), so the print is not sheared.
 
