@@ -83,6 +83,9 @@ const THICKNESS_RADIUS: f64 = 0.03;
 /// walking) to 0.99, the shipped cow 0.53 and fox 0.79; the walking cow's tail, hanging to the ground,
 /// 0.17 (0.04 against its hooves' 0.24), which was taken for a hind foot. Between the two.
 const FOOT_SPREAD: f64 = 0.3;
+/// A stance's hind-to-front line may lean across its symmetry plane by at most this cosine (see
+/// `quadruped_frame`: 0.099 at most on true stances, 0.995 on false ones; more along than across).
+const STANCE_ACROSS: f64 = 0.5;
 /// Suggestions under this confidence are flagged for the user to check.
 pub const LOW_CONFIDENCE: f64 = 0.5;
 /// Vertices sampled for the reflection-ICP.
@@ -345,8 +348,9 @@ fn outer(d: DVec3) -> DMat3 {
 // ---------------------------------------------------------------------------------------------
 // 1. The symmetry plane
 
-/// The symmetry plane (unit normal, a point on it) and its median residual over D.
-fn symmetry_plane(body: &Body) -> Result<(DVec3, DVec3, f64)> {
+/// The candidate symmetry planes (unit normal, a point on it, the residual over D), best first: each
+/// refined from one principal axis, kept where its residual is within the bound (0.05).
+fn symmetry_planes(body: &Body) -> Result<Vec<(DVec3, DVec3, f64)>> {
     let n = body.mesh.vertex_count();
     let total: f64 = body.vertex_area.iter().sum();
     let centroid = (0..n).map(|v| body.p(v) * body.vertex_area[v]).sum::<DVec3>() / total;
@@ -356,7 +360,7 @@ fn symmetry_plane(body: &Body) -> Result<(DVec3, DVec3, f64)> {
     }
     let stride = n.div_ceil(ICP_SAMPLE).max(1);
     let sample: Vec<DVec3> = (0..n).step_by(stride).map(|v| body.p(v)).collect();
-    let mut best: Option<(DVec3, DVec3, f64)> = None;
+    let mut planes: Vec<(DVec3, DVec3, f64)> = Vec::with_capacity(3);
     for (_, axis) in eigen(cov) {
         let (mut normal, mut point) = (axis, centroid);
         let mut residual = f64::INFINITY;
@@ -409,20 +413,20 @@ fn symmetry_plane(body: &Body) -> Result<(DVec3, DVec3, f64)> {
                 break;
             }
         }
-        let error = residual / body.diagonal;
-        if best.as_ref().is_none_or(|b| error < b.2) {
-            best = Some((normal, point, error));
-        }
+        planes.push((normal, point, residual / body.diagonal));
     }
-    let best = best.expect("three candidates");
-    // the zoo's posed characters stay under 0.02 D; a body without a mirror symmetry does not
-    if best.2 > 0.05 {
+    planes.sort_by(|a, b| a.2.total_cmp(&b.2));
+    let best = planes[0].2;
+    // the zoo's posed characters' left-right planes stay under 0.05 D; a body without a mirror
+    // symmetry does not
+    if best > 0.05 {
         return Err(Error::input(format!(
             "no symmetry plane found on the target body (the best mirror leaves 20% of the surface more than {:.1}% of its size from its image): suggestion needs a left-right symmetric body; place the markers by hand",
-            100.0 * best.2
+            100.0 * best
         )));
     }
-    Ok(best)
+    planes.retain(|p| p.2 <= 0.05);
+    Ok(planes)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -505,8 +509,24 @@ impl Body<'_> {
 // 3-4. The frame
 
 fn analyse(body: &Body) -> Result<BodyFrame> {
-    let (normal, plane_point, symmetry_error) = symmetry_plane(body)?;
+    let planes = symmetry_planes(body)?;
     let tip_ids = tips(body);
+    // A quadruped's left-right plane is the one that its four feet stand across. A walking dog's
+    // front-back half-symmetry mirrors better (0.033 D against 0.041 D): the planes are tried best
+    // first, and the first across which a stance stands wins; a body with none is a biped, read
+    // across the best plane.
+    for &(normal, plane_point, symmetry_error) in &planes {
+        if let Some(frame) = quadruped_frame(body, normal, plane_point, symmetry_error, &tip_ids)? {
+            return Ok(frame);
+        }
+    }
+    let (normal, origin, symmetry_error) = planes[0];
+    biped_frame(body, normal, origin, symmetry_error, &tip_ids)
+}
+
+/// The quadruped frame standing across the plane (`normal`, `plane_point`), or None when no four of
+/// the tips make a stance across it.
+fn quadruped_frame(body: &Body, normal: DVec3, plane_point: DVec3, symmetry_error: f64, tip_ids: &[usize]) -> Result<Option<BodyFrame>> {
     let side = |p: DVec3| (p - plane_point).dot(normal);
     let tip_p: Vec<DVec3> = tip_ids.iter().map(|&v| body.p(v)).collect();
     // the best stance: 2 tips each side, the body above their plane
@@ -580,6 +600,13 @@ fn analyse(body: &Body) -> Result<BodyFrame> {
             let front_mid = (body.p(front[0]) + body.p(front[1])) * 0.5;
             let hind_mid = (body.p(hind[0]) + body.p(hind[1])) * 0.5;
             let mut forward = front_mid - hind_mid;
+            // The line from the hind feet to the front feet lies in the plane of a true stance (at
+            // most 0.099 of its length across it on the zoo's and the shipped animals' frames, the
+            // walking dog's); four feet found across a front-back half-symmetry run it across the
+            // plane (0.995 on the walking pig and the dog with its head turned): not a stance here.
+            if forward.normalize_or_zero().dot(normal).abs() > STANCE_ACROSS {
+                return Ok(None);
+            }
             forward -= normal * forward.dot(normal) + up * forward.dot(up);
             let forward = forward.normalize_or_zero();
             if forward == DVec3::ZERO {
@@ -599,9 +626,9 @@ fn analyse(body: &Body) -> Result<BodyFrame> {
             let front_split = (fl - fr).dot(left) > 0.0 && (hl - hr).dot(left) > 0.0;
             let confidence = (1.0 - symmetry_error / 0.05).clamp(0.0, 1.0) * (1.0 - below / SUPPORT_MINORITY).clamp(0.0, 1.0).sqrt() * if front_split { 1.0 } else { 0.5 };
             let axes = Axes { origin, left, up, forward, symmetry_error };
-            Ok(axes.frame(BodyPlan::Quadruped, body, vec![fl, fr, hl, hr], body.p(head), confidence))
+            Ok(Some(axes.frame(BodyPlan::Quadruped, body, vec![fl, fr, hl, hr], body.p(head), confidence)))
         }
-        None => biped_frame(body, normal, origin, symmetry_error, &tip_ids),
+        None => Ok(None),
     }
 }
 

@@ -49,9 +49,11 @@ fn random(state: &mut u64) -> f64 {
 ///   (tapered capsules) that happens in the snout, not at the skull; or a hind knee/hip (3-5% D);
 /// - walking and head-turned poses but the dachshund and the cow walking (median 0.9% and 1.85% D,
 ///   asserted; the horse walking 2.06%, its head and stance right since the head is judged at two
-///   radii and a stance's feet must stand off the plane alike: 34.9% before): the symmetry plane
-///   still leans to the swung legs or the turned neck of the dog, greyhound and pig, and the stance
-///   is then not found (the body read as a biped: median 20-36% D) or refused;
+///   radii and a stance's feet must stand off the plane alike: 34.9% before; the dog walking 2.04%,
+///   worst 4.91%, since a stance is looked for across each candidate plane: 29.8% before, when its
+///   front-back half-symmetry won): on the walking greyhound and pig and the dog with its head turned
+///   no stance is found (a foot is not among the tips, or the plane leans), so the body is read as a
+///   biped (median 20-36% D) or refused;
 /// - sitting, crouching, grazing: the stations are taken along the level axis, not along the tilted
 ///   spine (median 2-5% D); a crouching greyhound's head is taken for a foot.
 const MEDIAN_ASSERTED: &[&str] = &["_rest_", "dachshund_walk_", "cow_walk_"];
