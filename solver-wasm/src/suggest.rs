@@ -74,18 +74,23 @@ const SUPPORT_MARGIN: f64 = 0.03;
 /// about 0.4; the demo human's hands and feet, a plane in front of its body, give 0.2.
 const STANCE_HEIGHT: f64 = 0.3;
 /// Geodesic disc radius (x D) of the thickness test: below the zoo's thinnest head radius. The head is
-/// the tip thickest at this radius and at twice it together: at this radius alone a walking horse's
-/// tail tip (0.77) beat its nose (0.70), at twice it the nose wins (0.61 against 0.41); at three times
-/// it the fox's bushy tail beats its head (0.58 against 0.46), so the sum stops at twice.
+/// the tip thickest at this radius and at twice it together, chosen on the zoo: at this radius alone
+/// the walking horse's tail tip (0.77) beat its nose (0.70), at twice it the nose wins (0.61 against
+/// 0.41). Three times was not tried on the zoo; checked afterwards on the shipped fox, its bushy tail
+/// would beat its head there (0.58 against 0.46).
 const THICKNESS_RADIUS: f64 = 0.03;
 /// Each foot of a stance stands off the symmetry plane by at least this share of the widest one's
-/// offset. Measured (25 Dec 2026, the frames found): the zoo's quadruped stances 0.51 (the dachshund
-/// walking) to 0.99, the shipped cow 0.53 and fox 0.79; the walking cow's tail, hanging to the ground,
-/// 0.17 (0.04 against its hooves' 0.24), which was taken for a hind foot. Between the two.
+/// offset, chosen on the zoo (25 Dec 2026, the frames found): its quadruped stances 0.51 (the
+/// dachshund walking) to 0.99; the walking cow's tail, hanging to the ground, 0.17 (0.04 against its
+/// hooves' 0.24), which was taken for a hind foot; between the two. Checked afterwards on the shipped
+/// cow (0.53) and fox (0.79).
 const FOOT_SPREAD: f64 = 0.3;
 /// A stance's hind-to-front line may lean across its symmetry plane by at most this cosine (see
 /// `quadruped_frame`: 0.099 at most on true stances, 0.995 on false ones; more along than across).
 const STANCE_ACROSS: f64 = 0.5;
+/// A mirror whose residual (its 80th percentile, x D) is above this is no symmetry plane: the zoo's
+/// posed characters' left-right planes stay under it (the walking greyhound's 0.049 the highest).
+const SYMMETRY_BOUND: f64 = 0.05;
 /// Suggestions under this confidence are flagged for the user to check.
 pub const LOW_CONFIDENCE: f64 = 0.5;
 /// Vertices sampled for the reflection-ICP.
@@ -349,7 +354,7 @@ fn outer(d: DVec3) -> DMat3 {
 // 1. The symmetry plane
 
 /// The candidate symmetry planes (unit normal, a point on it, the residual over D), best first: each
-/// refined from one principal axis, kept where its residual is within the bound (0.05).
+/// refined from one principal axis, kept where its residual is within `SYMMETRY_BOUND`.
 fn symmetry_planes(body: &Body) -> Result<Vec<(DVec3, DVec3, f64)>> {
     let n = body.mesh.vertex_count();
     let total: f64 = body.vertex_area.iter().sum();
@@ -417,15 +422,13 @@ fn symmetry_planes(body: &Body) -> Result<Vec<(DVec3, DVec3, f64)>> {
     }
     planes.sort_by(|a, b| a.2.total_cmp(&b.2));
     let best = planes[0].2;
-    // the zoo's posed characters' left-right planes stay under 0.05 D; a body without a mirror
-    // symmetry does not
-    if best > 0.05 {
+    if best > SYMMETRY_BOUND {
         return Err(Error::input(format!(
             "no symmetry plane found on the target body (the best mirror leaves 20% of the surface more than {:.1}% of its size from its image): suggestion needs a left-right symmetric body; place the markers by hand",
             100.0 * best
         )));
     }
-    planes.retain(|p| p.2 <= 0.05);
+    planes.retain(|p| p.2 <= SYMMETRY_BOUND);
     Ok(planes)
 }
 
@@ -624,7 +627,8 @@ fn quadruped_frame(body: &Body, normal: DVec3, plane_point: DVec3, symmetry_erro
             let [fl, fr] = split(front);
             let [hl, hr] = split(hind);
             let front_split = (fl - fr).dot(left) > 0.0 && (hl - hr).dot(left) > 0.0;
-            let confidence = (1.0 - symmetry_error / 0.05).clamp(0.0, 1.0) * (1.0 - below / SUPPORT_MINORITY).clamp(0.0, 1.0).sqrt() * if front_split { 1.0 } else { 0.5 };
+            let confidence =
+                (1.0 - symmetry_error / SYMMETRY_BOUND).clamp(0.0, 1.0) * (1.0 - below / SUPPORT_MINORITY).clamp(0.0, 1.0).sqrt() * if front_split { 1.0 } else { 0.5 };
             let axes = Axes { origin, left, up, forward, symmetry_error };
             Ok(Some(axes.frame(BodyPlan::Quadruped, body, vec![fl, fr, hl, hr], body.p(head), confidence)))
         }
@@ -670,7 +674,7 @@ fn biped_frame(body: &Body, normal: DVec3, origin: DVec3, symmetry_error: f64, t
     let (fa, fb) = (body.p(foot_a), body.p(foot_b));
     let feet = if (fa - origin).dot(left) > 0.0 { vec![fa, fb] } else { vec![fb, fa] };
     let axes = Axes { origin, left, up, forward, symmetry_error };
-    Ok(axes.frame(BodyPlan::Biped, body, feet, body.p(head), (1.0 - symmetry_error / 0.05).clamp(0.0, 1.0)))
+    Ok(axes.frame(BodyPlan::Biped, body, feet, body.p(head), (1.0 - symmetry_error / SYMMETRY_BOUND).clamp(0.0, 1.0)))
 }
 
 /// A frame's axes before its landmarks.

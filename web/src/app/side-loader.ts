@@ -3,7 +3,7 @@
 // shows when all are in, and a load that a newer one overtook, or one that failed, leaves nothing
 // behind (its meshes freed, the failure shown once). A side whose content did not change is not
 // loaded again.
-import type { Texture } from 'three';
+import { type Texture, Vector3 } from 'three';
 import { inBackground } from '../background';
 import type { Job } from '../job/job';
 import type { LocalFiles } from '../files';
@@ -16,7 +16,6 @@ import { MeshView } from '../viewport/mesh-view';
 import { preparePicking } from '../viewport/picking';
 import { pixelsTexture } from '../viewport/texture';
 import { DEFAULT_VIEW_DIRECTION, type Viewport } from '../viewport/viewport';
-import { Vector3 } from 'three';
 import { contentKey, sideContentOf } from './side-content';
 import { type TextureSources, textureFor } from './textures';
 
