@@ -30,6 +30,7 @@
 pub mod crease_repair;
 pub mod fold_relaxation;
 pub(crate) mod foldover_free;
+pub mod marker_edit;
 pub mod surface_untangle;
 
 use glam::{DMat3, DVec3};
@@ -48,6 +49,7 @@ use crate::sparse::{linear_combination, normal_matrix, normal_rhs, FixedSplit, T
 use crate::topology::Topology;
 use crease_repair::{repair_creases, CreaseRepair, CreaseRepairOptions};
 use fold_relaxation::{foldedness, relax_folds, smoothstep, untangle, FoldRelaxation, FoldRelaxationOptions, Untangling};
+use marker_edit::{MarkerEdit, WorkFrame};
 use surface_untangle::{untangle_on_surface, SurfaceUntangleOptions, SurfaceUntangling};
 
 /// Relative residual of the schedule's solves (PCG preconditioned by the step's Cholesky factor).
@@ -266,7 +268,9 @@ pub struct Phases {
 /// kilobytes.
 #[derive(Default)]
 pub struct CorrespondenceCache {
-    last: Option<(u64, Correspondence)>,
+    last: Option<(u64, Correspondence, Option<std::rc::Rc<MarkerEdit>>)>,
+    /// Whether each correspondence keeps what previews of its markers' moves need (`marker_edit`).
+    pub keep_for_edits: bool,
 }
 
 impl CorrespondenceCache {
@@ -285,12 +289,19 @@ impl CorrespondenceCache {
         now_ms: &dyn Fn() -> f64,
     ) -> Result<(Correspondence, bool)> {
         let key = correspondence_key(source, target, markers, options, context);
-        if let Some((_, hit)) = self.last.as_ref().filter(|(k, _)| *k == key) {
-            return Ok((hit.clone(), true));
+        if let Some((_, hit, edit)) = self.last.as_ref().filter(|(k, _, _)| *k == key) {
+            if edit.is_some() || !self.keep_for_edits {
+                return Ok((hit.clone(), true));
+            }
         }
-        let fresh = correspondence(source, target, markers, options, context, now_ms)?;
-        self.last = Some((key, fresh.clone()));
+        let (fresh, edit) = correspondence_kept(source, target, markers, options, context, now_ms, self.keep_for_edits)?;
+        self.last = Some((key, fresh.clone(), edit.map(std::rc::Rc::new)));
         Ok((fresh, false))
+    }
+
+    /// What previews of the last correspondence's marker moves need, where it was kept.
+    pub fn last_edit(&self) -> Option<std::rc::Rc<MarkerEdit>> {
+        self.last.as_ref().and_then(|(_, _, edit)| edit.clone())
     }
 
     /// Forgets the remembered correspondence (the benchmark times the solve itself; a user never
@@ -340,6 +351,23 @@ pub fn correspondence(
     context: &SolveContext,
     now_ms: &dyn Fn() -> f64,
 ) -> Result<Correspondence> {
+    Ok(correspondence_kept(source, target, markers, options, context, now_ms, false)?.0)
+}
+
+/// `correspondence`, and with `keep_for_edits` what previews of its markers' moves need
+/// (`marker_edit`: the markers-only system's factor, cloned after its solve, and the work frame).
+///
+/// # Errors
+/// As `correspondence`.
+pub fn correspondence_kept(
+    source: &Mesh,
+    target: &Mesh,
+    markers: &[Marker],
+    options: &CorrespondenceOptions,
+    context: &SolveContext,
+    now_ms: &dyn Fn() -> f64,
+    keep_for_edits: bool,
+) -> Result<(Correspondence, Option<MarkerEdit>)> {
     check_markers(source, markers)?;
     let mut phases = Phases::default();
     let mut mark = now_ms();
@@ -395,6 +423,8 @@ pub fn correspondence(
     let (iterations, relative_residual) = system.solve(&Triplets::new(unknowns, unknowns), &base_rhs, &fixed_values, &mut x, true, context, &mut phases, &mut lap)?;
     let mut state = area_check(&x[..n], source, &rest_areas);
     steps.push(StepReport { closest_point_weight: 0.0, collapsed_share: state.collapsed_share, accepted: true, pcg_iterations: iterations, relative_residual });
+    // The markers-only system is what a marker move's preview solves, on a region (`marker_edit`).
+    let edit_base = keep_for_edits.then(|| base.clone());
 
     // The faces each forward and reverse query matched last round: the next round's queries start there.
     let mut hints = MatchHints { forward: vec![u32::MAX; n], reverse: vec![u32::MAX; work_target.vertex_count()] };
@@ -502,8 +532,22 @@ pub fn correspondence(
     let state = evaluate(&x[..n], source, &rest_areas, target_area, &target_bvh, &target_normals);
 
     let positions: Vec<DVec3> = x[..n].iter().map(|&p| alignment.rotation * p * unit + centre).collect();
+    let edit = edit_base.map(|base| MarkerEdit {
+        base,
+        edges: marker_edit::rest_edges(&rest, &source.triangles),
+        region: std::cell::RefCell::new(None),
+        marker_vertices: markers.iter().map(|m| m.source_vertex).collect(),
+        targets: markers.iter().map(|m| to_work(m.target)).collect(),
+        positions: x[..n].to_vec(),
+        triangles: source.triangles.clone(),
+        frame: WorkFrame { rotation: alignment.rotation, centre, unit },
+        snap_limit: crate::transfer::MARKER_SNAP_RELATIVE * target.diagonal() / unit,
+        target_bvh: target_bvh.clone(),
+        target_normals: target_normals.clone(),
+        match_normal_cosine: options.match_normal_cosine,
+    });
     let marker_residual_max = markers.iter().map(|m| positions[m.source_vertex as usize].distance(m.target)).fold(0.0, f64::max) / target.diagonal().max(f64::MIN_POSITIVE);
-    Ok(Correspondence {
+    let result = Correspondence {
         positions,
         flipped: state.flipped,
         figures: CorrespondenceFigures {
@@ -523,7 +567,8 @@ pub fn correspondence(
             lap(&mut phases.evaluation);
             phases
         },
-    })
+    };
+    Ok((result, edit))
 }
 
 fn check_markers(source: &Mesh, markers: &[Marker]) -> Result<()> {

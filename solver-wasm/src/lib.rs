@@ -60,6 +60,7 @@ pub mod import;
 pub mod inspect;
 pub mod job;
 pub mod laplacian;
+pub mod marker_preview;
 pub mod obj;
 pub mod pattern;
 pub mod pcg;

@@ -210,3 +210,17 @@ pub fn suggest_job_file(job_text: &str, job_name: &str, fetch: Fetch) -> Result<
     let text = serde_json::to_string_pretty(&job).map_err(|e| Error::input(format!("{job_name}: the completed job could not be written ({e})")))?;
     Ok((text, serde_json::json!({ "markers_suggested": markers, "loops_suggested": loops, "body_plan": suggested.plan.map(|p| p.name()), "summary": suggested.summary() })))
 }
+
+/// A marker move's preview (issue 18) of the job file `job_text` (`job_name` in messages) from what
+/// `session`'s last run left (`TransferSession::keep_for_marker_edits`): per garment (job order) its
+/// render-vertex positions and normals in the `.glb`'s vertex order, and what was done (JSON).
+///
+/// # Errors
+/// `Error::Input` when there is no run to preview from or the job differs from its job in more than
+/// its markers' targets; as `Job::parse` and `marker_preview::EditState::preview`.
+pub fn preview_job_file(session: &TransferSession, job_text: &str, job_name: &str, now_ms: &dyn Fn() -> f64) -> Result<(Vec<(Vec<f32>, Vec<f32>)>, Value)> {
+    let job = Job::parse(job_text, job_name)?;
+    let edits = session.edits().ok_or_else(|| Error::input(format!("{job_name}: no transfer to preview from: transfer first")))?;
+    let preview = edits.preview(&job, now_ms)?;
+    Ok((edits.render_positions(&preview.garments), preview.report))
+}

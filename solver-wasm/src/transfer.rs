@@ -83,6 +83,8 @@ pub fn job_context(job: &Job, source: &Mesh) -> SolveContext {
 #[derive(Default)]
 pub struct TransferSession {
     correspondences: CorrespondenceCache,
+    /// What the last run leaves for previews of its markers' moves (issue 18), when kept.
+    edits: Option<crate::marker_preview::EditState>,
 }
 
 impl TransferSession {
@@ -94,6 +96,18 @@ impl TransferSession {
     /// Forgets the remembered correspondence (the benchmark times the solve itself).
     pub fn forget_correspondence(&mut self) {
         self.correspondences.clear();
+    }
+
+    /// Keeps, from every run on, what previews of a marker's move need (`marker_preview`): the
+    /// markers-only factor of the correspondence and each garment's factored stages. For the app's
+    /// transfer worker; a batch run does without (the memory of a few factors per job).
+    pub fn keep_for_marker_edits(&mut self) {
+        self.correspondences.keep_for_edits = true;
+    }
+
+    /// What the last run left for previews of its markers' moves (none when not kept or it failed).
+    pub fn edits(&self) -> Option<&crate::marker_preview::EditState> {
+        self.edits.as_ref()
     }
 
     /// Runs `job` on loaded meshes with its solves in `context`. `now_ms` is a monotonic clock;
@@ -111,7 +125,14 @@ impl TransferSession {
         now_ms: &dyn Fn() -> f64,
         progress: &mut dyn FnMut(&str),
     ) -> Result<TransferResult> {
-        transfer_in(job, source, target, garments, context, &mut self.correspondences, now_ms, progress)
+        let keep = self.correspondences.keep_for_edits;
+        self.edits = None;
+        let mut kits = Vec::new();
+        let result = transfer_in(job, source, target, garments, context, &mut self.correspondences, keep.then_some(&mut kits), now_ms, progress)?;
+        if let (true, Some(body)) = (keep, self.correspondences.last_edit()) {
+            self.edits = Some(crate::marker_preview::EditState::new(job, target, garments, body, kits));
+        }
+        Ok(result)
     }
 }
 
@@ -122,6 +143,7 @@ fn transfer_in(
     garments: &[Mesh],
     context: &SolveContext,
     correspondences: &mut CorrespondenceCache,
+    mut kits: Option<&mut Vec<crate::marker_preview::GarmentKit>>,
     now_ms: &dyn Fn() -> f64,
     progress: &mut dyn FnMut(&str),
 ) -> Result<TransferResult> {
@@ -195,6 +217,9 @@ fn transfer_in(
         let surface = CollisionSurface::with_layers((&target.positions, &target.triangles), &inner)?;
         let source_cosines = body_cosines(&garment.positions, &garment.triangles, source, &source_body.bvh);
         let mut fitting = Fitting::new(&garment.positions, &garment.triangles, &job.options.fitting)?.with_source_facing(&source_cosines)?.routed(context);
+        if let Some(kits) = kits.as_deref_mut() {
+            kits.push(crate::marker_preview::GarmentKit { binding: binding.clone(), transfer: transfer.clone(), clearances: clearances.clone(), fitting: fitting.clone() });
+        }
         let mut result = fitting.fit(&transferred.positions, &clearances, &surface)?;
         let untangling = if job.options.fitting.untangle_rings > 0 {
             let on = crate::correspondence::surface_untangle::Surface { mesh: target, bvh: &target_body.bvh, vertex_normals: &target_vertex_normals };

@@ -63,6 +63,20 @@ impl Transferer {
         self.session.forget_correspondence();
     }
 
+    /// From the next transfer on, keeps what previews of a marker's move need (`preview`; issue 18):
+    /// the app's transfer worker asks for it, batch workers do not (a few factors' memory per job).
+    pub fn keep_for_marker_edits(&mut self) {
+        self.session.keep_for_marker_edits();
+    }
+
+    /// The garments of `job_text`, which differs from the last transfer's job in its markers'
+    /// targets only, previewed from that transfer (`marker_preview`): in the result `.glb`'s vertex
+    /// order, without figures.
+    pub fn preview(&self, job_text: &str, job_name: &str) -> Result<MarkerPreviewOutput, JsError> {
+        let (garments, report) = crate::pipeline::preview_job_file(&self.session, job_text, job_name, &now_ms).map_err(to_js)?;
+        Ok(MarkerPreviewOutput { garments, report: report.to_string() })
+    }
+
     /// Runs a job file. `resolve(uri) -> Uint8Array | undefined` returns the bytes of a file the job
     /// names, relative to the job (a resolver that throws is a file that could not be read, said as
     /// such); `progress(line)` receives one line per stage; `with_body` appends the target body to
@@ -86,5 +100,35 @@ impl Transferer {
         let report = serde_json::to_string_pretty(&output.report).map_err(|e| JsError::new(&e.to_string()))?;
         let texture_seeds = texture_seeds(&output.job, &output.meshes.garments, &output.result);
         Ok(TransferOutput { glb: output.glb, report, deformed_body_glb: output.deformed_body_glb, texture_seeds })
+    }
+}
+
+/// What `Transferer::preview` returns: per garment its render-vertex positions and normals.
+#[wasm_bindgen]
+pub struct MarkerPreviewOutput {
+    garments: Vec<(Vec<f32>, Vec<f32>)>,
+    report: String,
+}
+
+#[wasm_bindgen]
+impl MarkerPreviewOutput {
+    /// How many garments (job order).
+    pub fn count(&self) -> usize {
+        self.garments.len()
+    }
+
+    /// Garment `k`'s positions (x, y, z per vertex of its `.glb` primitive); empty past the last.
+    pub fn positions(&self, k: usize) -> Vec<f32> {
+        self.garments.get(k).map(|g| g.0.clone()).unwrap_or_default()
+    }
+
+    /// Garment `k`'s vertex normals, as `positions`.
+    pub fn normals(&self, k: usize) -> Vec<f32> {
+        self.garments.get(k).map(|g| g.1.clone()).unwrap_or_default()
+    }
+
+    /// What the preview did (markers moved, vertices displaced, timings), as JSON.
+    pub fn report(&self) -> String {
+        self.report.clone()
     }
 }

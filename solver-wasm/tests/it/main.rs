@@ -10,6 +10,7 @@ mod body_texture;
 mod garment_untangle;
 mod geodesic;
 mod job_scale;
+mod marker_preview;
 mod mesh_io;
 mod pattern;
 mod properties;
