@@ -11,6 +11,7 @@
 import { LoopLengths } from './app/loop-lengths';
 import { SuggestController } from './app/suggest';
 import { listenToPointer, type PointerTool } from './app/pointer-input';
+import { MarkerPreviews } from './app/marker-previews';
 import { type DisplayOptions, ResultView, sourceGarmentId } from './app/result-view';
 import { SideLoader } from './app/side-loader';
 import { stemOf, withShownBodyTextures } from './app/side-content';
@@ -25,7 +26,7 @@ import { LocalFiles } from './files';
 import type { SolverClient } from './solver/client';
 import { SolverInternalError, transferFailure } from './solver/errors';
 import { withTexcoords } from './solver/glb';
-import { NoTextureEditor, type TextureSolve, TextureEdits } from './solver/texture-edits';
+import { NoTextureEditor, type TextureSolve, ResultEdits } from './solver/result-edits';
 import { TransferClient, type TransferResult, isCancelled } from './solver/transfer-client';
 import { type AppState, SIDES, type SideId } from './state';
 import { BrushTool } from './tools/brush-tool';
@@ -102,9 +103,11 @@ export class App implements ToolHost {
   private readonly state: AppState;
   private readonly solver: SolverClient;
   private readonly transferClient: TransferClient;
-  private readonly textureEdits = new TextureEdits();
+  private readonly resultEdits = new ResultEdits();
   /** The UVs re-solved while brushing (app/texture-resolves.ts). */
   private readonly resolves: TextureResolves;
+  /** Issue 18: a dragged target marker's garments previewed from the last transfer (app/marker-previews.ts). */
+  private readonly markerPreviews: MarkerPreviews;
   private readonly annotations: Record<SideId, SideAnnotations>;
   /** Loads what each side shows (app/side-loader.ts). */
   private readonly loader: SideLoader;
@@ -132,7 +135,7 @@ export class App implements ToolHost {
   constructor(private readonly parts: AppParts, job: Job) {
     this.state = parts.state;
     this.solver = parts.solver;
-    this.transferClient = parts.transfer ?? new TransferClient(this.textureEdits.createWorker);
+    this.transferClient = parts.transfer ?? new TransferClient(this.resultEdits.createWorker);
     this.history = new JobHistory(job);
     this.loader = new SideLoader({
       state: this.state,
@@ -171,9 +174,22 @@ export class App implements ToolHost {
         this.emit();
       },
     });
+    this.markerPreviews = new MarkerPreviews({
+      job: () => this.job,
+      available: () => this.result.previews && this.transferState === 'done' && this.resultEdits.available,
+      preview: (job) => this.resultEdits.preview(serialiseJob(withShownBodyTextures(job)), TRANSFER_JOB_NAME),
+      show: (garments) => this.result.showPreview(garments),
+      restore: () => this.result.endPreview(),
+      hint: (message) => this.hint(message),
+      shown: (preview, count) => {
+        performance.mark('marker-preview:shown');
+        document.body.dataset.markerPreviews = String(count); // the e2e tests wait on it
+        this.hint(`Preview of the marker's move (${Math.round(preview.ms)} ms); the full result follows when you let go`);
+      },
+    });
     this.resolves = new TextureResolves({
-      available: () => this.textureEdits.available,
-      solve: (dabs) => this.textureEdits.solve(dabs),
+      available: () => this.resultEdits.available,
+      solve: (dabs) => this.resultEdits.solve(dabs),
       apply: (solved, final, ms) => this.applySolvedUvs(solved, final, ms),
       failedFinal: (error) => {
         // the stroke's result from a whole transfer, which starts from scratch
@@ -406,7 +422,7 @@ export class App implements ToolHost {
     }
     this.stages = advanceStages(this.stages, 'done', result.totalMs);
     this.lastResult = result;
-    this.lastResultWithBody = this.textureEdits.lastGlbWithBody;
+    this.lastResultWithBody = this.resultEdits.lastGlbWithBody;
     // rigging (issue 9): a skinned target's clips with the garment on (viewport/animation.ts)
     void this.animationPlayer().show(this.lastResultWithBody ?? new Uint8Array()).catch((error) => this.parts.errors.show(error));
     this.transferState = 'done';
@@ -612,7 +628,7 @@ export class App implements ToolHost {
     }
     if (!this.result.present && !this.transferring) return;
     // The logo's image moves with the first dab: only a new transfer re-bakes the export's texture.
-    if (garment?.texture === 'logo' || !this.textureEdits.available || this.transferring) {
+    if (garment?.texture === 'logo' || !this.resultEdits.available || this.transferring) {
       void this.transfer();
       return;
     }
@@ -665,6 +681,7 @@ export class App implements ToolHost {
   previewMarker(index: number, side: JobSide, position: Vec3): void {
     this.annotations[side].moveMarker(index, position);
     this.parts.viewports[side].requestRender();
+    this.markerPreviews.moved(index, side, position);
   }
 
   previewLoopPoint(index: number, side: JobSide, at: number, position: Vec3): void {
@@ -675,6 +692,7 @@ export class App implements ToolHost {
 
   endPreview(): void {
     this.loopLengths.endPreview();
+    void this.markerPreviews.cancelled();
     this.redraw();
   }
 
@@ -697,6 +715,8 @@ export class App implements ToolHost {
     if (command && (command.type === 'loop.point.move' || command.type === 'job.replace')) this.loopLengths.endPreview();
     const weightsChange = (c: Command): boolean => c.type === 'weights.set' || (c.type === 'batch' && c.commands.some(weightsChange));
     if (command && weightsChange(command)) this.onWeightsChange();
+    // Issue 18: a target marker dragged over the result (previewed meanwhile) ends in the full transfer.
+    if (command?.type === 'marker.move' && this.markerPreviews.ended()) void this.markerPreviews.settled().then(() => this.transfer());
     // A new print for the garment: the result is made again with it (the export carries the texture).
     if (printOnly && this.result.present) {
       void this.loadMeshes().then(() => this.transfer());

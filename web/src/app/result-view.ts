@@ -67,6 +67,12 @@ export class ResultView {
   private shown: ShownResult | null = null;
   /** A layered result's further garments (the first is `shown.view`), each with its own texture. */
   private layers: { view: MeshView; solverId: number }[] = [];
+  /**
+   * Per garment view (the first, then the layers): render vertex -> vertex of its glb primitive (the
+   * order a marker preview's positions come in), and the shape the transfer gave it (restored when a
+   * preview is dropped). Null where the glb's vertices could not be matched (no preview then).
+   */
+  private previewable: { view: MeshView; order: Uint32Array; positions: Float32Array; normals: Float32Array }[] | null = null;
   private solverId: number | null = null;
 
   constructor(private readonly host: ResultViewHost) {}
@@ -120,14 +126,21 @@ export class ResultView {
     const view = new MeshView(loaded, 'garment', texture);
     view.object.name = 'result';
     const further: { view: MeshView; solverId: number }[] = [];
+    const furtherBuffers: RenderBuffers[] = [];
     for (let k = 1; k < layers.length; k++) {
       const layer = await solver.loadMesh(`result-${k}.glb`, layers[k] as Uint8Array);
       const layerTexture = await this.resultTexture(job.garments[k] ?? { uri: `result-${k}.glb` }, layer, job, k);
       const layerView = new MeshView(layer, 'garment', layerTexture);
       layerView.object.name = `result ${k}`;
       further.push({ view: layerView, solverId: layer.id });
+      furtherBuffers.push(layer.buffers);
     }
+    const views = [{ view, buffers: loaded.buffers, glb: layers[0] ?? result.glb }, ...further.map((layer, k) => ({ view: layer.view, buffers: furtherBuffers[k] as RenderBuffers, glb: layers[k + 1] as Uint8Array }))];
+    const orders = views.map(({ buffers, glb }) => glbOrderOf(glb, buffers));
     this.clear();
+    this.previewable = orders.every((order) => order !== null)
+      ? views.map(({ view, buffers }, k) => ({ view, order: orders[k] as Uint32Array, positions: buffers.positions.slice(), normals: buffers.normals.slice() }))
+      : null;
     this.layers = further;
     this.solverId = loaded.id;
     const scale = (result.report.scale ?? {}) as { values?: unknown };
@@ -148,6 +161,33 @@ export class ResultView {
     if (counted) this.shown.inside = counted;
   }
 
+  /** Whether a marker move's preview can be drawn on the shown result. */
+  get previews(): boolean {
+    return this.previewable !== null && this.previewable.length > 0;
+  }
+
+  /**
+   * Draws a marker move's preview (issue 18): per garment (job order) its positions and normals in
+   * its glb's vertex order. False when the shown result cannot take it (its garments differ).
+   */
+  showPreview(garments: readonly { positions: Float32Array; normals: Float32Array }[]): boolean {
+    const views = this.previewable;
+    if (!views || garments.length !== views.length) return false;
+    for (const [k, { view, order }] of views.entries()) {
+      const garment = garments[k] as { positions: Float32Array; normals: Float32Array };
+      view.setPositions(gatherVectors(garment.positions, order), gatherVectors(garment.normals, order));
+    }
+    this.host.viewports.target.requestRender();
+    return true;
+  }
+
+  /** Puts back the shape the transfer gave (a drag cancelled), with the View panel's toggles. */
+  endPreview(): void {
+    for (const { view, positions, normals } of this.previewable ?? []) view.setPositions(positions.slice(), normals.slice());
+    this.applyDisplay();
+    this.host.viewports.target.requestRender();
+  }
+
   /** Adds the shown result's views to the target viewport (after `show` and the toggles are on). */
   async addToViewport(): Promise<void> {
     if (!this.shown) return;
@@ -166,6 +206,7 @@ export class ResultView {
       inBackground(solver.freeMesh(layer.solverId), 'freeing a mesh in the solver');
     }
     this.layers = [];
+    this.previewable = null;
     this.solverId = null;
     this.shown = null;
   }
@@ -332,4 +373,17 @@ export class ResultView {
 /** The solver id of source garment `index` (job order) as loaded in `source`, or null. */
 export function sourceGarmentId(source: Viewport, index: number): number | null {
   return source.contents.filter((v) => v.role === 'garment')[index]?.solverId ?? null;
+}
+
+/** `values` (3 per vertex) gathered by `order` (render vertex -> vertex). */
+function gatherVectors(values: Float32Array, order: Uint32Array): Float32Array {
+  const out = new Float32Array(order.length * 3);
+  for (let k = 0; k < order.length; k++) {
+    const from = 3 * (order[k] as number);
+    if (from + 2 >= values.length) throw new RangeError(`a preview of ${values.length / 3} vertices for a garment of more`);
+    out[3 * k] = values[from] as number;
+    out[3 * k + 1] = values[from + 1] as number;
+    out[3 * k + 2] = values[from + 2] as number;
+  }
+  return out;
 }

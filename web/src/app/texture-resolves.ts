@@ -3,7 +3,7 @@
 // the stroke ends, a final solve that the download and the report follow. What a solve is applied
 // to, and what a failure falls back to, is the host's.
 import type { WeightDab } from '../job/job';
-import type { TextureSolve } from '../solver/texture-edits';
+import type { TextureSolve } from '../solver/result-edits';
 
 /** Live re-solves stop once one takes longer than this (ms). Live re-solves during a stroke took
  * 30-40 ms each here (the first after a transfer ~140 ms; a stroke's final solve, to convergence,

@@ -163,6 +163,22 @@ export type TextureEditReply =
   | { type: 'texture'; id: number; ok: false; error: WireError };
 
 /**
+ * Issue 18: the garments of `jobText`, which differs from the worker's last transfer in its markers'
+ * targets only, previewed from that transfer's kept stages (`Transferer.preview`).
+ */
+export interface MarkerPreviewRequest {
+  markerPreview: true;
+  id: number;
+  jobText: string;
+  jobName: string;
+}
+
+/** Per garment (job order) its positions and normals in the result glb's vertex order; `report`: what the preview did (JSON). */
+export type MarkerPreviewReply =
+  | { type: 'preview'; id: number; ok: true; garments: { positions: Float32Array; normals: Float32Array }[]; report: string; ms: number }
+  | { type: 'preview'; id: number; ok: false; error: WireError };
+
+/**
  * Asks the transfer worker about the job's bodies instead of transferring it (issue 17): `targets`
  * runs `suggest_job` (the targets the job leaves out, suggested), `frames` runs `body_frames` (the
  * bodies' symmetry planes, for the mirror). The job and its files travel as for a transfer.

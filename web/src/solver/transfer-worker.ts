@@ -5,18 +5,20 @@
 // `transfer` asks for files synchronously, so every file the job names is fetched first (meshes, then
 // the side files each one names).
 //
-// After a transfer the worker keeps the first garment's `TextureEditor` (the only state it holds):
-// a brush stroke re-solves the UVs there, warm-started, without running the transfer again. A
-// cancelled (terminated) worker loses it, and the app then runs the whole transfer instead.
+// After a transfer the worker keeps the first garment's `TextureEditor`, and its `Transferer` keeps
+// what previews of a marker's move need (issue 18: `keep_for_marker_edits`): a brush stroke
+// re-solves the UVs there, warm-started, and a dragged marker's garments are previewed, without
+// running the transfer again. A cancelled (terminated) worker loses both, and the app then runs the
+// whole transfer instead.
 import { type TextureEditor, Transferer, body_frames, memory_stats, suggest_job } from '../../../solver-wasm/pkg/garment_solver.js';
 import { extensionOf } from './dependencies';
 import { withoutNode } from './glb';
-import type { HeapFigures, SuggestRequest, TextureEditReply, TextureEditRequest, TransferReply, TransferRequest, TransferWarmUp } from './protocol';
+import type { HeapFigures, MarkerPreviewReply, MarkerPreviewRequest, SuggestRequest, TextureEditReply, TextureEditRequest, TransferReply, TransferRequest, TransferWarmUp } from './protocol';
 import { WorkerError, callCore, fetchBytes, fetchSideFiles, initSolver, toWire } from './worker-common';
 
 interface TransferScope {
-  onmessage: ((event: MessageEvent<TransferRequest | SuggestRequest | TransferWarmUp | TextureEditRequest>) => void) | null;
-  postMessage(message: TransferReply | TextureEditReply, transfer?: Transferable[]): void;
+  onmessage: ((event: MessageEvent<TransferRequest | SuggestRequest | TransferWarmUp | TextureEditRequest | MarkerPreviewRequest>) => void) | null;
+  postMessage(message: TransferReply | TextureEditReply | MarkerPreviewReply, transfer?: Transferable[]): void;
 }
 
 const scope = self as unknown as TransferScope;
@@ -27,6 +29,7 @@ scope.onmessage = (event) => {
   const message = event.data;
   if ('warmUp' in message) void initSolver().catch(() => {}); // a failure shows on the first run
   else if ('textureEdit' in message) editTexture(message);
+  else if ('markerPreview' in message) previewMarkers(message);
   else if ('suggest' in message) void suggest(message);
   else void run(message);
 };
@@ -65,6 +68,35 @@ function editTexture(request: TextureEditRequest): void {
   }
 }
 
+/** Issue 18: a dragged marker's garments from the last transfer's kept stages (see `Transferer.preview`). */
+function previewMarkers(request: MarkerPreviewRequest): void {
+  const started = performance.now();
+  const current = transferer;
+  if (!current) {
+    scope.postMessage({ type: 'preview', id: request.id, ok: false, error: { kind: 'input', message: 'no transfer to preview from: transfer first' } });
+    return;
+  }
+  try {
+    const output = callCore(() => current.preview(request.jobText, request.jobName), 'input', request.jobName);
+    const garments = Array.from({ length: output.count() }, (_, k) => ({ positions: output.positions(k), normals: output.normals(k) }));
+    const report = output.report();
+    output.free();
+    const buffers = garments.flatMap((g) => [g.positions.buffer, g.normals.buffer]);
+    scope.postMessage({ type: 'preview', id: request.id, ok: true, garments, report, ms: performance.now() - started }, buffers);
+  } catch (error) {
+    scope.postMessage({ type: 'preview', id: request.id, ok: false, error: toWire(error) });
+  }
+}
+
+/** The worker's transferer, made at its first run, keeping what marker previews need. */
+function session(): Transferer {
+  if (!transferer) {
+    transferer = new Transferer();
+    transferer.keep_for_marker_edits();
+  }
+  return transferer;
+}
+
 async function run(request: TransferRequest): Promise<void> {
   const started = performance.now();
   const post = (reply: TransferReply, transfer: Transferable[] = []) => scope.postMessage(reply, transfer);
@@ -74,7 +106,7 @@ async function run(request: TransferRequest): Promise<void> {
     const files = await jobFiles(request);
     const output = callCore(
       () =>
-        (transferer ??= new Transferer()).transfer(
+        session().transfer(
           request.jobText,
           request.jobName,
           (uri: string) => files.get(uri),

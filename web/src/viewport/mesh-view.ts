@@ -105,6 +105,21 @@ export class MeshView {
     this.object.geometry.setAttribute('uv', new BufferAttribute(uvs, 2));
   }
 
+  /**
+   * Replaces the positions and normals (#R x 3 each, render-vertex order): a marker move's preview
+   * (issue 18). A heat map drawn over the old shape goes; the caller draws it again on the result.
+   */
+  setPositions(positions: Float32Array, normals: Float32Array): void {
+    const geometry = this.object.geometry;
+    const count = geometry.getAttribute('position').count;
+    if (positions.length !== count * 3 || normals.length !== count * 3) throw new RangeError(`${positions.length / 3} positions and ${normals.length / 3} normals for ${count} render vertices`);
+    if (this.overlay) this.setHeatMap(null, 'vertex');
+    geometry.setAttribute('position', new BufferAttribute(positions, 3));
+    geometry.setAttribute('normal', new BufferAttribute(normals, 3));
+    geometry.computeBoundingSphere();
+    geometry.computeBoundingBox();
+  }
+
   /** Tints the texture per render vertex (#R x 3 linear RGB, multiplied in), or removes the tint. */
   setTint(colours: Float32Array | null): void {
     const geometry = this.object.geometry;
