@@ -189,6 +189,57 @@ if (only !== 'native') {
   process.exitCode = failed ? 1 : 0;
 }
 
+// 4b. a marker dragged over the shirt on the cow, Node (wasm; issue 18): the previews from the kept
+//    stages (the drag's first factors its region's system, the next ones reuse it) against the
+//    whole transfer the drag's end runs, in the same run. The marker moved is the one nearest the
+//    centroid of the markers' targets (a rule, not a choice), dragged in 10 steps of 0.4% of the
+//    cow's diagonal along its x axis (each step snapped to its surface by the preview).
+if (only !== 'native') {
+  const folder = path.dirname(presetFile);
+  const resolve = (uri) => { try { return new Uint8Array(fs.readFileSync(path.resolve(folder, uri))); } catch { return undefined; } };
+  const jobText = fs.readFileSync(presetFile, 'utf8');
+  const job = JSON.parse(jobText);
+  const targetText = fs.readFileSync(path.resolve(folder, job.target_body.uri), 'utf8');
+  const vertices = targetText.split('\n').filter((l) => l.startsWith('v ')).map((l) => l.trim().split(/\s+/).slice(1, 4).map(Number));
+  const lo = [0, 1, 2].map((a) => Math.min(...vertices.map((v) => v[a])));
+  const hi = [0, 1, 2].map((a) => Math.max(...vertices.map((v) => v[a])));
+  const diagonal = Math.hypot(...hi.map((h, a) => h - lo[a]));
+  const targets = job.markers.map((m) => m.target);
+  const centroid = [0, 1, 2].map((a) => targets.reduce((sum, t) => sum + t[a], 0) / targets.length);
+  const index = targets.map((t, k) => [Math.hypot(...t.map((x, a) => x - centroid[a])), k]).sort((a, b) => a[0] - b[0])[0][1];
+  const dragged = (step) => JSON.stringify({ ...job, markers: job.markers.map((m, k) => (k === index ? { ...m, target: [m.target[0] + 0.004 * step * diagonal, m.target[1], m.target[2]] } : m)) });
+  const firsts = [];
+  const nexts = [];
+  const finals = [];
+  const corrs = [];
+  let last = null;
+  for (let r = 0; r < runs; r++) {
+    const transferer = new solver.Transferer();
+    transferer.keep_for_marker_edits();
+    transferer.transfer(jobText, 'shirt-human-to-cow.job.json', resolve, undefined, false).free();
+    for (let step = 1; step <= 10; step++) {
+      const t0 = performance.now();
+      const preview = transferer.preview(dragged(step), 'shirt-human-to-cow.job.json');
+      (step === 1 ? firsts : nexts).push(performance.now() - t0);
+      last = JSON.parse(preview.report());
+      preview.free();
+    }
+    const t0 = performance.now();
+    const out = transferer.transfer(dragged(10), 'shirt-human-to-cow.job.json', resolve, undefined, false);
+    finals.push(performance.now() - t0);
+    corrs.push(JSON.parse(out.report()).timings_ms.correspondence);
+    out.free();
+    transferer.free();
+  }
+  const first = median(firsts);
+  const next = median(nexts);
+  const final = median(finals);
+  console.log(`== a marker dragged over the shirt on the cow, Node (wasm), medians of ${runs} drags of 10 steps (issue 18) ==`);
+  console.log(`  marker ${index} ('${job.markers[index].name ?? ''}'), its region ${last.body.region_vertices.toLocaleString('en-US')} free vertices, ${last.body.displaced} displaced at the last step`);
+  console.log(`  preview: the drag's first ${ms(first)} ms (region factored), the next ones ${ms(next)} ms (body ${ms(last.timings_ms.body)} ms, garments ${ms(last.timings_ms.garments)} ms at the last)`);
+  console.log(`  the whole transfer at the drag's end ${ms(final)} ms (its correspondence ${ms(median(corrs))} ms): a preview is ${(final / next).toFixed(1)}x sooner (the first ${(final / first).toFixed(1)}x)\n`);
+}
+
 // ==== 5. startup of the browser app (APP helper; issue 6) ==========================================
 // Navigation -> interactive demo for the built site on localhost, cold profile each run, and the
 // gzip sizes; `node scripts/bench-startup.mjs` runs this section alone.
