@@ -135,8 +135,10 @@ export class ResultView {
       further.push({ view: layerView, solverId: layer.id });
       furtherBuffers.push(layer.buffers);
     }
-    const views = [{ view, buffers: loaded.buffers, glb: layers[0] ?? result.glb }, ...further.map((layer, k) => ({ view: layer.view, buffers: furtherBuffers[k] as RenderBuffers, glb: layers[k + 1] as Uint8Array }))];
-    const orders = views.map(({ buffers, glb }) => glbOrderOf(glb, buffers));
+    // `layers` went to the worker (their buffers are detached): the orders read the result's own glb
+    const layerGlb = (k: number): Uint8Array => (meshes.length > 1 ? withOnlyMesh(result.glb, meshes[k] as number) : result.glb);
+    const views = [{ view, buffers: loaded.buffers }, ...further.map((layer, k) => ({ view: layer.view, buffers: furtherBuffers[k] as RenderBuffers }))];
+    const orders = views.map(({ buffers }, k) => glbOrderOf(layerGlb(k), buffers));
     this.clear();
     this.previewable = orders.every((order) => order !== null)
       ? views.map(({ view, buffers }, k) => ({ view, order: orders[k] as Uint32Array, positions: buffers.positions.slice(), normals: buffers.normals.slice() }))
