@@ -2,6 +2,11 @@
 // scripts/bench.mjs: `npm run bench`. Prints benchmark figures; never asserts on time.
 //
 // Sections:
+//   0. the calibration C (scripts/bench-cholmod.mjs; issue 18): CHOLMOD (scikit-sparse 0.4.16,
+//      supernodal, one thread) factoring and solving section 1's SP04 correspondence system at
+//      w_c = 1000, with faer's LLT on the same system beside it; sections 3 and 4b print each stage
+//      time also as a ratio to C, so machines compare. Sets up its venv the first time (apt, pip);
+//      CHOLMOD_BENCH=0 skips it (the ratios then read '- C').
 //   1. sparse solvers: the foundation issue's six systems built from the shipped meshes, each solved
 //      by PCG with Jacobi, IC(0) and Cholesky preconditioners and by a direct sparse Cholesky (faer)
 //      as the baseline measured in the same run, natively (cargo, release) and in Node (wasm).
@@ -10,6 +15,8 @@
 //   3. the whole transfer of the shirt onto the cow in Node (wasm) and natively, stage medians from the
 //      reports, the correspondence's phases, iterations and residuals; the paper's figure for
 //      transformation is 0.441 s.
+//   4. texture stage on the shirt on the cow, Node (wasm); 4b. a marker dragged over it: the previews
+//      against the whole transfer at the drag's end.
 //   5. startup of the browser app (scripts/bench-startup.mjs): navigation -> interactive demo on
 //      localhost in headless Chromium, and the wasm, JS and CSS sizes gzipped; then the main
 //      thread's long tasks during a transfer in the app (scripts/bench-transfer-browser.mjs).
@@ -67,6 +74,18 @@ function table(report, title) {
 }
 
 let failed = false;
+
+// ==== 0. the calibration C (issue 18): every stage time below also reads as a ratio to it =========
+/** C's total (factor + solve) in ms, or null when it was skipped or failed. */
+let C_ms = null;
+if (process.env.CHOLMOD_BENCH !== '0') {
+  const { calibrate, formatC } = await import('./bench-cholmod.mjs');
+  const c = calibrate({ runs });
+  console.log(`${formatC(c)}\n`);
+  if (c.error) failed = true;
+  else C_ms = c.total_ms;
+}
+const inC = (x) => (C_ms ? `${(x / C_ms).toFixed(2)} C` : '- C');
 
 // Every native example runs with the same features, so they share one build of the crate.
 const NATIVE = ['run', '--quiet', '--release', '--features', 'bench', '--example'];
@@ -155,13 +174,13 @@ function transferTable(reports, title) {
   const med = (get) => median(reports.map(get));
   const stage = (k) => med((rep) => rep.timings_ms[k]);
   console.log(`== transfer, shirt human to cow, ${title}, median of ${reports.length} (correspondence solved every run) ==`);
-  for (const k of ['scale', 'correspondence', 'shape_transfer', 'fitting', 'texture', 'total']) console.log(`  ${k.padEnd(16)}${padStart(ms(stage(k)), 8)} ms`);
+  for (const k of ['scale', 'correspondence', 'shape_transfer', 'fitting', 'texture', 'total']) console.log(`  ${k.padEnd(16)}${padStart(ms(stage(k)), 8)} ms${padStart(inC(stage(k)), 10)}`);
   const phases = reports[0].solver.correspondence_phases_ms;
   console.log(`  correspondence phases: ${Object.keys(phases).map((k) => `${k.replace('_', ' ')} ${ms(med((rep) => rep.solver.correspondence_phases_ms[k]))}`).join(', ')} ms`);
   const corr = stage('correspondence');
-  console.log(`  correspondence ${ms(corr)} ms (goal: below 3,000 ms; the issue measured a public SP04 implementation at 16,000 ms on another machine)`);
+  console.log(`  correspondence ${ms(corr)} ms, ${inC(corr)} (goal: below 3,000 ms; the issue measured a public SP04 implementation at 16,000 ms on another machine)`);
   const transformation = stage('shape_transfer') + stage('fitting');
-  console.log(`  shape transfer + fitting ${ms(transformation)} ms (goal: below 150 ms; paper's transformation: 441 ms, ${(441 / transformation).toFixed(1)}x)`);
+  console.log(`  shape transfer + fitting ${ms(transformation)} ms, ${inC(transformation)} (goal: below 150 ms; paper's transformation: 441 ms, ${(441 / transformation).toFixed(1)}x)`);
   const { iterations, residuals, correspondence_steps: steps } = reports[0].solver;
   const worst = (v) => (Array.isArray(v) ? Math.max(...v) : v);
   console.log(`  correspondence: ${steps.length} rounds (a factorization per weight step, its repeat rounds preconditioned by it), PCG iterations ${steps.map((s) => s.pcg_iterations).join('/')}, largest relative residual ${worst(residuals.correspondence).toExponential(1)}`);
@@ -236,8 +255,8 @@ if (only !== 'native') {
   const final = median(finals);
   console.log(`== a marker dragged over the shirt on the cow, Node (wasm), medians of ${runs} drags of 10 steps (issue 18) ==`);
   console.log(`  marker ${index} ('${job.markers[index].name ?? ''}'), its region ${last.body.region_vertices.toLocaleString('en-US')} free vertices, ${last.body.displaced} displaced at the last step`);
-  console.log(`  preview: the drag's first ${ms(first)} ms (region factored), the next ones ${ms(next)} ms (body ${ms(last.timings_ms.body)} ms, garments ${ms(last.timings_ms.garments)} ms at the last)`);
-  console.log(`  the whole transfer at the drag's end ${ms(final)} ms (its correspondence ${ms(median(corrs))} ms): a preview is ${(final / next).toFixed(1)}x sooner (the first ${(final / first).toFixed(1)}x)\n`);
+  console.log(`  preview: the drag's first ${ms(first)} ms, ${inC(first)} (region factored), the next ones ${ms(next)} ms, ${inC(next)} (body ${ms(last.timings_ms.body)} ms, garments ${ms(last.timings_ms.garments)} ms at the last)`);
+  console.log(`  the whole transfer at the drag's end ${ms(final)} ms, ${inC(final)} (its correspondence ${ms(median(corrs))} ms): a preview is ${(final / next).toFixed(1)}x sooner (the first ${(final / first).toFixed(1)}x)\n`);
 }
 
 // ==== 5. startup of the browser app (APP helper; issue 6) ==========================================

@@ -346,7 +346,12 @@ fn report(kind: PreconditionerKind, setups: &[f64], solves: &[f64], iterations: 
     PcgReport { preconditioner: kind, setup_ms, solve_ms, total_ms: setup_ms + solve_ms, iterations, relative_residual, runs: setups.len(), ic0_shift: None, error }
 }
 
-fn run_direct(system: &BenchSystem, options: &BenchOptions, now_ms: &dyn Fn() -> f64) -> Result<DirectReport> {
+/// The direct baseline on one system: faer's sparse Cholesky factored and every column solved, median
+/// of `options.runs` (within `options.budget_ms`).
+///
+/// # Errors
+/// The factorization's errors (a matrix that is not positive definite).
+pub fn run_direct(system: &BenchSystem, options: &BenchOptions, now_ms: &dyn Fn() -> f64) -> Result<DirectReport> {
     let (mut factors, mut solves) = (Vec::new(), Vec::new());
     let mut solution = Vec::new();
     let started = now_ms();
