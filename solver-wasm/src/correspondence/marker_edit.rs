@@ -5,10 +5,18 @@
 //! correspondence's own markers-only energy on the displacement, `w_s sum ||D_i - D_j||^2 + w_i sum
 //! ||D_j||^2` (SP04's smoothness and identity terms on its gradients `D`), equal to the marker's move
 //! at each moved marker and to zero at every other marker and outside the moved marker's region: the
-//! source-body vertices nearer (along its edges, at rest) than its third-nearest other marker. Three
-//! markers are the fewest that can surround a point of a surface, so the region is bounded by pins on
-//! every side, and the body beyond them keeps its exact place, as it is pinned there in a
-//! retopology tool. The moved vertices are then put back on the target's surface (closest point,
+//! source-body vertices nearer (along its edges, at rest) to it than to any other marker, its cell
+//! (`REGION_NEIGHBOURS`); the body beyond keeps its exact place, as it is pinned there in a
+//! retopology tool. The bound was chosen by measurement (`tests/it/marker_preview.rs`, every marker
+//! of the cow preset, a zoo dog walking and a zoo giraffe with its head turned, each moved 2% of D):
+//! with the cell, the previewed shirt came nearer the full transfer of the moved job than the unmoved
+//! result on 12 of 16, 11 of 16 and 12 of 17 of the markers whose preview moves it (summed distances
+//! 0.041 against 0.043 D, 0.044 against 0.050 D, 0.099 against 0.103 D); bounded by the third-nearest
+//! other marker instead (three pins round a point of the surface), on the cow on 12 of 24, 0.054
+//! against 0.051 D: a wider region slides a limb's whole sleeve where the full correspondence, which
+//! re-matches the limb's surface, moves it less.
+//!
+//! The moved vertices are then put back on the target's surface (closest point,
 //! accepted only where the face looks the way the vertex does, as the schedule's matches are).
 //!
 //! Why not the field on the whole body: measured on the shirt-to-cow preset, a marker moved 4% D,
@@ -37,8 +45,8 @@ use crate::pcg::{PcgOptions, SpdSolver};
 use crate::preconditioner::{CholeskyLayout, Preconditioner, SparseCholesky};
 use crate::sparse::FixedSplit;
 
-/// Other markers whose distance bounds a moved marker's region (see the module note).
-const REGION_NEIGHBOURS: usize = 3;
+/// The moved marker's region ends at the distance to its this-nearest other marker (the module note).
+const REGION_NEIGHBOURS: usize = 1;
 
 /// Displacements smaller than this share of the target's size (work units) count as none: such a
 /// vertex keeps its place exactly.

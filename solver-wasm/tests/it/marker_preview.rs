@@ -137,3 +137,63 @@ fn a_preview_refuses_a_job_changed_in_more_than_its_targets() {
     assert_eq!(garments[0].0.len(), shirt.render_buffers().positions.len());
     assert_eq!(report["markers_moved"], serde_json::json!([]));
 }
+
+/// Every marker moved in turn by 2% of D along the target's surface (directions spread by the golden
+/// angle about its normal, a rule), on the cow preset and on two zoo characters: how far the
+/// previewed shirt is from the whole transfer of the moved job, against how far the unmoved result
+/// is. A preview is worth drawing only where it comes nearer; over the markers whose preview moves
+/// the shirt at all, the previewed shirts' distances must sum to less than the unmoved ones', per
+/// character (printed per marker). This chose the region's bound (`REGION_NEIGHBOURS`). Native only
+/// (plain `#[test]`): about fifty transfers.
+#[test]
+fn over_every_marker_the_preview_comes_nearer_the_full_transfer_than_the_unmoved_result() {
+    use crate::support::zoo;
+    let (body, shirt) = (load("makehuman_base.obj", BODY), load("shirt.obj", SHIRT));
+    let human: serde_json::Value = serde_json::from_str(PRESET).expect("preset");
+    let mut characters = vec![("cow preset".to_string(), Job::parse(PRESET, "cow.job.json").unwrap_or_else(|e| panic!("{e}")), load("spot.obj", COW))];
+    let breeds = zoo::breeds();
+    for (breed, pose) in [("dog", zoo::Pose::Walk), ("giraffe", zoo::Pose::HeadTurned)] {
+        let case = zoo::build(&breeds.iter().find(|(n, _)| *n == breed).expect("a breed").1, pose, false);
+        let job = Job::parse(&zoo::job_json(&case, &human, None).to_string(), "zoo.job.json").unwrap_or_else(|e| panic!("{e}"));
+        characters.push((case.name.clone(), job, case.mesh.clone()));
+    }
+    for (name, job, target) in &characters {
+        let d = target.diagonal();
+        let mut session = TransferSession::new();
+        session.keep_for_marker_edits();
+        let before = run(&mut session, job, &body, target, &shirt);
+        let edits = session.edits().expect("a run kept for edits leaves its state");
+        let bvh = garment_solver::bvh::Bvh::new(target);
+        let normals = target.face_normals();
+        let (mut previewed_sum, mut stale_sum, mut nearer, mut counted) = (0.0, 0.0, 0, 0);
+        for k in 0..job.markers.len() {
+            let at = bvh.closest_point(DVec3::from_array(job.markers[k].target.expect("targets"))).expect("surface");
+            let normal = normals[at.point.face as usize];
+            let (u, v) = (normal.any_orthonormal_vector(), normal.cross(normal.any_orthonormal_vector()));
+            let angle = k as f64 * std::f64::consts::PI * (3.0 - 5f64.sqrt());
+            let moved_to = bvh.closest_point(at.position + (u * angle.cos() + v * angle.sin()) * 0.02 * d).expect("surface").position;
+            let mut moved = job.clone();
+            moved.markers[k].target = Some(moved_to.to_array());
+            let preview = edits.preview(&moved, &|| 0.0).unwrap_or_else(|e| panic!("{name}, marker {k}: {e}"));
+            let shown = mean_distance(&preview.garments[0], &before.garments[0]) / d;
+            if shown < 1e-6 {
+                continue; // the shirt is outside the marker's region: the preview is the result
+            }
+            let after = run(&mut TransferSession::new(), &moved, &body, target, &shirt);
+            let stale = mean_distance(&before.garments[0], &after.garments[0]) / d;
+            let previewed = mean_distance(&preview.garments[0], &after.garments[0]) / d;
+            println!(
+                "{name}, marker {k:2} {:>12}: shirt from the full transfer {previewed:.5} D previewed, {stale:.5} D unmoved (the preview moved it {shown:.5} D); region {}",
+                job.markers[k].name.as_deref().unwrap_or(""),
+                preview.report["body"]["region_vertices"]
+            );
+            previewed_sum += previewed;
+            stale_sum += stale;
+            nearer += usize::from(previewed < stale);
+            counted += 1;
+        }
+        println!("{name}: over the {counted} markers whose preview moves the shirt, nearer on {nearer}; distances summed {previewed_sum:.4} D previewed, {stale_sum:.4} D unmoved");
+        assert!(counted > 0, "{name}: no marker's preview moved the shirt");
+        assert!(previewed_sum < stale_sum, "{name}: the previews ({previewed_sum:.4} D summed) are no nearer the full transfers than the unmoved result ({stale_sum:.4} D)");
+    }
+}
