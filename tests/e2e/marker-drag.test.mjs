@@ -38,9 +38,8 @@ describe('a marker dragged over the result previews the garment (issue 18)', { t
     assert.equal(await page.evaluate(() => window.garmentApp.app.result.previews), true, 'the result cannot take previews');
     const transferred = await garmentPositions(page);
 
-    // The label, in front and shown, of the target marker nearest the garment (a marker that the
-    // garment's region holds, so that its move shows on the shirt), whose dot has the body 30 px to
-    // its left.
+    // The label, in front and shown, of the target marker nearest the garment's centroid (a marker
+    // under the garment, so that its move shows on it), whose dot has the body 30 px to its left.
     const spot = await page.evaluate(() => {
       const app = window.garmentApp.app;
       const drawn = app.result.previewable[0].view.object;
@@ -51,6 +50,7 @@ describe('a marker dragged over the result previews the garment (issue 18)', { t
         const [x, y, z] = [position.getX(k), position.getY(k), position.getZ(k)];
         return { x: m[0] * x + m[4] * y + m[8] * z + m[12], y: m[1] * x + m[5] * y + m[9] * z + m[13], z: m[2] * x + m[6] * y + m[10] * z + m[14] };
       });
+      const centre = ['x', 'y', 'z'].reduce((c, a) => ({ ...c, [a]: garment.reduce((sum, v) => sum + v[a], 0) / garment.length }), {});
       const job = JSON.parse(window.garmentApp.jobJson());
       const candidates = [];
       for (const label of document.querySelectorAll('[data-testid="labels-target"] .marker-label:not(.behind)')) {
@@ -60,7 +60,7 @@ describe('a marker dragged over the result previews the garment (issue 18)', { t
         const dot = app.markerOnScreen('target', index);
         if (!dot || !app.pickBody('target', { x: dot.x - 30, y: dot.y })) continue;
         const [x, y, z] = job.markers[index].target;
-        const near = Math.min(...garment.map((v) => Math.hypot(v.x - x, v.y - y, v.z - z)));
+        const near = Math.hypot(x - centre.x, y - centre.y, z - centre.z);
         candidates.push({ index, near, from: { x: rect.x + rect.width / 2, y: rect.y + rect.height / 2 } });
       }
       candidates.sort((a, b) => a.near - b.near);
