@@ -202,7 +202,7 @@ impl CollisionSurface {
         for (k, (positions, triangles)) in garments.iter().enumerate() {
             let mut garment = layer(positions, triangles, true, &format!("inner garment {k}"))?;
             // Orient outward: most vertex normals should agree with the body's normal below them.
-            let agreement: f64 = positions.iter().zip(&garment.vertex_normals).filter_map(|(&p, &n)| surface.closest_on(0, p, None).map(|hit| n.dot(hit.normal))).sum();
+            let agreement: f64 = positions.iter().zip(&garment.vertex_normals).filter_map(|(&p, &n)| surface.closest_on(0, p, None, None).map(|hit| n.dot(hit.normal))).sum();
             if agreement < 0.0 {
                 let flipped: Vec<[u32; 3]> = triangles.iter().map(|t| [t[0], t[2], t[1]]).collect();
                 garment = layer(positions, &flipped, true, &format!("inner garment {k}"))?;
@@ -227,10 +227,17 @@ impl CollisionSurface {
     /// The collision point for `query`: the most inside layer if it is inside any, else the nearest.
     /// `facing` (the garment's outward normal there), if given, prefers faces facing the same way.
     pub fn closest(&self, query: DVec3, facing: Option<DVec3>) -> Option<SurfaceHit> {
+        self.closest_hinted(query, facing, None)
+    }
+
+    /// `closest`, the body's search started from face `hint` (the body face this query's point hit
+    /// last round): the same answer (on a tie, the hint's), the tree pruned from the start. The
+    /// fitting's queries move little from round to round, so most of each search is skipped.
+    pub fn closest_hinted(&self, query: DVec3, facing: Option<DVec3>, hint: Option<u32>) -> Option<SurfaceHit> {
         let mut inside: Option<SurfaceHit> = None;
         let mut nearest: Option<SurfaceHit> = None;
         for k in 0..self.layers.len() {
-            let Some(hit) = self.closest_on(k, query, facing) else { continue };
+            let Some(hit) = self.closest_on(k, query, facing, if k == 0 { hint } else { None }) else { continue };
             // A garment is a thin shell: a point is inside it when it lies just beneath it, not when
             // it is far away on the side its normals turn from (a shirt's chest above the trousers'
             // waistband, a sleeve beside a leg). Hits on its edge, or deeper than the shell band, do
@@ -255,7 +262,7 @@ impl CollisionSurface {
         points
             .iter()
             .map(|&p| {
-                let hit = (k < self.layers.len()).then(|| self.closest_on(k, p, None)).flatten()?;
+                let hit = (k < self.layers.len()).then(|| self.closest_on(k, p, None, None)).flatten()?;
                 (k == 0 || !self.on_boundary(k, &hit.point)).then_some(hit.signed_distance)
             })
             .collect()
@@ -266,9 +273,13 @@ impl CollisionSurface {
         points.iter().map(|&p| self.closest(p, None).map_or(f64::INFINITY, |h| h.signed_distance)).collect()
     }
 
-    fn closest_on(&self, k: usize, query: DVec3, facing: Option<DVec3>) -> Option<SurfaceHit> {
+    fn closest_on(&self, k: usize, query: DVec3, facing: Option<DVec3>, hint: Option<u32>) -> Option<SurfaceHit> {
         let layer = &self.layers[k];
-        let nearest = self.hit(k, query, layer.bvh.closest_point(query)?);
+        let found = match hint {
+            Some(face) => layer.bvh.closest_point_near(query, face),
+            None => layer.bvh.closest_point(query),
+        };
+        let nearest = self.hit(k, query, found?);
         // Inside or outside is the nearest point's call; the facing filter only picks the clearance's
         // reference among outside points (a compatible face not much farther than the nearest one).
         let Some(facing) = facing else { return Some(nearest) };
@@ -277,7 +288,11 @@ impl CollisionSurface {
         }
         let reach = 2.0 * nearest.signed_distance + 0.01 * self.extent;
         let accept = |f: u32| layer.face_normals[f as usize].dot(facing) > 0.0;
-        match layer.bvh.closest_point_filtered(query, reach, &accept) {
+        let filtered = match hint {
+            Some(face) => layer.bvh.closest_point_filtered_near(query, reach, &accept, face),
+            None => layer.bvh.closest_point_filtered(query, reach, &accept),
+        };
+        match filtered {
             Some(found) => {
                 let compatible = self.hit(k, query, found);
                 Some(if compatible.signed_distance >= 0.0 { compatible } else { nearest })
@@ -581,12 +596,16 @@ impl Fitting {
         let facing_sign = facing_sign(transferred, &self.triangles, surface);
 
         let mut y = transferred.to_vec();
+        // the body faces each vertex, and each triangle's centroid, hit last: the next round's
+        // searches start there (the same answers, sooner)
+        let mut vertex_hints: Vec<Option<u32>> = vec![None; n];
+        let mut triangle_hints: Vec<Option<u32>> = vec![None; self.triangles.len()];
         let mut constrained = vec![false; n];
         let mut pcg_iterations = Vec::new();
         let mut pcg_residuals = Vec::new();
         let rounds = options.iterations + options.push_out_rounds;
         for round in 0..rounds {
-            let hits = garment_hits(&y, &self.triangles, facing_sign, surface)?;
+            let hits = garment_hits(&y, &self.triangles, facing_sign, surface, &mut vertex_hints)?;
             if round >= options.iterations {
                 let mut any = false;
                 for (i, hit) in hits.iter().enumerate() {
@@ -643,7 +662,11 @@ impl Fitting {
             // they faced on the source).
             let sweeps = if options.drape { options.drape_sweeps } else { 0 };
             for _ in 0..=sweeps {
-                let edge_targets = if options.drape { drape.edge_targets(&y, surface, &self.source_facing, &self.triangles, &self.triangle_edges) } else { drape.fallback.clone() };
+                let edge_targets = if options.drape {
+                    drape.edge_targets(&y, surface, &self.source_facing, &self.triangles, &self.triangle_edges, &mut triangle_hints)
+                } else {
+                    drape.fallback.clone()
+                };
                 let mut rhs = rhs.clone();
                 for ([a, b], d) in self.edges.iter().zip(&edge_targets) {
                     let d = *d * options.smoothness;
@@ -675,7 +698,7 @@ impl Fitting {
         // leads back under it) or put it inside another layer, a few times.
         let mut projected = 0;
         for round in 0..6 {
-            let hits = garment_hits(&y, &self.triangles, facing_sign, surface)?;
+            let hits = garment_hits(&y, &self.triangles, facing_sign, surface, &mut vertex_hints)?;
             let mut any = false;
             for (i, hit) in hits.iter().enumerate() {
                 if hit.signed_distance < 0.0 {
@@ -735,8 +758,9 @@ impl Drape {
     /// Per garment edge (#E, `[a, b]`), the target of `y_a - y_b`: the mean over the edge's triangles
     /// of its rest edge turned by the triangle's fitted rotation. `surface` gives the body's side
     /// (its outward normal nearest to each triangle); `facing` is `Fitting`'s
-    /// `source_facing` (empty: no side imposed); `triangles` and `triangle_edges` the garment's.
-    fn edge_targets(&self, y: &[DVec3], surface: &CollisionSurface, facing: &[f64], triangles: &[[u32; 3]], triangle_edges: &[[u32; 3]]) -> Vec<DVec3> {
+    /// `source_facing` (empty: no side imposed); `triangles` and `triangle_edges` the garment's;
+    /// `hints` (#F) the body face each triangle's centroid hit last (searches start there; updated).
+    fn edge_targets(&self, y: &[DVec3], surface: &CollisionSurface, facing: &[f64], triangles: &[[u32; 3]], triangle_edges: &[[u32; 3]], hints: &mut [Option<u32>]) -> Vec<DVec3> {
         let edge_count = self.fallback.len();
         let mut sum = vec![DVec3::ZERO; edge_count];
         let mut count = vec![0u32; edge_count];
@@ -752,7 +776,15 @@ impl Drape {
             let side = facing.get(f).copied().unwrap_or(0.0);
             // the side is judged as SPEC's `garment_turned` judges it: against the surface nearest
             // to the triangle's centroid, whichever way that faces
-            let body = if side != 0.0 { surface.closest((a + b + c) / 3.0, None).map_or(DVec3::ZERO, |hit| hit.normal) } else { DVec3::ZERO };
+            let body = match (side != 0.0).then(|| surface.closest_hinted((a + b + c) / 3.0, None, hints[f])).flatten() {
+                Some(hit) => {
+                    if hit.layer == 0 {
+                        hints[f] = Some(hit.point.face);
+                    }
+                    hit.normal
+                }
+                None => DVec3::ZERO,
+            };
             let mut normal = current;
             if side != 0.0 && side * current.dot(body) < 0.0 {
                 normal = current - 2.0 * current.dot(body) * body;
@@ -798,7 +830,7 @@ impl Drape {
 /// `Error::Input` for an empty surface.
 pub fn garment_clearances(positions: &[DVec3], triangles: &[[u32; 3]], surface: &CollisionSurface) -> Result<Vec<f64>> {
     let sign = facing_sign(positions, triangles, surface);
-    Ok(garment_hits(positions, triangles, sign, surface)?.iter().map(|h| h.signed_distance).collect())
+    Ok(garment_hits(positions, triangles, sign, surface, &mut vec![None; positions.len()])?.iter().map(|h| h.signed_distance).collect())
 }
 
 /// Which way a garment faces relative to the surface: +1 when its vertex normals mostly agree with
@@ -813,13 +845,20 @@ fn facing_sign(positions: &[DVec3], triangles: &[[u32; 3]], surface: &CollisionS
     }
 }
 
-fn garment_hits(y: &[DVec3], triangles: &[[u32; 3]], facing_sign: f64, surface: &CollisionSurface) -> Result<Vec<SurfaceHit>> {
+/// Per garment vertex its hit on the collision surface; `hints` (#V) holds the body face each
+/// vertex hit last (searches start there) and is updated.
+fn garment_hits(y: &[DVec3], triangles: &[[u32; 3]], facing_sign: f64, surface: &CollisionSurface, hints: &mut [Option<u32>]) -> Result<Vec<SurfaceHit>> {
     let normals = vertex_normals(y, triangles);
     y.iter()
         .zip(&normals)
-        .map(|(&p, &n)| {
+        .zip(hints.iter_mut())
+        .map(|((&p, &n), hint)| {
             let facing = if n == DVec3::ZERO { None } else { Some(n * facing_sign) };
-            surface.closest(p, facing).ok_or_else(|| Error::input("fitting: the collision surface is empty"))
+            let hit = surface.closest_hinted(p, facing, *hint).ok_or_else(|| Error::input("fitting: the collision surface is empty"))?;
+            if hit.layer == 0 {
+                *hint = Some(hit.point.face);
+            }
+            Ok(hit)
         })
         .collect()
 }
