@@ -3,10 +3,11 @@
 //!
 //! A run kept for edits (`TransferSession::keep_for_marker_edits`) leaves an `EditState`: the
 //! correspondence's markers-only factor and, per garment, its binding to the source body, its
-//! factored shape transfer, its clearances and its fitting before it ran. A preview of the same job
-//! with markers' targets moved then costs one factored solve for the body, and per garment the shape
-//! transfer's and the fitting's solves (no factorization of the schedule, no matches, no scale field,
-//! no texture stage, no figures). What it leaves out, and so what the final run (the whole transfer,
+//! factored shape transfer, its clearances and its fitting (with its last factor: the previews'
+//! rounds refactor without a new ordering). A preview of the same job with markers' targets moved
+//! then costs one factored solve for the body, and per garment the shape transfer's and the
+//! fitting's solves (no factorization of the schedule, no matches, no scale field, no texture
+//! stage, no figures). What it leaves out, and so what the final run (the whole transfer,
 //! when the drag ends) may change: the schedule's re-matching and the fold repairs of the body, the
 //! garment's untangling (`fitting.untangle_rings`), the texture's re-solve (the preview keeps the
 //! last result's UVs) and a skinned target's rigged rest shape.
@@ -23,7 +24,7 @@ use crate::job::{point, Job};
 use crate::mesh::Mesh;
 use crate::shape_transfer::{BodyBinding, ShapeTransfer};
 
-/// One garment's stages as the last run set them up, before its fitting ran.
+/// One garment's stages as the last run left them.
 #[derive(Clone)]
 pub struct GarmentKit {
     pub binding: BodyBinding,

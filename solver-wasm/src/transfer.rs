@@ -218,10 +218,11 @@ fn transfer_in(
         let surface = CollisionSurface::with_layers((&target.positions, &target.triangles), &inner)?;
         let source_cosines = body_cosines(&garment.positions, &garment.triangles, source, &source_body.bvh);
         let mut fitting = Fitting::new(&garment.positions, &garment.triangles, &job.options.fitting)?.with_source_facing(&source_cosines)?.routed(context);
+        let mut result = fitting.fit(&transferred.positions, &clearances, &surface)?;
         if let Some(kits) = kits.as_deref_mut() {
+            // after its fit: the fitting keeps its factor's ordering and symbolic analysis for the previews
             kits.push(crate::marker_preview::GarmentKit { binding: binding.clone(), transfer: transfer.clone(), clearances: clearances.clone(), fitting: fitting.clone() });
         }
-        let mut result = fitting.fit(&transferred.positions, &clearances, &surface)?;
         let untangling = if job.options.fitting.untangle_rings > 0 {
             let on = crate::correspondence::surface_untangle::Surface { mesh: target, bvh: &target_body.bvh, vertex_normals: &target_vertex_normals };
             let min_height = job.options.fitting.min_clearance * surface.extent();
