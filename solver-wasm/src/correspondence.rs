@@ -62,6 +62,10 @@ use surface_untangle::{untangle_on_surface, SurfaceUntangleOptions, SurfaceUntan
 /// (0.93%; natively 6), for a few PCG iterations more over the schedule.
 const SOLVE_TOLERANCE: f64 = 1e-10;
 
+/// A marker farther than this share of its body's diagonal from the surface is off the mesh (the
+/// job's markers are snapped within it before a run; a preview's moved targets are held to it).
+pub const MARKER_SNAP_RELATIVE: f64 = 0.05;
+
 /// The layout of the schedule's Cholesky factor. In wasm faer's supernodal layout runs scalar dense
 /// kernels and sends small blocks through a generic product, so the simplicial one is used: measured
 /// on the shirt-to-cow preset in Node, the two alternating on a quiet machine, the triangular solves
@@ -541,7 +545,7 @@ pub fn correspondence_kept(
         positions: x[..n].to_vec(),
         triangles: source.triangles.clone(),
         frame: WorkFrame { rotation: alignment.rotation, centre, unit },
-        snap_limit: crate::transfer::MARKER_SNAP_RELATIVE * target.diagonal() / unit,
+        snap_limit: MARKER_SNAP_RELATIVE * target.diagonal() / unit,
         target_bvh: target_bvh.clone(),
         target_normals: target_normals.clone(),
         match_normal_cosine: options.match_normal_cosine,

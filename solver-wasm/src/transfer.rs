@@ -17,8 +17,9 @@ use crate::solve_context::SolveContext;
 use crate::texture::{vertex_weights, TextureSolver};
 use crate::texture_metrics::{texture_figures, TextureInput};
 
-/// A marker farther than this share of its body's diagonal from the surface is off the mesh.
-pub const MARKER_SNAP_RELATIVE: f64 = 0.05;
+/// A marker farther than this share of its body's diagonal from the surface is off the mesh (the
+/// correspondence's own rule, which its marker previews apply too).
+pub use crate::correspondence::MARKER_SNAP_RELATIVE;
 /// A garment whose farthest vertex is farther than this share of the source body's diagonal from it
 /// does not sit on that body.
 pub const GARMENT_DISTANCE_RELATIVE: f64 = 0.1;
