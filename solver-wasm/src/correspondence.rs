@@ -546,8 +546,8 @@ pub fn correspondence_kept(
         triangles: source.triangles.clone(),
         frame: WorkFrame { rotation: alignment.rotation, centre, unit },
         snap_limit: MARKER_SNAP_RELATIVE * target.diagonal() / unit,
-        target_bvh: target_bvh.clone(),
-        target_normals: target_normals.clone(),
+        target_bvh,
+        target_normals,
         match_normal_cosine: options.match_normal_cosine,
     });
     let marker_residual_max = markers.iter().map(|m| positions[m.source_vertex as usize].distance(m.target)).fold(0.0, f64::max) / target.diagonal().max(f64::MIN_POSITIVE);

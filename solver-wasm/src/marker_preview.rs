@@ -43,8 +43,9 @@ pub struct EditState {
     body: Rc<MarkerEdit>,
     kits: Vec<GarmentKit>,
     target: Mesh,
-    /// The target body alone as the first garment's fitting meets it (built once, not per preview).
-    body_surface: CollisionSurface,
+    /// The target body alone as the first garment's fitting meets it (built at the first preview,
+    /// kept for the next ones: a run that is never previewed holds no second copy of the target's tree).
+    body_surface: std::cell::OnceCell<CollisionSurface>,
     /// The garments (job order): the layers each next one is fitted outside, and their render order.
     garments: Vec<Mesh>,
 }
@@ -60,20 +61,16 @@ pub struct Preview {
 impl EditState {
     /// The state `job`'s run onto `target` with `garments` leaves, with the correspondence's
     /// `body` edit and the garments' `kits` (job order).
-    ///
-    /// # Errors
-    /// As `CollisionSurface::new` on `target` (which the run's own fitting has already met).
-    pub fn new(job: &Job, target: &Mesh, garments: &[Mesh], body: Rc<MarkerEdit>, kits: Vec<GarmentKit>) -> Result<EditState> {
-        let body_surface = CollisionSurface::new(&target.positions, &target.triangles)?;
-        Ok(EditState {
+    pub fn new(job: &Job, target: &Mesh, garments: &[Mesh], body: Rc<MarkerEdit>, kits: Vec<GarmentKit>) -> EditState {
+        EditState {
             job_key: job_key(job),
             job_targets: job.markers.iter().map(|m| m.target).collect(),
             body,
             kits,
             target: target.clone(),
-            body_surface,
+            body_surface: std::cell::OnceCell::new(),
             garments: garments.to_vec(),
-        })
+        }
     }
 
     /// The garments of `job`, which differs from the run's job in its markers' targets only.
@@ -109,8 +106,18 @@ impl EditState {
             let transferred = kit.transfer.transfer(&kit.binding, &body.positions)?;
             let inner: Vec<(&[DVec3], &[[u32; 3]])> = garments.iter().zip(&self.garments).map(|(p, g)| (p.as_slice(), g.triangles.as_slice())).collect();
             let layered = if inner.is_empty() { None } else { Some(CollisionSurface::with_layers((&self.target.positions, &self.target.triangles), &inner)?) };
+            let surface = match &layered {
+                Some(surface) => surface,
+                None => match self.body_surface.get() {
+                    Some(surface) => surface,
+                    None => {
+                        let built = CollisionSurface::new(&self.target.positions, &self.target.triangles)?;
+                        self.body_surface.get_or_init(|| built)
+                    }
+                },
+            };
             let mut fitting: Fitting = kit.fitting.clone();
-            let fitted = fitting.fit(&transferred.positions, &kit.clearances, layered.as_ref().unwrap_or(&self.body_surface))?;
+            let fitted = fitting.fit(&transferred.positions, &kit.clearances, surface)?;
             crate::error::check_finite_points("marker preview", "garment vertex", &fitted.positions)?;
             iterations.push(json!({ "shape_transfer": transferred.iterations, "fitting": fitted.pcg_iterations }));
             garments.push(fitted.positions);

@@ -131,8 +131,7 @@ impl TransferSession {
         let mut kits = Vec::new();
         let result = transfer_in(job, source, target, garments, context, &mut self.correspondences, keep.then_some(&mut kits), now_ms, progress)?;
         if let (true, Some(body)) = (keep, self.correspondences.last_edit()) {
-            // without it the app says a preview needs a transfer first, and waits for the drag's end
-            self.edits = crate::marker_preview::EditState::new(job, target, garments, body, kits).ok();
+            self.edits = Some(crate::marker_preview::EditState::new(job, target, garments, body, kits));
         }
         Ok(result)
     }
