@@ -538,7 +538,8 @@ pub fn correspondence_kept(
     let positions: Vec<DVec3> = x[..n].iter().map(|&p| alignment.rotation * p * unit + centre).collect();
     let edit = edit_base.map(|base| MarkerEdit {
         base,
-        edges: marker_edit::rest_edges(&rest, &source.triangles),
+        rest,
+        topology: Topology::new(source),
         region: std::cell::RefCell::new(None),
         marker_vertices: markers.iter().map(|m| m.source_vertex).collect(),
         targets: markers.iter().map(|m| to_work(m.target)).collect(),

@@ -50,10 +50,6 @@
 //! Every constant below was chosen on the generated zoo (tests/it/suggest.rs prints its figures), none
 //! to make a preset's figure pass.
 
-use std::collections::BinaryHeap;
-
-use crate::nearest_first::NearestFirst;
-
 use glam::{DMat3, DVec3};
 
 use crate::bvh::Bvh;
@@ -266,27 +262,7 @@ impl<'a> Body<'a> {
 
     /// Edge-graph distances from `sources`, up to `limit` (beyond: infinity).
     fn dijkstra(&self, sources: &[usize], limit: f64) -> Vec<f64> {
-        let mut dist = vec![f64::INFINITY; self.mesh.vertex_count()];
-        let mut heap = BinaryHeap::new();
-        for &s in sources {
-            dist[s] = 0.0;
-            heap.push(NearestFirst(0.0, s as u32));
-        }
-        while let Some(NearestFirst(d, v)) = heap.pop() {
-            let v = v as usize;
-            if d > dist[v] {
-                continue;
-            }
-            for &u in self.ring(v) {
-                let u = u as usize;
-                let nd = d + self.p(v).distance(self.p(u));
-                if nd < dist[u] && nd <= limit {
-                    dist[u] = nd;
-                    heap.push(NearestFirst(nd, u as u32));
-                }
-            }
-        }
-        dist
+        self.topology.edge_distances(&self.mesh.positions, sources, limit)
     }
 
     /// The first surface point along the ray `origin + t dir`, t > 0 (brute force: a few dozen rays).

@@ -3,9 +3,12 @@
 //! Built once per mesh (`Topology::new`) and shared by every stage that walks the surface. Triangles
 //! with a repeated corner (degenerate after welding) carry no edges.
 
-use std::collections::HashMap;
+use std::collections::{BinaryHeap, HashMap};
+
+use glam::DVec3;
 
 use crate::mesh::Mesh;
+use crate::nearest_first::NearestFirst;
 
 /// Edge and vertex adjacency of a mesh.
 #[derive(Debug, Clone)]
@@ -70,6 +73,30 @@ impl Topology {
     pub fn one_ring(&self, v: u32) -> &[u32] {
         let v = v as usize;
         &self.neighbors[self.neighbor_offsets[v] as usize..self.neighbor_offsets[v + 1] as usize]
+    }
+
+    /// Distances along the edges (lengths from `positions`, #V) from the nearest of `sources` to
+    /// every vertex, up to `limit` (beyond it, and where no edge path leads: infinity). Dijkstra.
+    pub fn edge_distances(&self, positions: &[DVec3], sources: &[usize], limit: f64) -> Vec<f64> {
+        let mut distances = vec![f64::INFINITY; positions.len()];
+        let mut heap = BinaryHeap::new();
+        for &s in sources {
+            distances[s] = 0.0;
+            heap.push(NearestFirst(0.0, s as u32));
+        }
+        while let Some(NearestFirst(d, v)) = heap.pop() {
+            if d > distances[v as usize] {
+                continue;
+            }
+            for &w in self.one_ring(v) {
+                let next = d + positions[v as usize].distance(positions[w as usize]);
+                if next < distances[w as usize] && next <= limit {
+                    distances[w as usize] = next;
+                    heap.push(NearestFirst(next, w));
+                }
+            }
+        }
+        distances
     }
 
     /// Number of edges with exactly one incident face.

@@ -32,7 +32,6 @@
 //! marker *targets* may move: a new source vertex changes which unknowns are fixed.
 
 use std::cell::RefCell;
-use std::collections::BinaryHeap;
 
 use glam::{DMat3, DVec3};
 use nalgebra_sparse::CsrMatrix;
@@ -40,10 +39,10 @@ use nalgebra_sparse::CsrMatrix;
 use crate::bvh::Bvh;
 use crate::error::{Error, Result};
 use crate::mesh::vertex_normals;
-use crate::nearest_first::NearestFirst;
 use crate::pcg::{PcgOptions, SpdSolver};
 use crate::preconditioner::{CholeskyLayout, Preconditioner, SparseCholesky};
 use crate::sparse::FixedSplit;
+use crate::topology::Topology;
 
 /// The moved marker's region ends at the distance to its this-nearest other marker (the module note).
 const REGION_NEIGHBOURS: usize = 1;
@@ -77,8 +76,9 @@ impl WorkFrame {
 pub struct MarkerEdit {
     /// The markers-only matrix over every unknown (#V vertices, then #F fourth vertices).
     pub(super) base: CsrMatrix<f64>,
-    /// Source-body edges at rest (work frame) per vertex: neighbour and length.
-    pub(super) edges: Vec<Vec<(u32, f64)>>,
+    /// The source body at rest (work frame) and its edges: the regions' distances run along them.
+    pub(super) rest: Vec<DVec3>,
+    pub(super) topology: Topology,
     pub(super) marker_vertices: Vec<u32>,
     /// The markers' targets the result was solved for (work frame).
     pub(super) targets: Vec<DVec3>,
@@ -101,6 +101,8 @@ pub struct MarkerEdit {
 pub(super) struct Region {
     moved: Vec<usize>,
     split: FixedSplit,
+    /// Per fixed unknown (`split.fixed` order), the marker it is the vertex of, if any.
+    fixed_markers: Vec<Option<usize>>,
     solver: SpdSolver,
     vertices: usize,
 }
@@ -168,8 +170,7 @@ impl MarkerEdit {
         let region = region.as_ref().ok_or_else(|| Error::internal("marker preview: no region"))?;
         // A_ff d_f = -A_fc d_c: the homogeneous markers-only system, the moves as fixed values and
         // zero at every other fixed unknown.
-        let fixed: [Vec<f64>; 3] =
-            std::array::from_fn(|r| region.split.fixed.iter().map(|&i| self.marker_vertices.iter().position(|&v| v as usize == i).map_or(0.0, |k| moves[k][r])).collect());
+        let fixed: [Vec<f64>; 3] = std::array::from_fn(|r| region.fixed_markers.iter().map(|m| m.map_or(0.0, |k| moves[k][r])).collect());
         let zero = vec![0.0; self.base.nrows()];
         let reduced: Vec<Vec<f64>> = (0..3).map(|r| region.split.reduced_rhs(&zero, &fixed[r])).collect::<Result<_>>()?;
         let solutions = region.solver.solve_many(&reduced, None)?;
@@ -219,7 +220,7 @@ impl MarkerEdit {
         let mut free = vec![false; n];
         for &k in moved {
             let from = self.marker_vertices[k];
-            let distances = self.distances_from(from);
+            let distances = self.topology.edge_distances(&self.rest, &[from as usize], f64::INFINITY);
             let mut others: Vec<f64> = self.marker_vertices.iter().filter(|&&v| v != from).map(|&v| distances[v as usize]).collect();
             others.sort_by(f64::total_cmp);
             let radius = others.get(REGION_NEIGHBOURS - 1).or(others.last()).copied().unwrap_or(f64::INFINITY);
@@ -235,52 +236,10 @@ impl MarkerEdit {
         let fixed: Vec<usize> =
             (0..n).filter(|&i| !free[i]).chain((0..self.triangles.len()).filter(|&f| !self.triangles[f].iter().all(|&v| free[v as usize])).map(|f| n + f)).collect();
         let split = FixedSplit::new(&self.base, &fixed)?;
+        let fixed_markers = split.fixed.iter().map(|&i| self.marker_vertices.iter().position(|&v| v as usize == i)).collect();
         let options = PcgOptions { tolerance: super::SOLVE_TOLERANCE, ..Default::default() };
         let factor = |m: &CsrMatrix<f64>| Ok(Preconditioner::Cholesky(SparseCholesky::with_layout(m, CholeskyLayout::Chosen)?));
         let solver = SpdSolver::with_preconditioner(split.free_matrix.clone(), &factor)?.named("marker preview").with_options(options);
-        Ok(Region { moved: moved.to_vec(), split, solver, vertices })
+        Ok(Region { moved: moved.to_vec(), split, fixed_markers, solver, vertices })
     }
-
-    /// Distances along the source body's edges at rest from vertex `from` to every vertex (Dijkstra).
-    fn distances_from(&self, from: u32) -> Vec<f64> {
-        let mut distances = vec![f64::INFINITY; self.edges.len()];
-        let mut heap = BinaryHeap::new();
-        distances[from as usize] = 0.0;
-        heap.push(NearestFirst(0.0, from));
-        while let Some(NearestFirst(d, v)) = heap.pop() {
-            if d > distances[v as usize] {
-                continue;
-            }
-            for &(w, length) in &self.edges[v as usize] {
-                let next = d + length;
-                if next < distances[w as usize] {
-                    distances[w as usize] = next;
-                    heap.push(NearestFirst(next, w));
-                }
-            }
-        }
-        distances
-    }
-
-    /// How many markers the correspondence had.
-    pub fn marker_count(&self) -> usize {
-        self.targets.len()
-    }
-}
-
-/// Source-body edges per vertex with their rest lengths (`rest`, work frame).
-pub(super) fn rest_edges(rest: &[DVec3], triangles: &[[u32; 3]]) -> Vec<Vec<(u32, f64)>> {
-    let mut edges: Vec<Vec<(u32, f64)>> = vec![Vec::new(); rest.len()];
-    for t in triangles {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            let length = rest[a as usize].distance(rest[b as usize]);
-            for (from, to) in [(a, b), (b, a)] {
-                if !edges[from as usize].iter().any(|&(w, _)| w == to) {
-                    edges[from as usize].push((to, length));
-                }
-            }
-        }
-    }
-    edges
 }

@@ -7,7 +7,7 @@ import { DoubleSide, type Object3D, type Raycaster, type Texture, Vector3 } from
 import type { Job, Vec3, WeightDab } from '../job/job';
 import type { SolverClient } from '../solver/client';
 import { sceneMeshes, withOnlyMesh } from '../solver/glb';
-import type { LoadedMesh, RenderBuffers } from '../solver/protocol';
+import type { GarmentShape, LoadedMesh, RenderBuffers } from '../solver/protocol';
 import type { TransferResult } from '../solver/transfer-client';
 import { vertexWeights } from '../tools/brush-tool';
 import { triangleGrowth } from '../viewport/brush-cursor';
@@ -172,11 +172,11 @@ export class ResultView {
    * Draws a marker move's preview (issue 18): per garment (job order) its positions and normals in
    * its glb's vertex order. False when the shown result cannot take it (its garments differ).
    */
-  showPreview(garments: readonly { positions: Float32Array; normals: Float32Array }[]): boolean {
+  showPreview(garments: readonly GarmentShape[]): boolean {
     const views = this.previewable;
     if (!views || garments.length !== views.length) return false;
     for (const [k, { view, order }] of views.entries()) {
-      const garment = garments[k] as { positions: Float32Array; normals: Float32Array };
+      const garment = garments[k] as GarmentShape;
       view.setPositions(gatherVectors(garment.positions, order), gatherVectors(garment.normals, order));
     }
     this.host.viewports.target.requestRender();

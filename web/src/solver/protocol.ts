@@ -173,9 +173,15 @@ export interface MarkerPreviewRequest {
   jobName: string;
 }
 
-/** Per garment (job order) its positions and normals in the result glb's vertex order; `report`: what the preview did (JSON). */
+/** A garment's shape in a marker preview: positions and normals (3 per vertex) in its result glb's vertex order. */
+export interface GarmentShape {
+  positions: Float32Array;
+  normals: Float32Array;
+}
+
+/** Per garment (job order) its shape; `report`: what the preview did (JSON). */
 export type MarkerPreviewReply =
-  | { type: 'preview'; id: number; ok: true; garments: { positions: Float32Array; normals: Float32Array }[]; report: string; ms: number }
+  | { type: 'preview'; id: number; ok: true; garments: GarmentShape[]; report: string; ms: number }
   | { type: 'preview'; id: number; ok: false; error: WireError };
 
 /**

@@ -9,7 +9,7 @@
 // the client does not pass on.
 import type { WeightDab } from '../job/job';
 import { fromWire } from './errors';
-import type { MarkerPreviewReply, MarkerPreviewRequest, SuggestRequest, TextureEditReply, TextureEditRequest, TransferReply, TransferRequest, TransferWarmUp } from './protocol';
+import type { GarmentShape, MarkerPreviewReply, MarkerPreviewRequest, SuggestRequest, TextureEditReply, TextureEditRequest, TransferReply, TransferRequest, TransferWarmUp } from './protocol';
 import type { TransferWorkerLike } from './transfer-client';
 
 export interface TextureSolve {
@@ -28,7 +28,7 @@ export class NoTextureEditor extends Error {
 
 /** A marker move's preview (issue 18): per garment (job order) positions and normals in the result glb's vertex order. */
 export interface MarkerPreview {
-  garments: { positions: Float32Array; normals: Float32Array }[];
+  garments: GarmentShape[];
   /** What the preview did (`markers_moved`, `body`, `timings_ms`), parsed. */
   report: Record<string, unknown>;
   /** The worker's time for it. */
@@ -148,7 +148,7 @@ export class ResultEdits {
 
   /** True when the worker of the last finished transfer is still there with its editor. */
   get available(): boolean {
-    return this.current !== null && !this.current.terminated && this.current.hasEditor;
+    return this.finished() !== null;
   }
 
   /**
@@ -157,8 +157,8 @@ export class ResultEdits {
    * for a refused dab.
    */
   solve(dabs: readonly WeightDab[]): Promise<TextureSolve> {
-    const worker = this.current;
-    if (!worker || worker.terminated || !worker.hasEditor) return Promise.reject(new NoTextureEditor('no finished transfer to edit'));
+    const worker = this.finished();
+    if (!worker) return Promise.reject(new NoTextureEditor('no finished transfer to edit'));
     return worker.solve(dabs);
   }
 
@@ -169,8 +169,14 @@ export class ResultEdits {
    * for a job that changed in more than its markers' targets.
    */
   preview(jobText: string, jobName: string): Promise<MarkerPreview> {
-    const worker = this.current;
-    if (!worker || worker.terminated || !worker.hasEditor) return Promise.reject(new NoTextureEditor('no finished transfer to preview from'));
+    const worker = this.finished();
+    if (!worker) return Promise.reject(new NoTextureEditor('no finished transfer to preview from'));
     return worker.preview(jobText, jobName);
+  }
+
+  /** The worker of the last finished transfer, while it still holds that transfer's state. */
+  private finished(): EditableTransferWorker | null {
+    const worker = this.current;
+    return worker && !worker.terminated && worker.hasEditor ? worker : null;
   }
 }
